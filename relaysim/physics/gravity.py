@@ -1,0 +1,198 @@
+"""Gravity models of a homogeneous triaxial ellipsoid, in the body frame.
+
+Every model gives the potential U (positive, U = mu/r far away) and its gradient, the
+acceleration dU/dr, vectorised over positions ``r_m`` of shape (N, 3) or (3,) [m].
+Models are chosen by the scenario's ``gravity`` string through :data:`GRAVITY_MODELS`.
+
+Subclasses implement ``_potential_impl`` and ``_acceleration_impl`` on (N, 3) arrays;
+the base class handles shapes. ``acceleration_xyz`` is a scalar fast path (plain floats)
+used by the propagator's right-hand side, where numpy's per-call overhead dominates.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import elliprd, elliprf
+
+from .body import Ellipsoid
+
+
+class GravityModel:
+    """Base class: shape handling; subclasses implement the potential and its gradient."""
+
+    name = "base"
+
+    def __init__(self, body: Ellipsoid):
+        self.body = body
+        self.mu_m3_s2 = body.mu_m3_s2
+
+    def potential(self, r_m: np.ndarray) -> np.ndarray:
+        """U at positions r_m (N, 3) -> (N,), or (3,) -> scalar [m^2/s^2]."""
+        r = np.asarray(r_m, dtype=float)
+        out = self._potential_impl(np.atleast_2d(r))
+        return out[0] if r.ndim == 1 else out
+
+    def acceleration(self, r_m: np.ndarray) -> np.ndarray:
+        """dU/dr at positions r_m (N, 3) -> (N, 3), or (3,) -> (3,) [m/s^2]."""
+        r = np.asarray(r_m, dtype=float)
+        out = self._acceleration_impl(np.atleast_2d(r))
+        return out[0] if r.ndim == 1 else out
+
+    def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """dU/dr at one position given as floats [m] -> (ax, ay, az) [m/s^2]."""
+        a = self._acceleration_impl(np.array([[x, y, z]]))[0]
+        return float(a[0]), float(a[1]), float(a[2])
+
+    def _potential_impl(self, r: np.ndarray) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+    def _acceleration_impl(self, r: np.ndarray) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+
+class PointMass(GravityModel):
+    """U = mu / r."""
+
+    name = "point"
+
+    def _potential_impl(self, r):
+        return self.mu_m3_s2 / np.linalg.norm(r, axis=1)
+
+    def _acceleration_impl(self, r):
+        rn = np.linalg.norm(r, axis=1)
+        return -self.mu_m3_s2 * r / rn[:, None] ** 3
+
+    def acceleration_xyz(self, x, y, z):
+        r2 = x * x + y * y + z * z
+        k = -self.mu_m3_s2 / (r2 * math.sqrt(r2))
+        return k * x, k * y, k * z
+
+
+class C20C22(GravityModel):
+    """Second degree and order field of a homogeneous ellipsoid (design's corrected seed 003 eq. 6).
+
+    U = mu/r + mu C20R^2 (3z^2 - r^2)/(2 r^5) + 3 mu C22R^2 (x^2 - y^2)/r^5.
+    """
+
+    name = "c20c22"
+
+    def __init__(self, body: Ellipsoid):
+        super().__init__(body)
+        self.c20r2_m2 = body.c20r2_m2
+        self.c22r2_m2 = body.c22r2_m2
+
+    def _potential_impl(self, r):
+        x, y, z = r.T
+        r2 = x * x + y * y + z * z
+        rn = np.sqrt(r2)
+        r5 = r2 * r2 * rn
+        mu = self.mu_m3_s2
+        return (
+            mu / rn
+            + mu * self.c20r2_m2 * (3.0 * z * z - r2) / (2.0 * r5)
+            + 3.0 * mu * self.c22r2_m2 * (x * x - y * y) / r5
+        )
+
+    def _acceleration_impl(self, r):
+        x, y, z = r.T
+        return np.stack(self._grad(x, y, z), axis=1)
+
+    def acceleration_xyz(self, x, y, z):
+        return self._grad(x, y, z, math.sqrt)
+
+    def _grad(self, x, y, z, sqrt=np.sqrt):
+        mu = self.mu_m3_s2
+        r2 = x * x + y * y + z * z
+        rn = sqrt(r2)
+        ir2 = 1.0 / r2
+        ir3 = ir2 / rn
+        ir5 = ir3 * ir2
+        ir7 = ir5 * ir2
+        k20 = 0.5 * mu * self.c20r2_m2
+        k22 = 3.0 * mu * self.c22r2_m2
+        p20 = 3.0 * z * z - r2
+        p22 = x * x - y * y
+        common = -mu * ir3 - 5.0 * (k20 * p20 + k22 * p22) * ir7
+        ax = x * common + x * (-2.0 * k20 + 2.0 * k22) * ir5
+        ay = y * common + y * (-2.0 * k20 - 2.0 * k22) * ir5
+        az = z * common + z * (4.0 * k20) * ir5
+        return ax, ay, az
+
+
+class ExactEllipsoid(GravityModel):
+    """Exact potential of a homogeneous ellipsoid via Carlson's symmetric integrals.
+
+    U = (3 mu / 2) [R_F(A, B, C) - (1/3) sum_i x_i^2 R_D(.., .., A_i)],  A_i = a_i^2 + lambda,
+    dU/dx_i = -mu x_i R_D(A_j, A_k, A_i), with lambda the largest root of
+    sum x_i^2 / (a_i^2 + lambda) = 1 outside the body and lambda = 0 inside.
+    """
+
+    name = "ellipsoid"
+
+    def __init__(self, body: Ellipsoid):
+        super().__init__(body)
+        self.axes2_m2 = body.semi_axes_m**2
+
+    def confocal_lambda(self, r: np.ndarray) -> np.ndarray:
+        """lambda >= 0 for positions r (N, 3) [m] -> (N,) [m^2]."""
+        r2 = r * r
+        ax2 = self.axes2_m2
+        outside = np.sum(r2 / ax2, axis=1) > 1.0
+        # f(lam) = sum r_i^2/(a_i^2+lam) - 1 is convex and decreasing: Newton from a point
+        # left of the root (where f >= 0) converges monotonically from below.
+        lam = np.maximum(np.sum(r2, axis=1) - ax2[0], 0.0)
+        for _ in range(60):
+            d = ax2[None, :] + lam[:, None]
+            f = np.sum(r2 / d, axis=1) - 1.0
+            fp = -np.sum(r2 / d**2, axis=1)
+            step = -f / fp
+            lam = lam + step
+            if np.all(np.abs(step) <= 1e-15 * (lam + ax2[2])):
+                break
+        return np.where(outside, lam, 0.0)
+
+    def _carlson(self, r):
+        lam = self.confocal_lambda(r)
+        A = self.axes2_m2[None, :] + lam[:, None]
+        rf = elliprf(A[:, 0], A[:, 1], A[:, 2])
+        rd = np.stack(
+            [
+                elliprd(A[:, 1], A[:, 2], A[:, 0]),
+                elliprd(A[:, 0], A[:, 2], A[:, 1]),
+                elliprd(A[:, 0], A[:, 1], A[:, 2]),
+            ],
+            axis=1,
+        )
+        return rf, rd
+
+    def _potential_impl(self, r):
+        rf, rd = self._carlson(r)
+        return 1.5 * self.mu_m3_s2 * (rf - np.sum(r * r * rd, axis=1) / 3.0)
+
+    def _acceleration_impl(self, r):
+        _, rd = self._carlson(r)
+        return -self.mu_m3_s2 * r * rd
+
+
+GRAVITY_MODELS: dict[str, type[GravityModel]] = {
+    PointMass.name: PointMass,
+    C20C22.name: C20C22,
+    ExactEllipsoid.name: ExactEllipsoid,
+}
+"""Gravity models keyed by the scenario's ``body.gravity`` string."""
+
+
+def gravity_model(name: str, body: Ellipsoid) -> GravityModel:
+    """The model called ``name`` for ``body``; an unknown name lists the valid ones."""
+    try:
+        cls = GRAVITY_MODELS[name]
+    except KeyError:
+        raise KeyError(
+            f"unknown gravity model {name!r}; valid: {', '.join(GRAVITY_MODELS)}"
+        ) from None
+    return cls(body)
+
+
+__all__ = ["GravityModel", "PointMass", "C20C22", "ExactEllipsoid", "GRAVITY_MODELS", "gravity_model"]
