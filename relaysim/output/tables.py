@@ -1,0 +1,51 @@
+"""Result records -> pandas DataFrames -> CSV and Markdown files.
+
+Generic helpers shared by every table: dataclass records to a DataFrame, CSV writing
+with one header row, Markdown through :meth:`pandas.DataFrame.to_markdown` (tabulate).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+from pathlib import Path
+
+import pandas as pd
+
+
+def records_frame(records: Iterable, columns: list[str] | None = None) -> pd.DataFrame:
+    """DataFrame of dataclass records (one row each); ``columns`` selects and orders."""
+    rows = [dataclasses.asdict(r) if dataclasses.is_dataclass(r) else dict(r) for r in records]
+    df = pd.DataFrame(rows)
+    if columns is not None:
+        df = df.reindex(columns=columns)
+    return df
+
+
+def write_csv(df: pd.DataFrame, path: Path) -> Path:
+    """Write ``df`` as CSV (one header row, no index, full float precision)."""
+    df.to_csv(path, index=False, float_format="%.10g")
+    return path
+
+
+def markdown(df: pd.DataFrame, floatfmt: str = ".6g") -> str:
+    """GitHub-flavoured Markdown table of ``df`` (no index)."""
+    if df.empty:
+        return "_(no rows)_"
+    return df.to_markdown(index=False, floatfmt=floatfmt)
+
+
+ORBIT_COLUMNS = [
+    "orbiter", "status", "end_s", "mean_speed_rotating_m_s", "mean_speed_inertial_m_s",
+    "min_altitude_m", "max_altitude_m", "min_radius_m", "max_radius_m", "jacobi_rel_drift",
+    "mean_altitude_m", "mean_radius_m", "n_orbits", "period_s", "nfev", "message",
+]
+"""orbit.csv: the design's fixed columns first, then extras."""
+
+
+def orbit_frame(stats: Iterable) -> pd.DataFrame:
+    """orbit.csv rows from :class:`~relaysim.physics.orbit_stats.OrbitStats` records."""
+    return records_frame(stats, ORBIT_COLUMNS)
+
+
+__all__ = ["records_frame", "write_csv", "markdown", "orbit_frame", "ORBIT_COLUMNS"]

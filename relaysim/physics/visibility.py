@@ -1,0 +1,96 @@
+"""Line of sight between surface sites, orbiters and the body.
+
+All positions are body-frame (rotating) vectors in metres.
+
+- :func:`elevation_rad`: elevation of an orbiter above a site's local tangent plane,
+  asin(n_hat . (r_o - r_p) / |r_o - r_p|). On a convex body the orbiter is visible
+  exactly when the elevation is positive (design.md, "Visibility").
+- :func:`segment_clear`: the general occlusion test (the open segment p -> q misses the
+  ellipsoid interior), used to validate the elevation test, for probe-to-probe line of
+  sight, and for non-convex shapes later.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .body import Ellipsoid
+from .surface import Site
+
+
+def elevation_rad(site: Site, r_orbiter_m: np.ndarray) -> np.ndarray:
+    """Elevation [rad] of body-frame points r_orbiter_m (N, 3) or (3,) [m] seen from site.
+
+    Returns (N,) or a scalar array: asin(n_hat . (r_o - r_p) / |r_o - r_p|), in
+    [-pi/2, pi/2]. Points at the site itself give nan.
+    """
+    return elevation_many_rad(site.r_m[None, :], site.normal[None, :], r_orbiter_m)[0]
+
+
+def elevation_many_rad(
+    r_sites_m: np.ndarray, normals: np.ndarray, r_orbiter_m: np.ndarray
+) -> np.ndarray:
+    """Elevations [rad] of points r_orbiter_m (N, 3) from M sites at once.
+
+    r_sites_m (M, 3) [m] and normals (M, 3) unit outward normals, body frame.
+    Returns (M, N) (or (M,) for a single point (3,)).
+    """
+    r_o = np.asarray(r_orbiter_m, dtype=float)
+    d = r_o[None, ...] - r_sites_m.reshape((-1,) + (1,) * (r_o.ndim - 1) + (3,))
+    nn = normals.reshape(d.shape[:1] + (1,) * (r_o.ndim - 1) + (3,))
+    rng = np.linalg.norm(d, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.sum(d * nn, axis=-1) / rng
+    return np.arcsin(np.clip(s, -1.0, 1.0))
+
+
+def segment_clear(
+    body: Ellipsoid, p_m: np.ndarray, q_m: np.ndarray, surface_tol_m: float = 1e-3
+) -> np.ndarray:
+    """True where the open segment p -> q does not pass through the ellipsoid interior.
+
+    p_m, q_m: body-frame points (N, 3) or (3,) [m]. Returns bool (N,) (or a scalar).
+
+    In scaled coordinates P = p / (a, b, c), Q = q / (a, b, c), the shape function along
+    the segment p + s (q - p) is the quadratic f(s) = A s^2 + 2 B s + C0, with
+    A = |Q - P|^2, f(0) = C0 = |P|^2 - 1, f(1) = C1 = |Q|^2 - 1; the segment enters the
+    interior when min over 0 < s < 1 of f(s) < 0. An endpoint within ``surface_tol_m``
+    of the surface (|f| <= 2 surface_tol_m / a, i.e. a height of at most surface_tol_m)
+    is snapped onto it (f = 0 there), so a segment that leaves a surface point outward
+    (or tangentially) is clear and one that leaves it inward is blocked, without a
+    band of grazing directions decided by round-off. A segment from a surface site is
+    then blocked exactly when the other end is below the site's tangent plane (for
+    an endpoint on the surface, B has the sign of n_hat . (q - p)). The chord between
+    two distinct surface points of an ellipsoid always passes through the interior.
+    """
+    axes = body.semi_axes_m
+    p = np.asarray(p_m, dtype=float) / axes
+    q = np.asarray(q_m, dtype=float) / axes
+    d = q - p
+    a_coef = np.sum(d * d, axis=-1)
+    f0 = np.sum(p * p, axis=-1) - 1.0
+    f1 = np.sum(q * q, axis=-1) - 1.0
+    tol = 2.0 * surface_tol_m / body.a_m
+    f0 = np.where(np.abs(f0) <= tol, 0.0, f0)
+    f1 = np.where(np.abs(f1) <= tol, 0.0, f1)
+    # f(s) = A s^2 + 2 B s + f0 with f(1) = f1  =>  B = (f1 - f0 - A) / 2
+    b_coef = 0.5 * (f1 - f0 - a_coef)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s_star = np.where(a_coef > 0.0, -b_coef / a_coef, 0.0)
+    inner = (s_star > 0.0) & (s_star < 1.0)
+    f_min = np.where(inner, f0 + b_coef * s_star, np.minimum(f0, f1))
+    # an endpoint strictly inside the body makes the open segment start inside
+    blocked = (f_min < 0.0) | (f0 < 0.0) | (f1 < 0.0)
+    return ~blocked
+
+
+def sites_see_each_other(body: Ellipsoid, site_a: Site, site_b: Site) -> bool:
+    """Direct probe-to-probe line of sight over the body (no mask, no terrain).
+
+    On the convex ellipsoid this is False for any two distinct sites (the chord passes
+    through the interior) and True for coincident sites; kept as the general test.
+    """
+    return bool(segment_clear(body, site_a.r_m, site_b.r_m))
+
+
+__all__ = ["elevation_rad", "elevation_many_rad", "segment_clear", "sites_see_each_other"]

@@ -1,0 +1,114 @@
+"""The validated scenario: frozen dataclasses, SI floats inside.
+
+Built only by :func:`relaysim.scenario.load.load_scenario`; every field is already
+checked and converted (km -> m, h -> s, kbit/s -> bit/s, deg -> rad).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics.body import Ellipsoid
+
+
+@dataclass(frozen=True)
+class OrbiterSpec:
+    name: str
+    state0: tuple[float, ...]
+    """Initial rotating-frame state (6,) [m, m/s]."""
+
+    @property
+    def state0_array(self) -> np.ndarray:
+        return np.array(self.state0)
+
+
+@dataclass(frozen=True)
+class ProbeSpec:
+    name: str
+    lat_rad: float
+    lon_rad: float
+
+
+@dataclass(frozen=True)
+class TrafficSpec:
+    data_rate_bps: float
+    alpha: float
+    send_rate_bps: float | None  # None: "auto", eq. (7)
+    buffer_capacity_bits: float
+    drop_policy: str
+    fidelity: str
+    bundle_bits: float
+
+
+@dataclass(frozen=True)
+class RelaySpec:
+    link_rate_bps: float
+    matrix: bool
+    scheduling: str
+
+
+@dataclass(frozen=True)
+class EarthSpec:
+    link_rate_bps: float
+    orbiter_buffer_capacity_bits: float
+
+
+@dataclass(frozen=True)
+class RangingSpec:
+    interval_s: float
+    processing_delay_s: float
+    processing_jitter_s: float
+    range_sigma_m: float
+    schedule: str
+    time_tag: str
+    fix_method: str
+    gn_iterations: int
+    min_anchors: int
+    fix_window_s: float
+    probe_fix_downsample: int
+
+
+@dataclass(frozen=True)
+class PropagationSpec:
+    rtol: float
+    escape_radius_a: float
+    sample_step_s: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    source: str
+    description: str
+    seed: int
+    duration_s: float
+    duration_key: str
+    duration_value: float
+    period_s: float | None
+    """Osculating two-body period of the first orbiter [s] (None if unbound)."""
+    body: Ellipsoid
+    gravity: str
+    orbiters: tuple[OrbiterSpec, ...]
+    probes: tuple[ProbeSpec, ...]
+    probe_layout: dict | None
+    elevation_mask_rad: float
+    traffic: TrafficSpec
+    relay: RelaySpec
+    earth: EarthSpec
+    ranging: RangingSpec | None
+    propagation: PropagationSpec
+    plots: bool
+
+
+__all__ = [
+    "Scenario",
+    "OrbiterSpec",
+    "ProbeSpec",
+    "TrafficSpec",
+    "RelaySpec",
+    "EarthSpec",
+    "RangingSpec",
+    "PropagationSpec",
+]
