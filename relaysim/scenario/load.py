@@ -133,7 +133,8 @@ def _table(raw: Any, spec: dict[str, Key], where: str, problems: _Problems,
     out: dict[str, Any] = {}
     for k in raw:
         if k not in spec and not (where == "" and (k in TABLES or k in ARRAYS)):
-            problems.add(prefix + k, "unknown key" + _did_you_mean(k, where, list(spec)))
+            valid = list(spec) + (list(TABLES) + list(ARRAYS) if where == "" else [])
+            problems.add(prefix + k, "unknown key" + _did_you_mean(k, where, valid))
     for k, key in spec.items():
         if k in raw:
             out[k] = _convert(prefix + k, key, raw[k], problems)

@@ -178,7 +178,8 @@ def parse_vary(specs: list[str]) -> dict[str, list[object]]:
                 values.append(parse_value(item))
         seen: set[str] = set()
         for v in values:
-            token = f"{type(v).__name__}:{format_value(v)}"
+            numeric = isinstance(v, int | float) and not isinstance(v, bool)
+            token = f"num:{float(v)!r}" if numeric else f"{type(v).__name__}:{format_value(v)}"
             if token in seen:
                 raise SweepSpecError(key, f"duplicate value {format_value(v)}")
             seen.add(token)

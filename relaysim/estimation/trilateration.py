@@ -1,0 +1,464 @@
+"""Trilateration from ranges: linear least squares, Gauss-Newton, scipy fallback.
+
+Anchors p_i (known positions) and ranges r_i to an unknown point x, all in one frame
+(the body frame in relaysim) [m]. Batch functions take anchors (B, M, 3) and ranges
+(B, M) and return (B, 3) fixes, fully vectorised; single-fix wrappers take (M, 3), (M,).
+
+- ``lls``: linear least squares with reference anchor 1 (seed 000 eqs. 2-3 with eq. 4
+  corrected): A = [p_i - p_1], b = 1/2 (|p_i - p_1|^2 + r_1^2 - r_i^2), A (x - p_1) = b.
+  Needs >= 4 anchors not in one plane; with exactly 3 it uses the closed-form
+  intersection of three spheres, whose two mirror solutions are told apart by a prior.
+- ``gauss-newton``: seed 000 eqs. 5-12, R_{k+1} = R_k - (J^T J)^-1 J^T f, a fixed number
+  of iterations or until the step is below ``tol_m``. The initial guess is given (the
+  previous fix), else the three-sphere solution on the first 3 anchors when a prior is
+  given, else the LLS solution.
+- ``least-squares``: scipy.optimize.least_squares (Levenberg-Marquardt, or trf), one fix
+  at a time: the fallback for bad geometry and the cross-check of the batch solver.
+
+A fix is never NaN: degenerate geometry (collinear/coplanar anchors for LLS, the target
+in the anchors' plane, condition number above ``max_condition``), fewer than 3 ranges or
+no convergence give a status other than "ok" and a finite (unusable) position.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .bounds import DEFAULT_MAX_CONDITION, _inverse_trace_sym
+
+FIX_STATUSES = ("ok", "degenerate", "not-converged", "too-few-anchors")
+
+
+@dataclass(frozen=True)
+class FixResult:
+    """One position fix. position_m (3,) [m]; crlb_m = sigma x PDOP when sigma was given."""
+
+    position_m: np.ndarray
+    status: str
+    message: str
+    method: str
+    iterations: int
+    n_anchors: int
+    pdop: float
+    crlb_m: float | None
+    condition: float
+    residual_rms_m: float
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class BatchFixResult:
+    """B fixes: position_m (B, 3) [m]; status, iterations, pdop, condition,
+    residual_rms_m (B,); crlb_m (B,) [m] or None when no range sigma was given."""
+
+    position_m: np.ndarray
+    status: np.ndarray
+    message: str
+    method: str
+    iterations: np.ndarray
+    n_anchors: int
+    pdop: np.ndarray
+    crlb_m: np.ndarray | None
+    condition: np.ndarray
+    residual_rms_m: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        """(B,) bool, True where status == "ok"."""
+        return self.status == "ok"
+
+    def fix(self, i: int) -> FixResult:
+        """The i-th fix as a :class:`FixResult`."""
+        return FixResult(
+            position_m=self.position_m[i].copy(),
+            status=str(self.status[i]),
+            message=self.message if self.status[i] != "ok" else "ok",
+            method=self.method,
+            iterations=int(self.iterations[i]),
+            n_anchors=self.n_anchors,
+            pdop=float(self.pdop[i]),
+            crlb_m=None if self.crlb_m is None else float(self.crlb_m[i]),
+            condition=float(self.condition[i]),
+            residual_rms_m=float(self.residual_rms_m[i]),
+        )
+
+
+def _solve_sym3(m: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Solve symmetric 3x3 systems m (B, 3, 3) y = g (B, 3) by the adjugate; 0 if singular."""
+    a, b, c = m[:, 0, 0], m[:, 0, 1], m[:, 0, 2]
+    d, e, f = m[:, 1, 1], m[:, 1, 2], m[:, 2, 2]
+    c11 = d * f - e * e
+    c12 = c * e - b * f
+    c13 = b * e - c * d
+    c22 = a * f - c * c
+    c23 = b * c - a * e
+    c33 = a * d - b * b
+    det = a * c11 + b * c12 + c * c13
+    scale = np.abs(a * d * f) + 1e-300
+    good = np.abs(det) > 1e-14 * scale
+    inv_det = np.where(good, 1.0 / np.where(good, det, 1.0), 0.0)
+    g0, g1, g2 = g[:, 0], g[:, 1], g[:, 2]
+    return np.stack(
+        [
+            (c11 * g0 + c12 * g1 + c13 * g2) * inv_det,
+            (c12 * g0 + c22 * g1 + c23 * g2) * inv_det,
+            (c13 * g0 + c23 * g1 + c33 * g2) * inv_det,
+        ],
+        axis=-1,
+    )
+
+
+def _normal_matrix(u: np.ndarray) -> np.ndarray:
+    """sum_m u u^T, (B, M, 3) -> (B, 3, 3)."""
+    return np.einsum("bmi,bmj->bij", u, u)
+
+
+def _finish(method, x, anchors, ranges, iters, status, msg, sigma, max_condition):
+    """Quality figures at the final estimate and the batch result (x (B, 3) [m])."""
+    bad = ~np.all(np.isfinite(x), axis=-1)
+    x = np.where(bad[:, None], anchors.mean(axis=1), x)
+    d = x[:, None, :] - anchors
+    rho = np.linalg.norm(d, axis=-1)
+    u = d / np.maximum(rho, 1e-300)[..., None]
+    tr, cond, well = _inverse_trace_sym(_normal_matrix(u), max_condition)
+    status = status.copy()
+    status[(status == "ok") & (~well | bad)] = "degenerate"
+    if np.any(status == "degenerate") and not msg:
+        msg = f"geometry degenerate (condition number of H^T H above {max_condition:.3g})"
+    resid = np.sqrt(np.mean((rho - ranges) ** 2, axis=-1))
+    pd = np.sqrt(tr)
+    crlb = None if sigma is None else float(sigma) * pd
+    return BatchFixResult(
+        position_m=x,
+        status=status,
+        message=msg or "ok",
+        method=method,
+        iterations=iters,
+        n_anchors=anchors.shape[1],
+        pdop=pd,
+        crlb_m=crlb,
+        condition=cond,
+        residual_rms_m=resid,
+    )
+
+
+def _check(anchors_m, ranges_m):
+    p = np.asarray(anchors_m, dtype=float)
+    r = np.asarray(ranges_m, dtype=float)
+    if p.ndim != 3 or p.shape[-1] != 3 or r.shape != p.shape[:2]:
+        raise ValueError(
+            f"anchors must be (B, M, 3) and ranges (B, M); got {p.shape} and {r.shape}"
+        )
+    return p, r
+
+
+def _too_few(method, p, r, x0, sigma, need):
+    b = p.shape[0]
+    x = p.mean(axis=1) if x0 is None else np.asarray(x0, dtype=float).reshape(b, 3)
+    return BatchFixResult(
+        position_m=x.copy(),
+        status=np.full(b, "too-few-anchors", dtype="<U16"),
+        message=f"{method} needs at least {need} ranges, got {p.shape[1]}",
+        method=method,
+        iterations=np.zeros(b, dtype=int),
+        n_anchors=p.shape[1],
+        pdop=np.full(b, np.inf),
+        crlb_m=None if sigma is None else np.full(b, np.inf),
+        condition=np.full(b, np.inf),
+        residual_rms_m=np.zeros(b),
+    )
+
+
+def three_sphere_batch(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    prior_r_m: np.ndarray | None = None,
+    prior_normal: np.ndarray | None = None,
+    range_sigma_m: float | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+) -> BatchFixResult:
+    """Closed-form intersection of the spheres about the first 3 anchors, (B, 3) fixes.
+
+    Of the two mirror solutions (either side of the anchors' plane) it keeps the one
+    nearer prior_r_m (B, 3) or (3,), or on the side of the plane that prior_normal (B, 3)
+    or (3,) points to; with neither, status "degenerate" (ambiguous). Where noise makes
+    the spheres miss each other the in-plane point is returned (status "ok").
+    """
+    p, r = _check(anchors_m, ranges_m)
+    if p.shape[1] < 3:
+        return _too_few("three-sphere", p, r, None, range_sigma_m, 3)
+    p1, p2, p3 = p[:, 0], p[:, 1], p[:, 2]
+    r1, r2, r3 = r[:, 0], r[:, 1], r[:, 2]
+    d21 = p2 - p1
+    dd = np.linalg.norm(d21, axis=-1)
+    ex = d21 / np.maximum(dd, 1e-300)[:, None]
+    d31 = p3 - p1
+    i = np.sum(ex * d31, axis=-1)
+    ey_raw = d31 - i[:, None] * ex
+    j = np.linalg.norm(ey_raw, axis=-1)
+    collinear = j <= 1e-9 * np.maximum(dd, np.linalg.norm(d31, axis=-1))
+    ey = ey_raw / np.where(collinear, 1.0, j)[:, None]
+    ez = np.cross(ex, ey)
+    jj = np.where(collinear, 1.0, j)
+    x = (r1**2 - r2**2 + dd**2) / (2.0 * np.maximum(dd, 1e-300))
+    y = (r1**2 - r3**2 + i**2 + j**2) / (2.0 * jj) - i * x / jj
+    z = np.sqrt(np.maximum(r1**2 - x**2 - y**2, 0.0))
+    base = p1 + x[:, None] * ex + y[:, None] * ey
+    sign = np.ones_like(z)
+    status = np.full(p.shape[0], "ok", dtype="<U16")
+    msg = ""
+    if prior_r_m is not None:
+        pr = np.broadcast_to(np.asarray(prior_r_m, dtype=float), base.shape)
+        sign = np.where(np.sum((pr - base) * ez, axis=-1) >= 0.0, 1.0, -1.0)
+    elif prior_normal is not None:
+        nr = np.broadcast_to(np.asarray(prior_normal, dtype=float), base.shape)
+        sign = np.where(np.sum(nr * ez, axis=-1) >= 0.0, 1.0, -1.0)
+    else:
+        status[z > 0.0] = "degenerate"
+        msg = "two mirror solutions: give prior_r_m or prior_normal"
+    status[collinear] = "degenerate"
+    if np.any(collinear):
+        msg = "anchors collinear: the three spheres meet in a circle"
+    xs = base + (sign * z)[:, None] * ez
+    return _finish(
+        "three-sphere", xs, p, r, np.zeros(p.shape[0], dtype=int), status, msg,
+        range_sigma_m, max_condition,
+    )
+
+
+def lls_batch(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    prior_r_m: np.ndarray | None = None,
+    prior_normal: np.ndarray | None = None,
+    range_sigma_m: float | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+) -> BatchFixResult:
+    """Linear least squares with reference anchor 1, (B, 3) fixes (see module docstring).
+
+    With exactly 3 anchors: :func:`three_sphere_batch` (the prior picks the mirror).
+    Anchors in one plane (or on one line) make A^T A singular: status "degenerate".
+    """
+    p, r = _check(anchors_m, ranges_m)
+    m = p.shape[1]
+    if m < 3:
+        return _too_few("lls", p, r, None, range_sigma_m, 3)
+    if m == 3:
+        res = three_sphere_batch(p, r, prior_r_m, prior_normal, range_sigma_m, max_condition)
+        return BatchFixResult(**{**res.__dict__, "method": "lls"})
+    a = p[:, 1:] - p[:, :1]
+    b = 0.5 * (np.sum(a * a, axis=-1) + r[:, :1] ** 2 - r[:, 1:] ** 2)
+    n = np.einsum("bki,bkj->bij", a, a)
+    g = np.einsum("bki,bk->bi", a, b)
+    _, _, well = _inverse_trace_sym(n, max_condition)
+    x = p[:, 0] + _solve_sym3(n, g)
+    status = np.where(well, "ok", "degenerate").astype("<U16")
+    msg = ""
+    if not np.all(well):
+        msg = "anchors coplanar or collinear: A^T A singular (use >= 4 non-coplanar anchors)"
+    return _finish(
+        "lls", x, p, r, np.zeros(p.shape[0], dtype=int), status, msg, range_sigma_m,
+        max_condition,
+    )
+
+
+def gauss_newton_batch(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    x0_m: np.ndarray | None = None,
+    iterations: int | None = None,
+    tol_m: float = 1e-6,
+    max_iterations: int = 50,
+    prior_r_m: np.ndarray | None = None,
+    prior_normal: np.ndarray | None = None,
+    range_sigma_m: float | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+) -> BatchFixResult:
+    """Gauss-Newton (seed 000 eqs. 5-12) on B fixes at once, (B, 3) [m].
+
+    iterations: a fixed count (status "ok" whatever the last step), or None to iterate
+    each fix until its step is below tol_m [m] (status "not-converged" after
+    max_iterations). x0_m (B, 3) or (3,): initial guess; else see the module docstring.
+    """
+    p, r = _check(anchors_m, ranges_m)
+    bsz, m = p.shape[:2]
+    if m < 3:
+        return _too_few("gauss-newton", p, r, x0_m, range_sigma_m, 3)
+    if x0_m is not None:
+        x = np.broadcast_to(np.asarray(x0_m, dtype=float), (bsz, 3)).copy()
+    elif prior_r_m is not None or prior_normal is not None or m == 3:
+        x = three_sphere_batch(p[:, :3], r[:, :3], prior_r_m, prior_normal).position_m
+    else:
+        x = lls_batch(p, r).position_m
+    centre = p.mean(axis=1)
+    # Centred coordinates (round-off), components laid out (M, B) so that the sums over
+    # anchors are row additions: this loop is the hot path of the Monte Carlo.
+    px, py, pz = (np.ascontiguousarray((p[..., k] - centre[:, k : k + 1]).T) for k in range(3))
+    rt = np.ascontiguousarray(r.T)
+    xx, xy, xz = (np.ascontiguousarray(x[:, k] - centre[:, k]) for k in range(3))
+    n_iter = max_iterations if iterations is None else int(iterations)
+    iters = np.full(bsz, n_iter, dtype=int)
+    active = None  # all fixes
+    for k in range(n_iter):
+        if active is None:
+            qx, qy, qz, ra, cx, cy, cz = px, py, pz, rt, xx, xy, xz
+        else:
+            qx, qy, qz, ra = px[:, active], py[:, active], pz[:, active], rt[:, active]
+            cx, cy, cz = xx[active], xy[active], xz[active]
+        dx, dy, dz = cx - qx, cy - qy, cz - qz
+        rho = np.sqrt(dx * dx + dy * dy + dz * dz)
+        inv = 1.0 / np.maximum(rho, 1e-300)
+        ux, uy, uz = dx * inv, dy * inv, dz * inv
+        fr = rho - ra
+        m = np.empty((cx.shape[0], 3, 3))
+        m[:, 0, 0] = (ux * ux).sum(0)
+        m[:, 0, 1] = m[:, 1, 0] = (ux * uy).sum(0)
+        m[:, 0, 2] = m[:, 2, 0] = (ux * uz).sum(0)
+        m[:, 1, 1] = (uy * uy).sum(0)
+        m[:, 1, 2] = m[:, 2, 1] = (uy * uz).sum(0)
+        m[:, 2, 2] = (uz * uz).sum(0)
+        g = np.stack([(ux * fr).sum(0), (uy * fr).sum(0), (uz * fr).sum(0)], axis=-1)
+        step = _solve_sym3(m, g)
+        if active is None:
+            xx, xy, xz = xx - step[:, 0], xy - step[:, 1], xz - step[:, 2]
+        else:
+            xx[active] -= step[:, 0]
+            xy[active] -= step[:, 1]
+            xz[active] -= step[:, 2]
+        if iterations is None:
+            done = np.sum(step * step, axis=-1) <= tol_m * tol_m
+            idx = np.arange(bsz) if active is None else active
+            iters[idx[done]] = k + 1
+            active = idx[~done]
+            if active.size == 0:
+                break
+    x = np.stack([xx, xy, xz], axis=-1)
+    status = np.full(bsz, "ok", dtype="<U16")
+    msg = ""
+    if iterations is None and active is not None and active.size:
+        status[active] = "not-converged"
+        msg = f"step still above {tol_m:g} m after {max_iterations} iterations"
+    return _finish(
+        "gauss-newton", x + centre, p, r, iters, status, msg, range_sigma_m, max_condition
+    )
+
+
+def least_squares_fix(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    x0_m: np.ndarray,
+    solver: str = "lm",
+    range_sigma_m: float | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+    xtol: float = 1e-15,
+) -> FixResult:
+    """One fix by scipy.optimize.least_squares (solver "lm" or "trf") from x0_m (3,) [m]."""
+    p = np.asarray(anchors_m, dtype=float)
+    r = np.asarray(ranges_m, dtype=float)
+    if p.shape[0] < 3:
+        return _too_few("least-squares", p[None], r[None], x0_m, range_sigma_m, 3).fix(0)
+    centre = p.mean(axis=0)
+    pc = p - centre
+
+    def resid(x):
+        return np.linalg.norm(x - pc, axis=-1) - r
+
+    def jac(x):
+        d = x - pc
+        return d / np.maximum(np.linalg.norm(d, axis=-1), 1e-300)[:, None]
+
+    sol = least_squares(
+        resid, np.asarray(x0_m, dtype=float) - centre, jac=jac, method=solver,
+        xtol=xtol, ftol=1e-15, gtol=1e-15,
+    )
+    status = np.array(["ok" if sol.success else "not-converged"], dtype="<U16")
+    res = _finish(
+        "least-squares", (sol.x + centre)[None], p[None], r[None], np.array([sol.nfev]),
+        status, "" if sol.success else sol.message, range_sigma_m, max_condition,
+    )
+    return res.fix(0)
+
+
+def least_squares_batch(
+    anchors_m: np.ndarray, ranges_m: np.ndarray, x0_m: np.ndarray, **kwargs
+) -> list[FixResult]:
+    """:func:`least_squares_fix` over B fixes (a Python loop: the slow reference)."""
+    p, r = _check(anchors_m, ranges_m)
+    x0 = np.broadcast_to(np.asarray(x0_m, dtype=float), (p.shape[0], 3))
+    return [least_squares_fix(p[i], r[i], x0[i], **kwargs) for i in range(p.shape[0])]
+
+
+FIX_METHODS: dict[str, Callable[..., BatchFixResult]] = {
+    "lls": lls_batch,
+    "gauss-newton": gauss_newton_batch,
+}
+"""Batch trilateration methods keyed by the scenario's ``fix_method`` string."""
+
+
+def trilaterate(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    method: str = "gauss-newton",
+    fallback: bool = True,
+    **kwargs,
+) -> FixResult:
+    """One fix from anchors (M, 3) and ranges (M,) [m] by ``method`` (see FIX_METHODS).
+
+    kwargs go to the batch method (x0_m, iterations, prior_r_m, prior_normal,
+    range_sigma_m, ...). With ``fallback``, a Gauss-Newton fix that did not converge is
+    redone by Levenberg-Marquardt from the same start.
+    """
+    try:
+        fn = FIX_METHODS[method]
+    except KeyError:
+        raise ValueError(
+            f"unknown fix method {method!r}; valid: {', '.join(sorted(FIX_METHODS))}"
+        ) from None
+    p = np.asarray(anchors_m, dtype=float)[None]
+    r = np.asarray(ranges_m, dtype=float)[None]
+    for key in ("x0_m", "prior_r_m", "prior_normal"):
+        if kwargs.get(key) is not None:
+            kwargs[key] = np.asarray(kwargs[key], dtype=float).reshape(1, 3)
+    res = fn(p, r, **kwargs).fix(0)
+    if fallback and method == "gauss-newton" and res.status == "not-converged":
+        lm = least_squares_fix(
+            p[0], r[0], res.position_m, range_sigma_m=kwargs.get("range_sigma_m"),
+            max_condition=kwargs.get("max_condition", DEFAULT_MAX_CONDITION),
+        )
+        return FixResult(**{**lm.__dict__, "message": f"LM fallback: {lm.message}"})
+    return res
+
+
+def trilaterate_batch(
+    anchors_m: np.ndarray, ranges_m: np.ndarray, method: str = "gauss-newton", **kwargs
+) -> BatchFixResult:
+    """B fixes from anchors (B, M, 3) and ranges (B, M) [m] by ``method``."""
+    try:
+        fn = FIX_METHODS[method]
+    except KeyError:
+        raise ValueError(
+            f"unknown fix method {method!r}; valid: {', '.join(sorted(FIX_METHODS))}"
+        ) from None
+    return fn(anchors_m, ranges_m, **kwargs)
+
+
+__all__ = [
+    "FIX_STATUSES",
+    "FIX_METHODS",
+    "FixResult",
+    "BatchFixResult",
+    "three_sphere_batch",
+    "lls_batch",
+    "gauss_newton_batch",
+    "least_squares_fix",
+    "least_squares_batch",
+    "trilaterate",
+    "trilaterate_batch",
+]

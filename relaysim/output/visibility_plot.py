@@ -1,0 +1,56 @@
+"""Contact-window timeline: one row per probe, time in hours, one colour per orbiter."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def plot_visibility_timeline(
+    windows_by_pair: Mapping[tuple[str, str], np.ndarray],
+    duration_s: float,
+    ax=None,
+    row_height: float = 0.8,
+):
+    """Draw contact windows as bars: probe rows x time [h], one colour per orbiter.
+
+    windows_by_pair: (orbiter, probe) -> windows (K, 2) [start_s, end_s]. With several
+    orbiters a row is split into one lane per orbiter. Returns the matplotlib Axes
+    (a new figure when ax is None; never shown).
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(10, 0.5 + 0.45 * max(len(windows_by_pair), 1)))
+    orbiters = list(dict.fromkeys(o for o, _ in windows_by_pair))
+    probes = list(dict.fromkeys(p for _, p in windows_by_pair))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    lane = row_height / max(len(orbiters), 1)
+    for (orb, probe), win in windows_by_pair.items():
+        w = np.asarray(win, dtype=float).reshape(-1, 2) / 3600.0
+        row = probes.index(probe)
+        k = orbiters.index(orb)
+        y0 = row - row_height / 2.0 + k * lane
+        ax.broken_barh(
+            list(zip(w[:, 0], w[:, 1] - w[:, 0], strict=True)),
+            (y0, lane),
+            facecolors=colours[k % len(colours)],
+            label=orb if row == min(probes.index(p) for o, p in windows_by_pair if o == orb)
+            else None,
+        )
+    ax.set_yticks(range(len(probes)), probes)
+    ax.set_ylim(-0.5, len(probes) - 0.5)
+    ax.set_xlim(0.0, duration_s / 3600.0)
+    ax.set_xlabel("time [h]")
+    ax.set_ylabel("probe")
+    if len(orbiters) > 1:
+        ax.legend(loc="upper right", fontsize="small")
+    ax.set_title("contact windows")
+    return ax
+
+
+__all__ = ["plot_visibility_timeline"]

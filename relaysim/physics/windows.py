@@ -1,0 +1,423 @@
+"""Contact windows: intervals where a site sees an orbiter above an elevation mask.
+
+Windows are the intervals where g(t) = elevation(t) - mask > 0 (elevation from
+:mod:`relaysim.physics.visibility`, orbiter positions from a trajectory in the body
+frame). They are found as roots of g, not by polling:
+
+1. g is sampled on a uniform bracketing grid of spacing ``step_s`` (one vectorised
+   evaluation of the trajectory shared by all sites);
+2. every sign change between neighbouring samples is refined by a vectorised bisection
+   (all brackets of all sites at once) to a bracket width <= ``tol_s``;
+3. near misses: where the samples stay on one side of the mask but the discrete
+   derivative changes sign (a local maximum of g below the mask, or a local minimum
+   above it), the extremum is located by a vectorised golden-section search on the two
+   neighbouring steps; if it crosses the mask, the two roots around it are added.
+
+Why no window is skipped: assume g has at most one extremum in any interval of length
+2 step_s (the default step is 1/200 of the shortest of the spin period and the
+trajectory's local orbital periods, while elevation extrema come once or twice per
+synodic revolution). A window lying entirely between two samples t_i, t_i+1 with
+g(t_i), g(t_i+1) <= 0 needs a maximum m in (t_i, t_i+1), and g then rises on
+[t_i-1, m] and falls on [m, t_i+2]; so the sampled differences satisfy
+g_i - g_i-1 > 0 and g_i+2 - g_i+1 < 0, and the discrete derivative changes sign at
+sample i or i+1, whose bracket [t_j-1, t_j+1] contains m. The same holds for a gap
+hidden inside a window (minimum above the mask), and at the ends of the grid the
+one-sided brackets are searched too.
+
+Trajectories are anything with ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``,
+``t_end_s`` and ``omega_rad_s``; the default step also uses ``y_nodes`` (N, 6)
+[m, m/s, body frame] when present. A :class:`~relaysim.physics.trajectory.Trajectory`
+backed by scipy's DOP853 dense output is evaluated by a vectorised polynomial
+evaluator (same polynomials, no per-segment Python loop).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .body import Ellipsoid
+from .surface import Site, site_arrays
+
+_GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
+
+
+def position_evaluator(traj) -> Callable[[np.ndarray], np.ndarray]:
+    """A function t_s (N,) -> body-frame positions (N, 3) [m], equal to traj.position.
+
+    For a DOP853-backed Trajectory the dense-output polynomials of all steps are stacked
+    once and evaluated vectorised; anything else falls back to ``traj.position``.
+    """
+    sol = getattr(traj, "_sol", None)
+    interps = getattr(sol, "interpolants", None)
+    if not interps or any(type(p).__name__ != "Dop853DenseOutput" for p in interps):
+        return lambda t: np.asarray(traj.position(np.asarray(t, dtype=float))).reshape(-1, 3)
+    t_old = np.array([p.t_old for p in interps])
+    h = np.array([p.h for p in interps])
+    y_old = np.array([p.y_old[:3] for p in interps])
+    coef = np.array([p.F[::-1, :3] for p in interps])  # (n_seg, n_coef, 3), reversed
+    order = np.argsort(t_old)
+    t_old, h, y_old, coef = t_old[order], h[order], y_old[order], coef[order]
+    t0, t1 = float(traj.t0_s), float(traj.t_end_s)
+
+    def evaluate(t_s: np.ndarray) -> np.ndarray:
+        t = np.asarray(t_s, dtype=float).ravel()
+        if t.size and (t.min() < t0 - 1e-9 or t.max() > t1 + 1e-9):
+            raise ValueError(f"time outside the trajectory [{t0}, {t1}] s")
+        seg = np.clip(np.searchsorted(t_old, t, side="right") - 1, 0, len(t_old) - 1)
+        x = ((t - t_old[seg]) / h[seg])[:, None]
+        y = np.zeros((t.size, 3))
+        for i in range(coef.shape[1]):
+            y += coef[seg, i]
+            y *= x if i % 2 == 0 else 1.0 - x
+        return y + y_old[seg]
+
+    return evaluate
+
+
+def default_step_s(traj, fraction: float = 1.0 / 200.0) -> float:
+    """Bracketing step [s]: ``fraction`` of the shortest of the spin period and the local
+    orbital periods 2 pi / (angular rate) seen in the body and the inertial frames, taken
+    at the trajectory's integrator nodes ``y_nodes`` (N, 6) when the trajectory has them.
+    """
+    rates = [abs(float(traj.omega_rad_s))]
+    y = getattr(traj, "y_nodes", None)
+    if y is not None and len(y) > 1:
+        r, v = y[:, :3], y[:, 3:]
+        w = np.array([0.0, 0.0, float(traj.omega_rad_s)])
+        r2 = np.sum(r * r, axis=1)
+        for vel in (v, v + np.cross(w, r)):
+            rates.append(float(np.max(np.linalg.norm(np.cross(r, vel), axis=1) / r2)))
+    rate = max(rates)
+    if not rate > 0.0:
+        return float(traj.t_end_s - traj.t0_s) / 200.0
+    return fraction * 2.0 * math.pi / rate
+
+
+def _g_pairs(r_m, r_sites_m, normals, idx, mask_rad):
+    """elevation - mask [rad] for positions r_m (C, 3) against sites idx (C,)."""
+    d = r_m - r_sites_m[idx]
+    s = np.sum(d * normals[idx], axis=1) / np.linalg.norm(d, axis=1)
+    return np.arcsin(np.clip(s, -1.0, 1.0)) - mask_rad
+
+
+def _bisect(g, lo, hi, rising, tol_s):
+    """Vectorised bisection of brackets [lo, hi] (C,) where g changes sign; midpoints."""
+    lo, hi = lo.copy(), hi.copy()
+    width = float(np.max(hi - lo)) if lo.size else 0.0
+    n_iter = max(int(math.ceil(math.log2(max(width / tol_s, 1.0)))), 0)
+    for _ in range(n_iter):
+        mid = 0.5 * (lo + hi)
+        up = g(mid) > 0.0
+        move_hi = up == rising
+        hi = np.where(move_hi, mid, hi)
+        lo = np.where(move_hi, lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _golden_max(f, a, b, tol_s):
+    """Vectorised golden-section maximisation of f on [a, b] (C,); returns (t, f(t))."""
+    a, b = a.copy(), b.copy()
+    c = b - _GOLD * (b - a)
+    d = a + _GOLD * (b - a)
+    fc, fd = f(c), f(d)
+    width = float(np.max(b - a)) if a.size else 0.0
+    n_iter = max(int(math.ceil(math.log(max(width / tol_s, 1.0)) / -math.log(_GOLD))), 0)
+    for _ in range(n_iter):
+        left = fc > fd  # maximum in [a, d]: b <- d, d <- c; else a <- c, c <- d
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        c_keep, fc_keep = c, fc
+        c = np.where(left, b - _GOLD * (b - a), d)
+        d = np.where(left, c_keep, a + _GOLD * (b - a))
+        f_new = f(np.where(left, c, d))
+        fc, fd = np.where(left, f_new, fd), np.where(left, fc_keep, f_new)
+    t = 0.5 * (a + b)
+    return t, f(t)
+
+
+def find_windows_many(
+    traj,
+    sites: Sequence[Site],
+    mask_rad: float = 0.0,
+    step_s: float | None = None,
+    tol_s: float = 1e-4,
+) -> list[np.ndarray]:
+    """Contact windows of every site with one orbiter trajectory.
+
+    Returns one array (K, 2) of [start_s, end_s] per site (sorted, disjoint), where
+    elevation - mask_rad > 0. A window open at traj.t0_s starts there; one open at
+    traj.t_end_s ends there. Edges are accurate to tol_s [s].
+    """
+    if not tol_s > 0.0:
+        raise ValueError(f"tol_s must be > 0, got {tol_s}")
+    pos_fn = position_evaluator(traj)
+    t0, t1 = float(traj.t0_s), float(traj.t_end_s)
+    r_sites, normals = site_arrays(sites)
+    n_sites = len(sites)
+    if n_sites == 0:
+        return []
+    if not t1 > t0:
+        return [np.empty((0, 2)) for _ in range(n_sites)]
+    step = default_step_s(traj) if step_s is None else float(step_s)
+    if not step > 0.0:
+        raise ValueError(f"step_s must be > 0, got {step_s}")
+    n = max(int(math.ceil((t1 - t0) / step)), 1)
+    t = np.linspace(t0, t1, n + 1)
+    r = pos_fn(t)
+    d = r[None, :, :] - r_sites[:, None, :]
+    s = np.einsum("mnk,mk->mn", d, normals) / np.linalg.norm(d, axis=2)
+    g_grid = np.arcsin(np.clip(s, -1.0, 1.0)) - mask_rad  # (M, N+1)
+    pos = g_grid > 0.0
+
+    # 1. sign changes between samples
+    m_idx, i_idx = np.nonzero(pos[:, :-1] != pos[:, 1:])
+    lo, hi, site_of, rising = t[i_idx], t[i_idx + 1], m_idx, ~pos[m_idx, i_idx]
+
+    # 2. near misses: extremum of g between samples on one side of the mask
+    dg = np.diff(g_grid, axis=1)
+    d_left = np.concatenate([np.zeros((n_sites, 1)), dg], axis=1)
+    d_right = np.concatenate([dg, np.zeros((n_sites, 1))], axis=1)
+    peak = (d_left >= 0.0) & (d_right <= 0.0) & ~pos
+    trough = (d_left <= 0.0) & (d_right >= 0.0) & pos
+    peak[:, 1:-1] &= d_left[:, 1:-1] > 0.0
+    trough[:, 1:-1] &= d_left[:, 1:-1] < 0.0
+    cm, cj = np.nonzero(peak | trough)
+    if cm.size:
+        sign = np.where(pos[cm, cj], -1.0, 1.0)  # maximise sign * g
+        a = t[np.maximum(cj - 1, 0)]
+        b = t[np.minimum(cj + 1, n)]
+
+        def f(tt, cm=cm, sign=sign):
+            return sign * _g_pairs(pos_fn(tt), r_sites, normals, cm, mask_rad)
+
+        t_ext, f_ext = _golden_max(f, a, b, min(tol_s, 1e-3))
+        hit = f_ext > 0.0
+        cm, a, b, t_ext, peak_hit = cm[hit], a[hit], b[hit], t_ext[hit], sign[hit] > 0
+        lo = np.concatenate([lo, a, t_ext])
+        hi = np.concatenate([hi, t_ext, b])
+        site_of = np.concatenate([site_of, cm, cm])
+        rising = np.concatenate([rising, peak_hit, ~peak_hit])
+
+    # 3. refine all brackets at once
+    roots = _bisect(
+        lambda tt: _g_pairs(pos_fn(tt), r_sites, normals, site_of, mask_rad),
+        lo,
+        hi,
+        rising,
+        tol_s,
+    )
+    out = []
+    for m in range(n_sites):
+        sel = site_of == m
+        starts = np.sort(roots[sel & rising])
+        ends = np.sort(roots[sel & ~rising])
+        if pos[m, 0]:
+            starts = np.concatenate([[t0], starts])
+        if pos[m, -1]:
+            ends = np.concatenate([ends, [t1]])
+        out.append(_pair_edges(starts, ends))
+    return out
+
+
+def _pair_edges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Pair sorted window starts with ends into (K, 2), dropping empty windows."""
+    if starts.size != ends.size:  # degenerate grazing case: walk the merged events
+        ev = sorted([(x, 1) for x in starts] + [(x, -1) for x in ends])
+        w, open_at = [], None
+        for x, kind in ev:
+            if kind == 1 and open_at is None:
+                open_at = x
+            elif kind == -1 and open_at is not None:
+                w.append((open_at, x))
+                open_at = None
+        win = np.array(w, dtype=float).reshape(-1, 2)
+    else:
+        win = np.column_stack([starts, ends]) if starts.size else np.empty((0, 2))
+    return win[win[:, 1] > win[:, 0]]
+
+
+def find_windows(
+    traj, site: Site, mask_rad: float = 0.0, step_s: float | None = None, tol_s: float = 1e-4
+) -> np.ndarray:
+    """Contact windows (K, 2) [start_s, end_s] of one site; see :func:`find_windows_many`."""
+    return find_windows_many(traj, [site], mask_rad, step_s, tol_s)[0]
+
+
+def sample_windows_many(
+    traj,
+    sites: Sequence[Site],
+    mask_rad: float = 0.0,
+    step_s: float = 1.0,
+    t_stop_s: float | None = None,
+    chunk: int = 1_000_000,
+) -> list[np.ndarray]:
+    """Brute-force windows from a uniform grid t0_s, t0_s + step_s, ... (the baseline).
+
+    A window runs from its first to its last sample with elevation - mask > 0, so each
+    edge is late/early by less than step_s. Samples up to t_stop_s (default t_end_s).
+    Returns one (K, 2) [start_s, end_s] array per site.
+    """
+    pos_fn = position_evaluator(traj)
+    r_sites, normals = site_arrays(sites)
+    t0 = float(traj.t0_s)
+    t1 = float(traj.t_end_s) if t_stop_s is None else min(float(t_stop_s), float(traj.t_end_s))
+    n = int(math.floor((t1 - t0) / step_s + 1e-9)) + 1
+    vis = np.empty((len(sites), n), dtype=bool)
+    for k0 in range(0, n, chunk):
+        tt = t0 + step_s * np.arange(k0, min(k0 + chunk, n))
+        r = pos_fn(tt)
+        d = r[None, :, :] - r_sites[:, None, :]
+        s = np.einsum("mnk,mk->mn", d, normals) / np.linalg.norm(d, axis=2)
+        vis[:, k0 : k0 + tt.size] = np.arcsin(np.clip(s, -1.0, 1.0)) - mask_rad > 0.0
+    out = []
+    for v in vis:
+        edges = np.diff(v.astype(np.int8), prepend=0, append=0)
+        first = np.nonzero(edges == 1)[0]
+        last = np.nonzero(edges == -1)[0] - 1
+        out.append(np.column_stack([t0 + step_s * first, t0 + step_s * last]).astype(float))
+    return out
+
+
+def sample_windows(
+    traj, site: Site, mask_rad: float = 0.0, step_s: float = 1.0, t_stop_s: float | None = None
+) -> np.ndarray:
+    """Brute-force windows (K, 2) of one site; see :func:`sample_windows_many`."""
+    return sample_windows_many(traj, [site], mask_rad, step_s, t_stop_s)[0]
+
+
+@dataclass(frozen=True)
+class WindowStats:
+    """Contact statistics of one (orbiter, site) pair over ``duration_s``.
+
+    Ranges are orbiter-site distances [m]; altitudes are the orbiter's radial height
+    above the surface (Ellipsoid.altitude_approx_m) [m]; radii its distance from the
+    centre [m]; "visible" statistics are time-weighted over the windows (nan when there
+    are none; altitudes nan when no body is given).
+    """
+
+    visible_fraction: float
+    n_windows: int
+    mean_window_s: float
+    max_window_s: float
+    max_gap_s: float
+    mean_range_visible_m: float
+    min_range_visible_m: float
+    max_range_visible_m: float
+    mean_altitude_visible_m: float
+    min_altitude_visible_m: float
+    max_altitude_visible_m: float
+    mean_radius_visible_m: float
+
+
+def _window_samples(windows: np.ndarray, dt_max_s: float = 10.0, n_min: int = 50):
+    """Sample times inside each window: max(n_min, ceil(len / dt_max_s)) + 1 points.
+
+    Returns (t (P,), trapezoid weights (P,) [s]) over all windows.
+    """
+    ts, ws = [], []
+    for start, end in windows:
+        k = max(n_min, int(math.ceil((end - start) / dt_max_s)))
+        tt = np.linspace(start, end, k + 1)
+        w = np.full(k + 1, (end - start) / k)
+        w[0] *= 0.5
+        w[-1] *= 0.5
+        ts.append(tt)
+        ws.append(w)
+    if not ts:
+        return np.empty(0), np.empty(0)
+    return np.concatenate(ts), np.concatenate(ws)
+
+
+def window_stats(
+    traj, site: Site, windows: np.ndarray, duration_s: float, body: Ellipsoid | None = None
+) -> WindowStats:
+    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s].
+
+    max_gap_s includes the time before the first and after the last window. Range,
+    altitude and radius while visible are sampled densely (50 points per window or one
+    every 10 s, whichever is more) and time-weighted by the trapezoid rule.
+    """
+    w = np.asarray(windows, dtype=float).reshape(-1, 2)
+    t0 = float(traj.t0_s)
+    lengths = w[:, 1] - w[:, 0]
+    total = float(np.sum(lengths))
+    edges = np.concatenate([[t0], w.ravel(), [t0 + duration_s]])
+    max_gap = float(np.max(edges[1::2] - edges[0::2]))  # [t0, s0], [e0, s1], ..., [e, end]
+    nan = float("nan")
+    if w.shape[0] == 0:
+        return WindowStats(0.0, 0, nan, nan, float(duration_s), nan, nan, nan, nan, nan, nan, nan)
+    tt, wt = _window_samples(w)
+    r = position_evaluator(traj)(tt)
+    rng = np.linalg.norm(r - site.r_m, axis=1)
+    rad = np.linalg.norm(r, axis=1)
+    alt = body.altitude_approx_m(r) if body is not None else np.full(rng.shape, nan)
+    return WindowStats(
+        visible_fraction=total / float(duration_s),
+        n_windows=int(w.shape[0]),
+        mean_window_s=float(np.mean(lengths)),
+        max_window_s=float(np.max(lengths)),
+        max_gap_s=max_gap,
+        mean_range_visible_m=float(np.sum(rng * wt) / total),
+        min_range_visible_m=float(np.min(rng)),
+        max_range_visible_m=float(np.max(rng)),
+        mean_altitude_visible_m=float(np.sum(alt * wt) / total),
+        min_altitude_visible_m=float(np.min(alt)),
+        max_altitude_visible_m=float(np.max(alt)),
+        mean_radius_visible_m=float(np.sum(rad * wt) / total),
+    )
+
+
+def benchmark_windows(
+    traj,
+    sites: Sequence[Site],
+    mask_rad: float = 0.0,
+    sample_step_s: float = 1.0,
+    max_sample_duration_s: float | None = None,
+    repeats: int = 3,
+) -> dict:
+    """Wall time of :func:`find_windows_many` vs the 1 s sampler on the same trajectory.
+
+    The sampler runs over at most ``max_sample_duration_s`` and its time is scaled
+    linearly to the full duration (``sample_extrapolated`` says so). Returns a dict:
+    find_s (best of ``repeats``), sample_s (full-duration estimate), sample_measured_s,
+    sample_fraction, sample_extrapolated, ratio = sample_s / find_s, n_windows.
+    """
+    best = math.inf
+    for _ in range(max(repeats, 1)):
+        tic = time.perf_counter()
+        found = find_windows_many(traj, sites, mask_rad)
+        best = min(best, time.perf_counter() - tic)
+    duration = float(traj.t_end_s - traj.t0_s)
+    span = duration if max_sample_duration_s is None else min(duration, max_sample_duration_s)
+    tic = time.perf_counter()
+    sample_windows_many(traj, sites, mask_rad, sample_step_s, t_stop_s=traj.t0_s + span)
+    measured = time.perf_counter() - tic
+    fraction = span / duration if duration > 0 else 1.0
+    sample_s = measured / fraction
+    return {
+        "find_s": best,
+        "sample_s": sample_s,
+        "sample_measured_s": measured,
+        "sample_fraction": fraction,
+        "sample_extrapolated": fraction < 1.0,
+        "ratio": sample_s / best if best > 0 else math.inf,
+        "n_windows": int(sum(len(w) for w in found)),
+    }
+
+
+__all__ = [
+    "find_windows",
+    "find_windows_many",
+    "sample_windows",
+    "sample_windows_many",
+    "WindowStats",
+    "window_stats",
+    "benchmark_windows",
+    "default_step_s",
+    "position_evaluator",
+]

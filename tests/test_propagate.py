@@ -1,0 +1,91 @@
+"""Propagation: the Jacobi integral, impact/escape statuses, frames, the two-body period."""
+
+import math
+
+import numpy as np
+import pytest
+
+from relaysim.physics.body import CATALOGUE, Ellipsoid
+from relaysim.physics.gravity import gravity_model
+from relaysim.physics.propagate import (
+    jacobi_integral,
+    normalized_to_si,
+    osculating_period_s,
+    propagate,
+)
+from relaysim.physics.trajectory import body_to_inertial, inertial_to_body
+
+GASPRA = CATALOGUE["gaspra"]
+VESTA = CATALOGUE["vesta"]
+
+
+@pytest.mark.parametrize("model", ["c20c22", "ellipsoid"])
+def test_jacobi_integral_conserved_over_many_orbits(model):
+    g = gravity_model(model, GASPRA)
+    y0 = normalized_to_si([0.0, 1.25, 0.0, 2.95, 0.0, 1.65], GASPRA)
+    n_orbits = 100 if model == "c20c22" else 10
+    tr = propagate("relay", GASPRA, g, y0, n_orbits * osculating_period_s(y0, GASPRA))
+    assert tr.status == "ok"
+    j = jacobi_integral(tr.y_nodes, g, GASPRA.omega_rad_s)
+    assert np.max(np.abs(j - j[0])) / abs(j[0]) < 1e-7
+
+
+def test_point_mass_kepler_orbit_closes_in_inertial_frame():
+    """Point mass: the inertial orbit is a Kepler ellipse; after one period it returns."""
+    g = gravity_model("point", GASPRA)
+    r = 2.5 * GASPRA.a_m
+    v = math.sqrt(GASPRA.mu_m3_s2 / r)
+    y0 = inertial_to_body(np.array([0.0, r, 0.0, -0.9 * v, 0.0, 0.3 * v]), 0.0, GASPRA.omega_rad_s)
+    period = osculating_period_s(y0, GASPRA)
+    tr = propagate("k", GASPRA, g, y0, period)
+    s0 = tr.state_inertial(0.0)
+    s1 = tr.state_inertial(period)
+    assert np.linalg.norm(s1[:3] - s0[:3]) < 1e-3  # m, on a ~20 km orbit
+    assert np.linalg.norm(s1[3:] - s0[3:]) < 1e-6  # m/s
+
+
+def test_frames_round_trip():
+    rng = np.random.default_rng(3)
+    s = rng.normal(size=(20, 6)) * 1e4
+    t = rng.uniform(0, 1e5, 20)
+    back = inertial_to_body(body_to_inertial(s, t, GASPRA.omega_rad_s), t, GASPRA.omega_rad_s)
+    np.testing.assert_allclose(back, s, rtol=0, atol=1e-8)
+
+
+def test_impact_is_a_result_with_its_time():
+    """Vesta with [0, 1.5, 0, 3, 0, 1.0] falls onto the surface."""
+    g = gravity_model("c20c22", VESTA)
+    y0 = normalized_to_si([0.0, 1.5, 0.0, 3.0, 0.0, 1.0], VESTA)
+    tr = propagate("relay", VESTA, g, y0, 30 * 86400.0)
+    assert tr.status == "impact"
+    assert 0.0 < tr.t_end_s < 30 * 86400.0
+    r_end = tr.position(tr.t_end_s)
+    assert abs(VESTA.shape_function(r_end)) < 1e-8
+    assert f"{tr.t_end_s:.3f}" in tr.message
+
+
+def test_start_inside_body_is_impact_at_zero():
+    g = gravity_model("c20c22", VESTA)
+    tr = propagate("x", VESTA, g, normalized_to_si([0, 0.5, 0, 1, 0, 0], VESTA), 1000.0)
+    assert tr.status == "impact" and tr.t_end_s == 0.0
+
+
+def test_escape_is_a_result():
+    ball = Ellipsoid("ball", 1000.0, 1000.0, 1000.0, 2000.0, 1e6)
+    g = gravity_model("point", ball)
+    v_esc = math.sqrt(2 * ball.mu_m3_s2 / 2000.0)
+    y0 = np.array([2000.0, 0, 0, 0, 3 * v_esc, 0])
+    tr = propagate("x", ball, g, y0, 1e9)
+    assert tr.status == "escape"
+    assert np.linalg.norm(tr.position(tr.t_end_s)) == pytest.approx(200 * 1000.0, rel=1e-9)
+
+
+def test_osculating_period_matches_circular_orbit():
+    """Circular inertial orbit of radius r about a point mass: T = 2 pi sqrt(r^3/mu)."""
+    r = 3 * GASPRA.a_m
+    v = math.sqrt(GASPRA.mu_m3_s2 / r)
+    w = GASPRA.omega_rad_s
+    y_rot = np.array([r, 0, 0, 0, v - w * r, 0])  # inertial velocity v along +y at t=0
+    assert osculating_period_s(y_rot, GASPRA) == pytest.approx(2 * math.pi * math.sqrt(r**3 / GASPRA.mu_m3_s2), rel=1e-12)
+    with pytest.raises(ValueError, match="unbound"):
+        osculating_period_s(np.array([r, 0, 0, 0, 2 * v, 0]), GASPRA)
