@@ -56,6 +56,13 @@ def cmd_info(_args) -> int:
     return 0
 
 
+def cmd_keys(_args) -> int:
+    from .scenario.keys import keys_markdown
+
+    print(keys_markdown(), end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="relaysim", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -75,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="versions")
     i.set_defaults(func=cmd_info)
+    k = sub.add_parser("keys", help="print every scenario key as a Markdown table")
+    k.set_defaults(func=cmd_keys)
     for extra in EXTRA_COMMANDS:
         extra(sub)
     return p

@@ -23,6 +23,7 @@ no convergence give a status other than "ok" and a finite (unusable) position.
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -269,7 +270,7 @@ def lls_batch(
     )
 
 
-def gauss_newton_batch(
+def _gauss_newton_impl(
     anchors_m: np.ndarray,
     ranges_m: np.ndarray,
     x0_m: np.ndarray | None = None,
@@ -347,6 +348,96 @@ def gauss_newton_batch(
         msg = f"step still above {tol_m:g} m after {max_iterations} iterations"
     return _finish(
         "gauss-newton", x + centre, p, r, iters, status, msg, range_sigma_m, max_condition
+    )
+
+
+CHUNK_FIXES = 4096
+"""Fixes per chunk of the batch solvers: keeps the work arrays in cache (about 3x faster
+than one pass over a large batch, whose fresh arrays cost page faults)."""
+
+
+def _concat(parts: list[BatchFixResult]) -> BatchFixResult:
+    msgs = [r.message for r in parts if r.message != "ok"]
+    crlb = None if parts[0].crlb_m is None else np.concatenate([r.crlb_m for r in parts])
+    return BatchFixResult(
+        position_m=np.concatenate([r.position_m for r in parts]),
+        status=np.concatenate([r.status for r in parts]),
+        message=msgs[0] if msgs else "ok",
+        method=parts[0].method,
+        iterations=np.concatenate([r.iterations for r in parts]),
+        n_anchors=parts[0].n_anchors,
+        pdop=np.concatenate([r.pdop for r in parts]),
+        crlb_m=crlb,
+        condition=np.concatenate([r.condition for r in parts]),
+        residual_rms_m=np.concatenate([r.residual_rms_m for r in parts]),
+    )
+
+
+def _chunked(impl, anchors_m, ranges_m, per_fix: dict, kwargs: dict, workers: int):
+    """Run impl on chunks of CHUNK_FIXES fixes (in `workers` threads) and concatenate.
+
+    per_fix: keyword arrays with a leading batch axis (B, 3) to be split with the fixes.
+    """
+    p, r = _check(anchors_m, ranges_m)
+    bsz = p.shape[0]
+    per = {
+        k: (None if v is None else np.broadcast_to(np.asarray(v, dtype=float), (bsz, 3)))
+        for k, v in per_fix.items()
+    }
+    if bsz <= CHUNK_FIXES:
+        return impl(p, r, **per, **kwargs)
+    bounds = list(range(0, bsz, CHUNK_FIXES)) + [bsz]
+
+    def run(i):
+        lo, hi = bounds[i], bounds[i + 1]
+        sub = {k: (None if v is None else v[lo:hi]) for k, v in per.items()}
+        return impl(p[lo:hi], r[lo:hi], **sub, **kwargs)
+
+    n = len(bounds) - 1
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(run, range(n)))
+    else:
+        parts = [run(i) for i in range(n)]
+    return _concat(parts)
+
+
+def gauss_newton_batch(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    x0_m: np.ndarray | None = None,
+    iterations: int | None = None,
+    tol_m: float = 1e-6,
+    max_iterations: int = 50,
+    prior_r_m: np.ndarray | None = None,
+    prior_normal: np.ndarray | None = None,
+    range_sigma_m: float | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+    workers: int = 1,
+) -> BatchFixResult:
+    """Gauss-Newton (seed 000 eqs. 5-12) on B fixes at once: anchors (B, M, 3), ranges
+    (B, M) [m] -> (B, 3) fixes [m].
+
+    iterations: a fixed count (status "ok" whatever the last step), or None to iterate
+    each fix until its step is below tol_m [m] (status "not-converged" after
+    max_iterations). x0_m (B, 3) or (3,): initial guess; else the three-sphere solution
+    on the first 3 anchors when a prior (prior_r_m point or prior_normal direction,
+    (B, 3) or (3,)) is given or M == 3, else the LLS solution. workers > 1 runs chunks
+    in threads (numpy releases the GIL).
+    """
+    return _chunked(
+        _gauss_newton_impl,
+        anchors_m,
+        ranges_m,
+        {"x0_m": x0_m, "prior_r_m": prior_r_m, "prior_normal": prior_normal},
+        {
+            "iterations": iterations,
+            "tol_m": tol_m,
+            "max_iterations": max_iterations,
+            "range_sigma_m": range_sigma_m,
+            "max_condition": max_condition,
+        },
+        workers,
     )
 
 

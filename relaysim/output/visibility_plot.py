@@ -4,12 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib as mpl
+import numpy as np
+from matplotlib.figure import Figure
 
 
 def plot_visibility_timeline(
@@ -22,13 +19,16 @@ def plot_visibility_timeline(
 
     windows_by_pair: (orbiter, probe) -> windows (K, 2) [start_s, end_s]. With several
     orbiters a row is split into one lane per orbiter. Returns the matplotlib Axes
-    (a new figure when ax is None; never shown).
+    (when ax is None, on a new pyplot-free Figure, which saves through the Agg canvas;
+    nothing is ever shown).
     """
     if ax is None:
-        _, ax = plt.subplots(figsize=(10, 0.5 + 0.45 * max(len(windows_by_pair), 1)))
+        fig = Figure(figsize=(10, 0.8 + 0.45 * max(len(windows_by_pair), 1)), layout="constrained")
+        ax = fig.subplots()
     orbiters = list(dict.fromkeys(o for o, _ in windows_by_pair))
     probes = list(dict.fromkeys(p for _, p in windows_by_pair))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = mpl.rcParams["axes.prop_cycle"].by_key()["color"]
+    labelled: set[str] = set()
     lane = row_height / max(len(orbiters), 1)
     for (orb, probe), win in windows_by_pair.items():
         w = np.asarray(win, dtype=float).reshape(-1, 2) / 3600.0
@@ -39,9 +39,9 @@ def plot_visibility_timeline(
             list(zip(w[:, 0], w[:, 1] - w[:, 0], strict=True)),
             (y0, lane),
             facecolors=colours[k % len(colours)],
-            label=orb if row == min(probes.index(p) for o, p in windows_by_pair if o == orb)
-            else None,
+            label=orb if orb not in labelled else None,
         )
+        labelled.add(orb)
     ax.set_yticks(range(len(probes)), probes)
     ax.set_ylim(-0.5, len(probes) - 0.5)
     ax.set_xlim(0.0, duration_s / 3600.0)

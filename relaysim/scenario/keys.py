@@ -145,3 +145,28 @@ def all_key_paths() -> list[str]:
 INF = math.inf
 
 __all__ = ["Key", "REQUIRED", "TOP", "TABLES", "ARRAYS", "DURATION_KEYS", "all_key_paths"]
+
+
+def _default_text(key: Key) -> str:
+    if key.default is REQUIRED:
+        return "required"
+    if key.default is None:
+        return "—"
+    if isinstance(key.default, bool):
+        return str(key.default).lower()
+    if isinstance(key.default, str):
+        return f'"{key.default}"'
+    return f"{key.default:g}" if isinstance(key.default, float) else str(key.default)
+
+
+def keys_markdown() -> str:
+    """A Markdown table of every key (for scenarios/README.md: ``relaysim keys``)."""
+    rows = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+    sections = [("", TOP)] + [(f"{t}.", s) for t, s in TABLES.items()]
+    sections += [(f"{t}[].", s) for t, s in ARRAYS.items()]
+    for prefix, spec in sections:
+        for name, key in spec.items():
+            kind = key.kind if not key.choices else " \\| ".join(key.choices)
+            doc = key.doc.replace("|", "\\|")
+            rows.append(f"| `{prefix}{name}` | {kind} | {_default_text(key)} | {doc} |")
+    return "\n".join(rows) + "\n"
