@@ -99,7 +99,7 @@ def propagate(
     w2 = w * w
 
     def rhs(_t, y):
-        x, yy, z, vx, vy, vz = y
+        x, yy, z, vx, vy, vz = y.tolist()
         ax, ay, az = acc(x, yy, z)
         return [vx, vy, vz, ax + 2.0 * w * vy + w2 * x, ay - 2.0 * w * vx + w2 * yy, az]
 
