@@ -24,6 +24,7 @@ from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import PropagationSettings, propagate
 from ..physics.trajectory import Trajectory
 from .model import Scenario
+from .stages import STAGES
 
 
 @dataclass
@@ -37,6 +38,8 @@ class RunResult:
     figures: dict[str, object] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    sites: list = field(default_factory=list)
+    windows: dict = field(default_factory=dict)
 
 
 def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
@@ -69,12 +72,8 @@ def run_scenario(scenario: Scenario) -> RunResult:
     for stage in STAGES:
         t1 = time.perf_counter()
         stage(result)
-        result.timings_s[stage.__name__.removeprefix("_stage_")] = time.perf_counter() - t1
+        result.timings_s[stage.__name__.removeprefix("stage_")] = time.perf_counter() - t1
     return result
-
-
-STAGES: list = []
-"""Stages after propagation, in order; each takes the RunResult and adds tables/figures."""
 
 
 def write_result(result: RunResult, out_dir: Path) -> Path:

@@ -1,0 +1,63 @@
+"""Propagation benchmark: the production path against naive baselines, in one run.
+
+Returns numbers only; ``relaysim bench`` formats them. Never used in tests as timings.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .body import Ellipsoid
+from .gravity import GravityModel
+from .propagate import PropagationSettings, osculating_period_s, propagate
+
+
+def _naive_numpy_rk45(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray, t_end: float,
+                      rtol: float) -> tuple[float, int, np.ndarray]:
+    """Baseline: RK45 with a right-hand side built from (1, 3) numpy array operations."""
+    w = body.omega_rad_s
+    coriolis = np.array([[0.0, 2 * w, 0.0], [-2 * w, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    centrifugal = np.diag([w * w, w * w, 0.0])
+
+    def rhs(_t, y):
+        r, v = y[:3], y[3:]
+        return np.concatenate([v, gravity.acceleration(r[None, :])[0] + coriolis @ v + centrifugal @ r])
+
+    atol = 1e-12 * np.array([body.a_m] * 3 + [body.a_m * w] * 3)
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, t_end), y0, method="RK45", rtol=rtol, atol=atol)
+    return time.perf_counter() - t0, sol.nfev, sol.y[:, -1]
+
+
+def benchmark_propagation(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray,
+                          n_orbits: float = 100.0, baseline_orbits: float = 10.0,
+                          rtol: float = 1e-11) -> dict[str, float]:
+    """Wall time and RHS evaluations per orbit: DOP853 + scalar RHS vs RK45 + numpy RHS.
+
+    The baseline runs ``baseline_orbits`` and is scaled to ``n_orbits`` (cost is linear in
+    time for a bounded orbit); both use the same tolerances. Also reports the two end
+    states' difference after ``baseline_orbits`` as an accuracy check [m].
+    """
+    period = osculating_period_s(y0, body)
+    t0 = time.perf_counter()
+    tr = propagate("bench", body, gravity, y0, n_orbits * period, PropagationSettings(rtol=rtol))
+    ours_s = time.perf_counter() - t0
+    base_s, base_nfev, base_end = _naive_numpy_rk45(body, gravity, y0, baseline_orbits * period, rtol)
+    scale = n_orbits / baseline_orbits
+    diff_m = float(np.linalg.norm(tr.position(baseline_orbits * period) - base_end[:3]))
+    return {
+        "orbits": n_orbits,
+        "ours_s": ours_s,
+        "ours_nfev_per_orbit": tr.nfev / n_orbits,
+        "baseline_s": base_s * scale,
+        "baseline_nfev_per_orbit": base_nfev / baseline_orbits,
+        "ratio": base_s * scale / ours_s,
+        "end_state_difference_m": diff_m,
+        "status": tr.status,
+    }
+
+
+__all__ = ["benchmark_propagation"]
