@@ -38,8 +38,10 @@ def cmd_run(args) -> int:
 
 def cmd_validate(args) -> int:
     sc = _load(args)
-    print(f"{args.scenario}: ok ({sc.name}: {len(sc.orbiters)} orbiter(s), "
-          f"{len(sc.probes)} probe(s), {sc.duration_s:.6g} s)")
+    print(
+        f"{args.scenario}: ok ({sc.name}: {len(sc.orbiters)} orbiter(s), "
+        f"{len(sc.probes)} probe(s), {sc.duration_s:.6g} s)"
+    )
     return 0
 
 

@@ -21,7 +21,9 @@ def test_acceleration_is_gradient_of_potential(name):
     g = gravity_model(name, GASPRA)
     r = _outside_points(GASPRA)
     h = 0.1  # m
-    fd = np.stack([(g.potential(r + h * e) - g.potential(r - h * e)) / (2 * h) for e in np.eye(3)], 1)
+    fd = np.stack(
+        [(g.potential(r + h * e) - g.potential(r - h * e)) / (2 * h) for e in np.eye(3)], 1
+    )
     a = g.acceleration(r)
     # central differences at h = 0.1 m near a ~10 km body: truncation ~ h^2 |U'''|/6 ~ 2e-13,
     # round-off ~ 1e-16 |U| / h ~ 1e-13 m/s^2; the bound is 1e-8 of |a| ~ 2e-11 m/s^2

@@ -86,6 +86,8 @@ def test_osculating_period_matches_circular_orbit():
     v = math.sqrt(GASPRA.mu_m3_s2 / r)
     w = GASPRA.omega_rad_s
     y_rot = np.array([r, 0, 0, 0, v - w * r, 0])  # inertial velocity v along +y at t=0
-    assert osculating_period_s(y_rot, GASPRA) == pytest.approx(2 * math.pi * math.sqrt(r**3 / GASPRA.mu_m3_s2), rel=1e-12)
+    assert osculating_period_s(y_rot, GASPRA) == pytest.approx(
+        2 * math.pi * math.sqrt(r**3 / GASPRA.mu_m3_s2), rel=1e-12
+    )
     with pytest.raises(ValueError, match="unbound"):
         osculating_period_s(np.array([r, 0, 0, 0, 2 * v, 0]), GASPRA)

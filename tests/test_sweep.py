@@ -164,8 +164,10 @@ def test_torn_last_row_is_rerun_and_resume_matches(tmp_path, reference_csv):
     """Simulated kill: the CSV ends after k rows, the last one cut mid-way."""
     lines = reference_csv.read_text().splitlines(keepends=True)
     partial = tmp_path / "partial.csv"
-    # rows out of grid order, as a pool would finish them, then a torn row
-    partial.write_text(lines[0] + lines[5] + lines[2] + lines[9] + lines[3][:17])
+    # rows out of grid order, as a pool would finish them, then a row torn inside its
+    # last field (x=0, mode b: only_b = 0.333...), which has the right field count
+    assert lines[3].split(",")[5] == "b" and len(lines[3].split(",")[-1]) > 5
+    partial.write_text(lines[0] + lines[5] + lines[2] + lines[9] + lines[3][:-5])
     res = run_sweep(
         _points(2, 7), sweep_workers.figures, partial, workers=0, resume=True, progress=False
     )
@@ -235,10 +237,25 @@ def test_validation_fails_before_any_work(tmp_path):
         return [f"mode: unknown value {overrides['mode']!r}"] if overrides["mode"] == "b" else []
 
     with pytest.raises(SweepError) as info:
-        run_sweep(_points(2, 7), sweep_workers.figures, out, workers=0,
-                  validate_point=validate, progress=False)
+        run_sweep(
+            _points(2, 7),
+            sweep_workers.figures,
+            out,
+            workers=0,
+            validate_point=validate,
+            progress=False,
+        )
     assert info.value.errors == ["mode: unknown value 'b'"]  # reported once, not 10 times
     assert not out.exists()
+
+
+def test_unpicklable_worker_fails_fast(tmp_path):
+    out = tmp_path / "lambda.csv"
+    with pytest.raises(SweepError, match="cannot be sent"):
+        run_sweep(_points(), lambda o, s: {}, out, workers=2, progress=False)
+    assert not out.exists()
+    res = run_sweep(_points(), lambda o, s: {"one": 1}, out, workers=0, progress=False)
+    assert res.status == "ok" and [r["one"] for r in _rows(out)] == ["1"] * 10
 
 
 def test_resume_refuses_a_foreign_csv(tmp_path, reference_csv):
@@ -265,8 +282,15 @@ def test_bad_worker_results_and_dead_workers_are_recorded(tmp_path):
     # errors are kept on resume unless asked to retry them
     res = run_sweep(points, sweep_workers.figures, out, workers=0, resume=True, progress=False)
     assert res.n_run == 0
-    res = run_sweep(points, sweep_workers.figures, out, workers=0, resume=True,
-                    retry_errors=True, progress=False)
+    res = run_sweep(
+        points,
+        sweep_workers.figures,
+        out,
+        workers=0,
+        resume=True,
+        retry_errors=True,
+        progress=False,
+    )
     assert res.status == "ok" and res.n_ok == 3
 
 

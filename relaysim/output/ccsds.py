@@ -141,7 +141,8 @@ def seconds_since(stamps: Iterable[str], epoch: str | np.datetime64 = DEFAULT_EP
     """CCSDS epoch strings -> (N,) float seconds since ``epoch``."""
     e = _epoch_ns(epoch)
     ns = np.array([(_epoch_ns(s) - e).astype(np.int64) for s in stamps], dtype=np.int64)
-    return ns.astype(float) * 1e-9
+    whole, frac = np.divmod(ns, 1_000_000_000)  # exact split, then one rounding
+    return whole.astype(float) + frac.astype(float) * 1e-9
 
 
 # ---------------------------------------------------------------------------- I/O
@@ -155,9 +156,7 @@ def _format(fmt: str) -> NDMFileFormats:
 
 def _check_time_system(time_system: str) -> None:
     if time_system not in TIME_SYSTEMS:
-        raise ValueError(
-            f"unknown TIME_SYSTEM {time_system!r}; valid: {', '.join(TIME_SYSTEMS)}"
-        )
+        raise ValueError(f"unknown TIME_SYSTEM {time_system!r}; valid: {', '.join(TIME_SYSTEMS)}")
 
 
 def _emit(dest, text: str) -> None:
@@ -253,8 +252,10 @@ def read_oem(src, epoch: str = DEFAULT_EPOCH) -> list[EphemerisSegment]:
     for seg in oem.body.segment:
         md, svs = seg.metadata, seg.data.state_vector
         state_km = np.array(
-            [[sv.x.value, sv.y.value, sv.z.value, sv.x_dot.value, sv.y_dot.value,
-              sv.z_dot.value] for sv in svs],
+            [
+                [sv.x.value, sv.y.value, sv.z.value, sv.x_dot.value, sv.y_dot.value, sv.z_dot.value]
+                for sv in svs
+            ],
             dtype=float,
         ).reshape(-1, 6)
         out.append(

@@ -36,9 +36,22 @@ def markdown(df: pd.DataFrame, floatfmt: str = ".6g") -> str:
 
 
 ORBIT_COLUMNS = [
-    "orbiter", "status", "end_s", "mean_speed_rotating_m_s", "mean_speed_inertial_m_s",
-    "min_altitude_m", "max_altitude_m", "min_radius_m", "max_radius_m", "jacobi_rel_drift",
-    "mean_altitude_m", "mean_radius_m", "n_orbits", "period_s", "nfev", "message",
+    "orbiter",
+    "status",
+    "end_s",
+    "mean_speed_rotating_m_s",
+    "mean_speed_inertial_m_s",
+    "min_altitude_m",
+    "max_altitude_m",
+    "min_radius_m",
+    "max_radius_m",
+    "jacobi_rel_drift",
+    "mean_altitude_m",
+    "mean_radius_m",
+    "n_orbits",
+    "period_s",
+    "nfev",
+    "message",
 ]
 """orbit.csv: the design's fixed columns first, then extras."""
 

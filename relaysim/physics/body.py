@@ -31,8 +31,7 @@ class Ellipsoid:
     def __post_init__(self) -> None:
         if not (self.a_m >= self.b_m >= self.c_m > 0.0):
             raise ValueError(
-                f"semi-axes must satisfy a >= b >= c > 0, got "
-                f"{self.a_m}, {self.b_m}, {self.c_m} m"
+                f"semi-axes must satisfy a >= b >= c > 0, got {self.a_m}, {self.b_m}, {self.c_m} m"
             )
         if not self.density_kg_m3 > 0.0:
             raise ValueError(f"density must be > 0, got {self.density_kg_m3} kg/m^3")
@@ -130,9 +129,7 @@ def catalogue_body(name: str) -> Ellipsoid:
     try:
         return CATALOGUE[name]
     except KeyError:
-        raise KeyError(
-            f"unknown body {name!r}; valid: {', '.join(sorted(CATALOGUE))}"
-        ) from None
+        raise KeyError(f"unknown body {name!r}; valid: {', '.join(sorted(CATALOGUE))}") from None
 
 
 __all__ = ["Ellipsoid", "CATALOGUE", "catalogue_body"]

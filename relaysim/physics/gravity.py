@@ -195,4 +195,11 @@ def gravity_model(name: str, body: Ellipsoid) -> GravityModel:
     return cls(body)
 
 
-__all__ = ["GravityModel", "PointMass", "C20C22", "ExactEllipsoid", "GRAVITY_MODELS", "gravity_model"]
+__all__ = [
+    "GravityModel",
+    "PointMass",
+    "C20C22",
+    "ExactEllipsoid",
+    "GRAVITY_MODELS",
+    "gravity_model",
+]

@@ -86,13 +86,29 @@ def propagate(
     r_esc = settings.escape_radius_factor * body.a_m
     if body.shape_function(y0[:3]) <= 0.0:
         return Trajectory(
-            name, w, 0.0, 0.0, "impact", "initial state is inside or on the body",
-            np.array([0.0]), y0[None, :].copy(), None, 0,
+            name,
+            w,
+            0.0,
+            0.0,
+            "impact",
+            "initial state is inside or on the body",
+            np.array([0.0]),
+            y0[None, :].copy(),
+            None,
+            0,
         )
     if np.linalg.norm(y0[:3]) >= r_esc:
         return Trajectory(
-            name, w, 0.0, 0.0, "escape", "initial state is outside the escape sphere",
-            np.array([0.0]), y0[None, :].copy(), None, 0,
+            name,
+            w,
+            0.0,
+            0.0,
+            "escape",
+            "initial state is outside the escape sphere",
+            np.array([0.0]),
+            y0[None, :].copy(),
+            None,
+            0,
         )
 
     acc = gravity.acceleration_xyz
@@ -119,8 +135,14 @@ def propagate(
     scale_v = body.a_m * w
     atol = settings.atol_scale * np.array([scale_r] * 3 + [scale_v] * 3)
     sol = solve_ivp(
-        rhs, (0.0, float(duration_s)), y0, method=settings.method, rtol=settings.rtol,
-        atol=atol, dense_output=True, events=(impact, escape),
+        rhs,
+        (0.0, float(duration_s)),
+        y0,
+        method=settings.method,
+        rtol=settings.rtol,
+        atol=atol,
+        dense_output=True,
+        events=(impact, escape),
     )
     if sol.status < 0:
         status, msg = "failed", f"integrator failed: {sol.message}"

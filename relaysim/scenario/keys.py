@@ -35,23 +35,38 @@ TOP = {
     "name": Key("str", None, "scenario name; output goes to reports/<name>/ (default: file stem)"),
     "description": Key("str", "", "free text, copied into summary.md"),
     "seed": Key("int", 0, "seed of every random draw (probe layout, noise)", "nonneg"),
-    "duration_orbits": Key("float", None, "run length in osculating two-body periods of the first orbiter's initial state", "positive"),
+    "duration_orbits": Key(
+        "float",
+        None,
+        "run length in osculating two-body periods of the first orbiter's initial state",
+        "positive",
+    ),
     "duration_days": Key("float", None, "run length in days", "positive"),
     "duration_s": Key("float", None, "run length in seconds", "positive"),
 }
 DURATION_KEYS = ("duration_orbits", "duration_days", "duration_s")
 
 BODY = {
-    "catalogue": Key("str", None, "start from a catalogue body (vesta, eros, gaspra, tempel2, ida, nereus); other keys override it"),
+    "catalogue": Key(
+        "str",
+        None,
+        "start from a catalogue body (vesta, eros, gaspra, tempel2, ida, nereus); other keys override it",
+    ),
     "semi_axes_km": Key("float3", REQUIRED, "ellipsoid semi-axes a >= b >= c [km]", "positive"),
     "density_g_cm3": Key("float", REQUIRED, "bulk density [g/cm^3]", "positive"),
-    "spin_period_h": Key("float", REQUIRED, "spin period about +z (largest moment of inertia) [h]", "positive"),
+    "spin_period_h": Key(
+        "float", REQUIRED, "spin period about +z (largest moment of inertia) [h]", "positive"
+    ),
     "gravity": Key("str", "c20c22", "gravity model", choices=("point", "c20c22", "ellipsoid")),
 }
 
 ORBITER = {
     "name": Key("str", REQUIRED, "orbiter name (unique)"),
-    "state_normalized": Key("float6", None, "rotating-frame [x, y, z, vx, vy, vz] in units of a and a*omega (seed 003 Table 1)"),
+    "state_normalized": Key(
+        "float6",
+        None,
+        "rotating-frame [x, y, z, vx, vy, vz] in units of a and a*omega (seed 003 Table 1)",
+    ),
     "position_km": Key("float3", None, "rotating-frame position [km] (with velocity_m_s)"),
     "velocity_m_s": Key("float3", None, "rotating-frame velocity [m/s] (with position_km)"),
 }
@@ -63,54 +78,111 @@ PROBE = {
 }
 
 PROBE_LAYOUT = {
-    "latitudes_deg": Key("float3", REQUIRED, "the three latitudes of seed 003's placement rule [deg]", "lat"),
+    "latitudes_deg": Key(
+        "float3", REQUIRED, "the three latitudes of seed 003's placement rule [deg]", "lat"
+    ),
     "seed": Key("int", None, "seed of the longitude draw (default: the scenario seed)", "nonneg"),
     "name_prefix": Key("str", "p", "probes are named <prefix>1, <prefix>2, ..."),
 }
 
 VISIBILITY = {
-    "elevation_mask_deg": Key("float", 0.0, "minimum elevation above the local tangent plane [deg], 0..90", "mask"),
+    "elevation_mask_deg": Key(
+        "float", 0.0, "minimum elevation above the local tangent plane [deg], 0..90", "mask"
+    ),
 }
 
 TRAFFIC = {
     "data_rate_kbps": Key("float", 20.0, "probe data generation rate [kbit/s]", "nonneg"),
-    "alpha": Key("float", 0.1, "margin of seed 003 eq. (7): send = (1/p + alpha) data rate", "nonneg"),
-    "send_rate_kbps": Key("float", "auto", "probe-to-orbiter link rate [kbit/s], or \"auto\" for eq. (7)", "positive", auto_ok=True),
-    "buffer_capacity_kbit": Key("float", "inf", "probe buffer capacity [kbit], or \"inf\"", "positive", allow_inf=True),
-    "drop_policy": Key("str", "drop-tail", "what a full buffer loses", choices=("drop-tail", "drop-oldest")),
+    "alpha": Key(
+        "float", 0.1, "margin of seed 003 eq. (7): send = (1/p + alpha) data rate", "nonneg"
+    ),
+    "send_rate_kbps": Key(
+        "float",
+        "auto",
+        'probe-to-orbiter link rate [kbit/s], or "auto" for eq. (7)',
+        "positive",
+        auto_ok=True,
+    ),
+    "buffer_capacity_kbit": Key(
+        "float", "inf", 'probe buffer capacity [kbit], or "inf"', "positive", allow_inf=True
+    ),
+    "drop_policy": Key(
+        "str", "drop-tail", "what a full buffer loses", choices=("drop-tail", "drop-oldest")
+    ),
     "fidelity": Key("str", "fluid", "network model", choices=("fluid", "bundle")),
     "bundle_kbit": Key("float", 1.0, "bundle size in bundle fidelity [kbit]", "positive"),
 }
 
 RELAY = {
-    "link_rate_kbps": Key("float", 100.0, "probe<->orbiter rate for the probe-to-probe relay matrix (seed 003 sec. 4) [kbit/s]", "positive"),
+    "link_rate_kbps": Key(
+        "float",
+        100.0,
+        "probe<->orbiter rate for the probe-to-probe relay matrix (seed 003 sec. 4) [kbit/s]",
+        "positive",
+    ),
     "matrix": Key("bool", True, "compute the effective rate of every ordered probe pair"),
-    "scheduling": Key("str", "dedicated", "orbiter receiver: a channel per probe, or one shared", choices=("dedicated", "largest-buffer-first", "round-robin")),
+    "scheduling": Key(
+        "str",
+        "dedicated",
+        "orbiter receiver: a channel per probe, or one shared",
+        choices=("dedicated", "largest-buffer-first", "round-robin"),
+    ),
 }
 
 EARTH = {
-    "link_rate_kbps": Key("float", "inf", "orbiter-to-Earth downlink rate [kbit/s], or \"inf\"", "positive", allow_inf=True),
-    "orbiter_buffer_capacity_kbit": Key("float", "inf", "orbiter store capacity [kbit], or \"inf\"", "positive", allow_inf=True),
+    "link_rate_kbps": Key(
+        "float",
+        "inf",
+        'orbiter-to-Earth downlink rate [kbit/s], or "inf"',
+        "positive",
+        allow_inf=True,
+    ),
+    "orbiter_buffer_capacity_kbit": Key(
+        "float", "inf", 'orbiter store capacity [kbit], or "inf"', "positive", allow_inf=True
+    ),
 }
 
 RANGING = {
     "interval_s": Key("float", 60.0, "time between ranging exchanges [s]", "positive"),
     "processing_delay_ms": Key("float", 0.0, "probe transponder delay d [ms]", "nonneg"),
     "processing_jitter_ms": Key("float", 0.0, "1-sigma Gaussian jitter of d [ms]", "nonneg"),
-    "range_sigma_m": Key("float", 0.316, "1-sigma range noise [m] (seed 000's 'variance 0.1 m' is sigma^2 = 0.1 m^2)", "nonneg"),
-    "schedule": Key("str", "round-robin", "which probes an exchange interrogates", choices=("round-robin", "simultaneous")),
-    "time_tag": Key("str", "midpoint", "epoch a range is tagged with", choices=("transmit", "midpoint", "receive")),
-    "fix_method": Key("str", "gauss-newton", "orbiter fix estimator", choices=("lls", "gauss-newton")),
+    "range_sigma_m": Key(
+        "float",
+        0.316,
+        "1-sigma range noise [m] (seed 000's 'variance 0.1 m' is sigma^2 = 0.1 m^2)",
+        "nonneg",
+    ),
+    "schedule": Key(
+        "str",
+        "round-robin",
+        "which probes an exchange interrogates",
+        choices=("round-robin", "simultaneous"),
+    ),
+    "time_tag": Key(
+        "str",
+        "midpoint",
+        "epoch a range is tagged with",
+        choices=("transmit", "midpoint", "receive"),
+    ),
+    "fix_method": Key(
+        "str", "gauss-newton", "orbiter fix estimator", choices=("lls", "gauss-newton")
+    ),
     "gn_iterations": Key("int", 0, "Gauss-Newton iterations (0: to convergence)", "nonneg"),
     "min_anchors": Key("int", 3, "probes needed for an orbiter fix", "positive"),
-    "fix_window_s": Key("float", 0.0, "ranges within this span form one fix (0: one interval)", "nonneg"),
-    "probe_fix_downsample": Key("int", 1, "use every k-th range of a pass for probe fixes", "positive"),
+    "fix_window_s": Key(
+        "float", 0.0, "ranges within this span form one fix (0: one interval)", "nonneg"
+    ),
+    "probe_fix_downsample": Key(
+        "int", 1, "use every k-th range of a pass for probe fixes", "positive"
+    ),
 }
 
 PROPAGATION = {
     "rtol": Key("float", 1e-11, "integrator relative tolerance", "positive"),
     "escape_radius_a": Key("float", 200.0, "escape sphere radius in units of a", "positive"),
-    "sample_step_s": Key("float", 0.0, "step of the statistics sampling [s] (0: period/2000)", "nonneg"),
+    "sample_step_s": Key(
+        "float", 0.0, "step of the statistics sampling [s] (0: period/2000)", "nonneg"
+    ),
 }
 
 OUTPUT = {

@@ -123,8 +123,9 @@ def _check(path: str, key: Key, value: Any, problems: _Problems) -> Any:
     return value
 
 
-def _table(raw: Any, spec: dict[str, Key], where: str, problems: _Problems,
-           required: bool = True) -> dict[str, Any]:
+def _table(
+    raw: Any, spec: dict[str, Key], where: str, problems: _Problems, required: bool = True
+) -> dict[str, Any]:
     """Validate one table; returns key -> converted value (defaults filled, None if bad)."""
     prefix = f"{where}." if where else ""
     if not isinstance(raw, dict):
@@ -147,7 +148,9 @@ def _table(raw: Any, spec: dict[str, Key], where: str, problems: _Problems,
     return out
 
 
-def load_scenario(fh: IO[bytes], source: str = "<scenario>", sets: list[str] | None = None) -> Scenario:
+def load_scenario(
+    fh: IO[bytes], source: str = "<scenario>", sets: list[str] | None = None
+) -> Scenario:
     """Parse, override (``--set key.path=value``) and validate an open binary TOML file."""
     problems = _Problems(source)
     try:
@@ -183,14 +186,18 @@ def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
     body, gravity = _body(raw.get("body"), problems)
     prop = tables["propagation"]
     orbiters = _orbiters(raw.get("orbiters"), body, prop["escape_radius_a"], problems)
-    probes, layout = _probes(raw, tables["probe_layout"] if "probe_layout" in raw else None,
-                             top["seed"], body, problems)
+    probes, layout = _probes(
+        raw, tables["probe_layout"] if "probe_layout" in raw else None, top["seed"], body, problems
+    )
 
     given = [k for k in DURATION_KEYS if k in raw]
     duration_s = period_s = None
     if len(given) != 1:
-        problems.add("duration_orbits", "give exactly one of duration_orbits, duration_days, "
-                     f"duration_s (got {', '.join(given) or 'none'})")
+        problems.add(
+            "duration_orbits",
+            "give exactly one of duration_orbits, duration_days, "
+            f"duration_s (got {', '.join(given) or 'none'})",
+        )
     if body is not None and orbiters:
         try:
             period_s = osculating_period_s(orbiters[0].state0_array, body)
@@ -209,7 +216,9 @@ def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
     tr, rl, ea = tables["traffic"], tables["relay"], tables["earth"]
     rg = tables["ranging"]
     if "ranging" in raw and rg["min_anchors"] < 3:
-        problems.add("ranging.min_anchors", f"a 3-D fix needs at least 3 anchors, got {rg['min_anchors']}")
+        problems.add(
+            "ranging.min_anchors", f"a 3-D fix needs at least 3 anchors, got {rg['min_anchors']}"
+        )
         return None
     send = tr["send_rate_kbps"]
     return Scenario(
@@ -238,7 +247,9 @@ def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
         ),
         relay=RelaySpec(rl["link_rate_kbps"] * 1e3, rl["matrix"], rl["scheduling"]),
         earth=EarthSpec(ea["link_rate_kbps"] * 1e3, ea["orbiter_buffer_capacity_kbit"] * 1e3),
-        ranging=None if "ranging" not in raw else RangingSpec(
+        ranging=None
+        if "ranging" not in raw
+        else RangingSpec(
             interval_s=rg["interval_s"],
             processing_delay_s=rg["processing_delay_ms"] * 1e-3,
             processing_jitter_s=rg["processing_jitter_ms"] * 1e-3,
@@ -274,26 +285,37 @@ def _body(raw: Any, problems: _Problems) -> tuple[Ellipsoid | None, str]:
     base = None
     if cat_name is not None:
         if cat_name not in CATALOGUE:
-            problems.add("body.catalogue", f"unknown body {cat_name!r}; valid: {', '.join(CATALOGUE)}")
+            problems.add(
+                "body.catalogue", f"unknown body {cat_name!r}; valid: {', '.join(CATALOGUE)}"
+            )
             return None, "c20c22"
         base = CATALOGUE[cat_name]
     vals = _table(raw, spec, "body", problems, required=base is None)
     gravity = vals["gravity"] or "c20c22"
     if any(vals[k] is None and k in raw for k in spec):
         return None, gravity
-    if base is None and any(vals[k] is None for k in ("semi_axes_km", "density_g_cm3", "spin_period_h")):
+    if base is None and any(
+        vals[k] is None for k in ("semi_axes_km", "density_g_cm3", "spin_period_h")
+    ):
         return None, gravity
     axes = vals["semi_axes_km"]
     a, b, c = (np.array(axes) * 1e3) if axes else (base.a_m, base.b_m, base.c_m)
     if not a >= b >= c:
-        problems.add("body.semi_axes_km", f"semi-axes must be ordered a >= b >= c (spin about the shortest), got {axes}")
+        problems.add(
+            "body.semi_axes_km",
+            f"semi-axes must be ordered a >= b >= c (spin about the shortest), got {axes}",
+        )
         return None, gravity
     rho = vals["density_g_cm3"] * 1e3 if vals["density_g_cm3"] else base.density_kg_m3
     per = vals["spin_period_h"] * 3600.0 if vals["spin_period_h"] else base.spin_period_s
-    return Ellipsoid(cat_name or "body", float(a), float(b), float(c), float(rho), float(per)), gravity
+    return Ellipsoid(
+        cat_name or "body", float(a), float(b), float(c), float(rho), float(per)
+    ), gravity
 
 
-def _orbiters(raw: Any, body: Ellipsoid | None, escape_a: float | None, problems: _Problems) -> list[OrbiterSpec]:
+def _orbiters(
+    raw: Any, body: Ellipsoid | None, escape_a: float | None, problems: _Problems
+) -> list[OrbiterSpec]:
     if raw is None:
         problems.add("orbiters", "missing required array [[orbiters]]")
         return []
@@ -326,7 +348,10 @@ def _orbiters(raw: Any, body: Ellipsoid | None, escape_a: float | None, problems
             state = np.concatenate([np.array(vals["position_km"]) * 1e3, vals["velocity_m_s"]])
             key = f"{where}.position_km"
         if body.shape_function(state[:3]) <= 0.0:
-            problems.add(key, f"initial position {np.round(state[:3] / 1e3, 3).tolist()} km is inside the body")
+            problems.add(
+                key,
+                f"initial position {np.round(state[:3] / 1e3, 3).tolist()} km is inside the body",
+            )
             continue
         if escape_a and np.linalg.norm(state[:3]) >= escape_a * body.a_m:
             problems.add(key, f"initial position is outside the escape sphere ({escape_a} a)")
@@ -335,8 +360,9 @@ def _orbiters(raw: Any, body: Ellipsoid | None, escape_a: float | None, problems
     return out
 
 
-def _probes(raw: dict, layout: dict | None, seed: int | None, body: Ellipsoid | None,
-            problems: _Problems) -> tuple[list[ProbeSpec], dict | None]:
+def _probes(
+    raw: dict, layout: dict | None, seed: int | None, body: Ellipsoid | None, problems: _Problems
+) -> tuple[list[ProbeSpec], dict | None]:
     out: list[ProbeSpec] = []
     items = raw.get("probes", [])
     if not isinstance(items, list):
@@ -345,13 +371,19 @@ def _probes(raw: dict, layout: dict | None, seed: int | None, body: Ellipsoid | 
     for i, item in enumerate(items):
         vals = _table(item, ARRAYS["probes"], f"probes.{i}", problems)
         if None not in (vals["name"], vals["lat_deg"], vals["lon_deg"]):
-            out.append(ProbeSpec(vals["name"], math.radians(vals["lat_deg"]), math.radians(vals["lon_deg"])))
+            out.append(
+                ProbeSpec(
+                    vals["name"], math.radians(vals["lat_deg"]), math.radians(vals["lon_deg"])
+                )
+            )
     if layout is not None and layout["latitudes_deg"] is not None and body is not None:
         from ..physics.surface import paper_layout
 
         lseed = layout["seed"] if layout["seed"] is not None else (seed or 0)
         names = [f"{layout['name_prefix']}{k + 1}" for k in range(6)]
-        sites = paper_layout(body, np.radians(layout["latitudes_deg"]), np.random.default_rng(lseed), names)
+        sites = paper_layout(
+            body, np.radians(layout["latitudes_deg"]), np.random.default_rng(lseed), names
+        )
         out += [ProbeSpec(s.name, float(s.lat_rad), float(s.lon_rad)) for s in sites]
     if not items and layout is None:
         problems.add("probes", "no probes: give [[probes]] tables or a [probe_layout] table")

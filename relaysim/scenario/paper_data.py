@@ -20,13 +20,23 @@ SEED_003 = "003_6d5c4fe1083df1d6.txt"
 SEED_000 = "000_b3868576bc22119b.txt"
 
 SCENARIO_OF = {
-    "Eros": "eros", "Gaspra": "gaspra", "Tempel2": "tempel2", "Vesta #1": "vesta1",
-    "Vesta #2": "vesta2", "Ida": "ida", "Vesta orbit 1": "vesta1", "Vesta orbit 2": "vesta2",
+    "Eros": "eros",
+    "Gaspra": "gaspra",
+    "Tempel2": "tempel2",
+    "Vesta #1": "vesta1",
+    "Vesta #2": "vesta2",
+    "Ida": "ida",
+    "Vesta orbit 1": "vesta1",
+    "Vesta orbit 2": "vesta2",
 }
 """Seed 003's names for its cases -> our scenario names."""
 
-FILES = ("seed003_table2_visibility.csv", "seed003_table3_send_rates.csv",
-         "seed003_tables4to9_networking.csv", "seed000_tables1to2_delay.csv")
+FILES = (
+    "seed003_table2_visibility.csv",
+    "seed003_table3_send_rates.csv",
+    "seed003_tables4to9_networking.csv",
+    "seed000_tables1to2_delay.csv",
+)
 
 
 def _probe_table(text: str, heading: str, column: str) -> pd.DataFrame:
@@ -44,7 +54,7 @@ def _networking(text: str) -> pd.DataFrame:
     rows = []
     for m in re.finditer(r"Table [4-9]: (.+?) effective networking rates", text):
         scenario = SCENARIO_OF[m.group(1)]
-        body = text[m.end():]
+        body = text[m.end() :]
         n = 0
         for line in body.splitlines()[1:]:
             parts = line.split("\t")
@@ -52,8 +62,14 @@ def _networking(text: str) -> pd.DataFrame:
                 i = int(parts[0])
                 for j, v in enumerate(parts[1:], start=1):
                     if j != i:
-                        rows.append({"scenario": scenario, "src": f"p{i}", "dst": f"p{j}",
-                                     "effective_rate_kbps": float(v)})
+                        rows.append(
+                            {
+                                "scenario": scenario,
+                                "src": f"p{i}",
+                                "dst": f"p{j}",
+                                "effective_rate_kbps": float(v),
+                            }
+                        )
                 n += 1
                 if n == 6:
                     break
@@ -72,8 +88,14 @@ def _delay(text: str) -> pd.DataFrame:
         for body, cell in zip(("vesta", "gaspra"), parts[1:], strict=True):
             m = re.match(r"([0-9.]+)\s*(m/s|km|ms|m)$", cell.strip())
             if m:
-                rows.append({"body": body, "quantity": parts[0].strip(),
-                             "value": float(m.group(1)), "unit": m.group(2)})
+                rows.append(
+                    {
+                        "body": body,
+                        "quantity": parts[0].strip(),
+                        "value": float(m.group(1)),
+                        "unit": m.group(2),
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -81,12 +103,20 @@ def rebuild(seeds_dir: Path, out_dir: Path | None = None) -> dict[str, pd.DataFr
     """Parse the seed texts in ``seeds_dir``; write the CSVs into ``out_dir`` if given."""
     t003 = (Path(seeds_dir) / SEED_003).read_text()
     t000 = (Path(seeds_dir) / SEED_000).read_text()
-    frames = dict(zip(FILES, (
-        _probe_table(t003, "Table 2: Probability of communication access.", "visible_fraction"),
-        _probe_table(t003, "Table 3: Communication rates for each probe", "send_rate_kbps"),
-        _networking(t003),
-        _delay(t000),
-    ), strict=True))
+    frames = dict(
+        zip(
+            FILES,
+            (
+                _probe_table(
+                    t003, "Table 2: Probability of communication access.", "visible_fraction"
+                ),
+                _probe_table(t003, "Table 3: Communication rates for each probe", "send_rate_kbps"),
+                _networking(t003),
+                _delay(t000),
+            ),
+            strict=True,
+        )
+    )
     if out_dir is not None:
         for name, df in frames.items():
             df.to_csv(Path(out_dir) / name, index=False)

@@ -47,7 +47,9 @@ def stage_visibility(result) -> None:
     result.tables["contacts"] = contacts_frame(windows)
     if sc.plots:
         fig, ax = _figure()
-        plot_visibility_timeline(windows, max(t.t_end_s for t in result.trajectories.values()), ax=ax)
+        plot_visibility_timeline(
+            windows, max(t.t_end_s for t in result.trajectories.values()), ax=ax
+        )
         ax.set_title(f"{sc.name}: contact windows")
         result.figures["visibility_timeline"] = fig
 

@@ -4,7 +4,8 @@ A sweep is a list of :class:`SweepPoint` (overrides by dotted key path + a seed)
 picklable ``worker(overrides, seed) -> dict`` of headline figures, and one CSV.
 
 - ``parse_vary(["traffic.data_rate_kbps=10,20", "body.density_g_cm3=2:4:3"])`` parses the
-  ``--vary`` specs (values are TOML scalars or arrays; ``start:stop:num`` is a linspace).
+  ``--vary`` specs (values parsed as by ``--set``: TOML scalars or arrays, bare words
+  as strings; ``start:stop:num`` is a linspace).
 - ``grid_points(vary, samples, base_seed)`` is their Cartesian product in a fixed order
   (first key outermost, Monte Carlo seeds innermost), each point with a stable id.
 - ``run_sweep(points, worker, csv)`` runs them on a local process pool, in this process
@@ -28,15 +29,17 @@ import itertools
 import json
 import math
 import os
+import pickle
 import re
 import tempfile
 import time
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from relaysim.scenario.overrides import parse_value
 
 FIXED_COLUMNS = ("point_id", "status", "error", "seed")
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*(\.([A-Za-z_][A-Za-z0-9_-]*|\d+))*$")
@@ -96,16 +99,6 @@ class SweepResult:
 
 
 # --------------------------------------------------------------------------- specs
-
-
-def parse_value(text: str) -> object:
-    """One value as TOML (numbers, true/false, inf/nan, "strings", [arrays]); bare words
-    that are not TOML (``c20c22``, ``drop-tail``) are taken as strings."""
-    text = text.strip()
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
 
 
 def _split_top_level(text: str) -> list[str]:
@@ -175,7 +168,7 @@ def parse_vary(specs: list[str]) -> dict[str, list[object]]:
                 grid = np.linspace(float(m.group(1)), float(m.group(2)), num)
                 values.extend(float(v) for v in grid)
             else:
-                values.append(parse_value(item))
+                values.append(parse_value(item.strip()))
         seen: set[str] = set()
         for v in values:
             numeric = isinstance(v, int | float) and not isinstance(v, bool)
@@ -403,9 +396,11 @@ def run_sweep(
             raise SweepError(errors)
     kept = _read_finished(path, points, retry_errors) if resume else []
     varied = list(dict.fromkeys(k for p in points for k in p.overrides))
-    journal = _CsvJournal(path, list(FIXED_COLUMNS) + varied, kept)
     done = {r["point_id"] for r in kept}
     todo = [p for p in points if p.point_id not in done]
+    if todo and scheduler is None and workers != 0:
+        _check_picklable(worker)
+    journal = _CsvJournal(path, list(FIXED_COLUMNS) + varied, kept)
     bar = _progress_bar(len(points), len(done), progress)
     status = "ok"
     try:
@@ -438,6 +433,18 @@ def run_sweep(
         list(journal.columns),
         failures,
     )
+
+
+def _check_picklable(worker: Worker) -> None:
+    try:
+        pickle.dumps(worker)
+    except Exception as exc:
+        raise SweepError(
+            [
+                f"the sweep worker {worker!r} cannot be sent to worker processes ({exc}); "
+                "use a top-level function or a functools.partial of one, or workers=0"
+            ]
+        ) from None
 
 
 def _progress_bar(total: int, initial: int, enabled: bool):
@@ -508,7 +515,6 @@ __all__ = [
     "SweepSpecError",
     "format_value",
     "grid_points",
-    "parse_value",
     "parse_vary",
     "point_id",
     "read_sweep_csv",

@@ -1,0 +1,414 @@
+"""Seed 000's ranging experiments (Nelson, Creusere, Butcher), reproduced.
+
+Choices the paper leaves open, made here:
+- Orbiter-fix and probe-fix passes: body Eros, seed 003's Eros orbit
+  [0, 1.5, 0, 1.95, 0, 0.65] (normalised rotating state), c20c22 gravity. Four probes:
+  a triangle of radius ~``spread_m`` around a sub-orbiter point on the broad (+-y) face
+  of the body, plus one probe at its centre (the 3-probe
+  cases drop the centre one). The pass is the interval around that epoch in which all
+  four probes see the orbiter above the elevation mask (default 0 deg).
+- "variance of 0.1 m" is read as sigma^2 = 0.1 m^2 (sigma = 0.316 m).
+- Ranges are the two-way light-time ranges (zero delay, midpoint tag) plus noise; each fix
+  is compared with the orbiter's position at the midpoint tag.
+- Delay analysis: seed 003's Vesta (2) and Gaspra orbits over 100 osculating periods,
+  a probe at the nadir (radial) surface point under each sample.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from relaysim.estimation.bounds import range_crlb
+from relaysim.estimation.trilateration import (
+    gauss_newton_batch,
+    least_squares_batch,
+    lls_batch,
+)
+from relaysim.physics.body import CATALOGUE, Ellipsoid
+from relaysim.physics.constants import C_M_S
+from relaysim.physics.gravity import gravity_model
+from relaysim.physics.lighttime import two_way_light_time
+from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
+from relaysim.physics.surface import site_from_latlon
+from relaysim.physics.trajectory import Trajectory
+from relaysim.physics.visibility import elevation_many_rad
+
+EROS_STATE_N = (0.0, 1.5, 0.0, 1.95, 0.0, 0.65)
+VESTA2_STATE_N = (0.0, 1.8, 1.2, 3.5, 0.0, -0.85)
+GASPRA_STATE_N = (0.0, 1.25, 0.0, 2.95, 0.0, 1.65)
+PAPER_SIGMA_M = math.sqrt(0.1)
+
+
+@dataclass(frozen=True)
+class PassGeometry:
+    """One pass over four probes. probes_m (4, 3) body frame [m], centre probe last;
+    t_s (N,) fix epochs [s]; orbiter_m (N, 3) truth at the fix epochs; ranges_m (N, 4)
+    noise-free two-way ranges; elevation_min_deg (N,) lowest elevation of the four."""
+
+    body: Ellipsoid
+    traj: Trajectory
+    probes_m: np.ndarray
+    normals: np.ndarray
+    t_s: np.ndarray
+    orbiter_m: np.ndarray
+    ranges_m: np.ndarray
+    elevation_min_deg: np.ndarray
+
+
+def pass_geometry(
+    n_epochs: int = 101,
+    spread_m: float = 3000.0,
+    mask_deg: float = 0.0,
+    body_name: str = "eros",
+    state_n: tuple = EROS_STATE_N,
+    step_s: float = 5.0,
+) -> PassGeometry:
+    """Propagate 1.2 orbits; lay out the four probes and find the pass (see top).
+
+    The centre probe is under the orbiter at the epoch in (P/4, P) whose sub-orbiter
+    point is nearest the +-y side (|cos lon| smallest, |lat| < 30 deg): the broad face
+    of the body, where a triangle of radius ``spread_m`` (along the surface, roughly) is
+    nearly flat; on the tip of the long axis the normals would diverge.
+    """
+    body = CATALOGUE[body_name]
+    y0 = normalized_to_si(state_n, body)
+    period = osculating_period_s(y0, body)
+    traj = propagate("orbiter", body, gravity_model("c20c22", body), y0, 1.2 * period)
+    t = np.arange(0.0, period, step_s)
+    r = traj.position(t)
+    lat = np.arctan2(r[:, 2], np.hypot(r[:, 0], r[:, 1]))
+    lon = np.arctan2(r[:, 1], r[:, 0])
+    score = np.abs(np.cos(lon)) + np.where(np.abs(lat) < math.radians(30.0), 0.0, 10.0)
+    score += np.where(t > 0.25 * period, 0.0, 10.0)  # a whole pass, not one cut at t = 0
+    i0 = int(np.argmin(score))
+    lat0, lon0 = float(lat[i0]), float(lon[i0])
+    centre = site_from_latlon(body, "p4", lat0, lon0)
+    d = spread_m / float(np.linalg.norm(centre.r_m))
+    latlon = [
+        (lat0 + d * math.cos(th), lon0 + d * math.sin(th) / math.cos(lat0))
+        for th in np.radians([90.0, 210.0, 330.0])
+    ] + [(lat0, lon0)]
+    sites = [site_from_latlon(body, f"p{k + 1}", la, lo) for k, (la, lo) in enumerate(latlon)]
+    probes = np.array([s.r_m for s in sites])
+    normals = np.array([s.normal for s in sites])
+    t_all = np.arange(0.0, traj.t_end_s - 1.0, step_s)
+    el = elevation_many_rad(probes, normals, traj.position(t_all)).min(axis=0)
+    j0 = int(np.searchsorted(t_all, t[i0]))
+    vis = el > math.radians(mask_deg)
+    if not vis[j0]:
+        raise RuntimeError("the probes do not all see the orbiter at its lowest point")
+    lo = j0
+    while lo > 0 and vis[lo - 1]:
+        lo -= 1
+    hi = j0
+    while hi < vis.size - 1 and vis[hi + 1]:
+        hi += 1
+    t_fix = np.linspace(t_all[lo], t_all[hi], n_epochs)
+    lt = [two_way_light_time(traj, probes[k], t_fix) for k in range(4)]
+    ranges = np.stack([x.two_way_range_m for x in lt], axis=-1)
+    t_tag = lt[3].t_tag_s
+    el_fix = elevation_many_rad(probes, normals, traj.position(t_tag)).min(axis=0)
+    return PassGeometry(
+        body, traj, probes, normals, t_tag, traj.position(t_tag), ranges, np.degrees(el_fix)
+    )
+
+
+def _rms(err: np.ndarray, axis=0) -> np.ndarray:
+    return np.sqrt(np.mean(err**2, axis=axis))
+
+
+def _track(geom, idx, method, iterations, sigma_m, n_runs, rng, tol_m=1e-6):
+    """Fix the orbiter along the pass from probes ``idx``; (N,) RMS errors, ok fractions."""
+    p = geom.probes_m[idx]
+    outward = p.mean(axis=0) / np.linalg.norm(p.mean(axis=0))
+    noise = rng.normal(0.0, sigma_m, (geom.t_s.size, n_runs, len(idx)))
+    rms = np.empty(geom.t_s.size)
+    ok = np.empty(geom.t_s.size)
+    prev = None
+    anchors = np.broadcast_to(p, (n_runs, len(idx), 3))
+    for k in range(geom.t_s.size):
+        r = geom.ranges_m[k, idx][None, :] + noise[k]
+        if method == "lls":
+            res = lls_batch(anchors, r, prior_normal=outward)
+        else:
+            res = gauss_newton_batch(
+                anchors, r, x0_m=prev, prior_normal=outward, iterations=iterations, tol_m=tol_m
+            )
+            keep = res.position_m if prev is None else prev
+            prev = np.where(res.ok[:, None], res.position_m, keep)
+        err = np.linalg.norm(res.position_m - geom.orbiter_m[k], axis=-1)
+        rms[k] = _rms(err)
+        ok[k] = np.mean(res.ok)
+    return rms, ok
+
+
+def orbiter_pass_experiment(
+    n_runs: int = 100,
+    range_sigma_m: float = PAPER_SIGMA_M,
+    iterations: tuple[int, ...] = (3, 5, 10),
+    seed: int = 0,
+    geometry: PassGeometry | None = None,
+) -> pd.DataFrame:
+    """Seed 000 Figs 2-4: orbiter fix error along one pass, one row per epoch x case.
+
+    Cases: LLS with 4 probes (no iterations) and Gauss-Newton with 3 and 4 probes at each
+    of ``iterations``, previous fix as initial guess. Columns: scenario, sample, t_s,
+    elevation_min_deg, method, n_probes, iterations, sigma_m, rms_error_m, rms_crlb_m,
+    pdop, ok_fraction.
+    """
+    g = geometry or pass_geometry()
+    rng = np.random.default_rng(seed)
+    cases = [("lls", 4, 0)] + [("gauss-newton", n, it) for it in iterations for n in (3, 4)]
+    rows = []
+    for method, n_probes, it in cases:
+        idx = [0, 1, 2, 3][:n_probes]
+        rms, ok = _track(g, idx, method, it, range_sigma_m, n_runs, rng)
+        b = range_crlb(g.orbiter_m, np.broadcast_to(g.probes_m[idx], (g.t_s.size, n_probes, 3)),
+                       range_sigma_m)
+        for k in range(g.t_s.size):
+            rows.append({
+                "scenario": f"orbiter-pass eros {method} {n_probes} probes"
+                + (f" {it} it" if it else ""),
+                "sample": k, "t_s": g.t_s[k], "elevation_min_deg": g.elevation_min_deg[k],
+                "method": method, "n_probes": n_probes, "iterations": it,
+                "sigma_m": range_sigma_m, "rms_error_m": rms[k], "rms_crlb_m": b.crlb_m[k],
+                "pdop": b.pdop[k], "ok_fraction": ok[k],
+            })
+    return pd.DataFrame(rows)
+
+
+def noise_level_experiment(
+    n_runs: int = 100,
+    variances_m2: tuple[float, ...] = (0.01, 0.1, 1.0, 10.0),
+    seed: int = 0,
+    geometry: PassGeometry | None = None,
+) -> pd.DataFrame:
+    """Seed 000 Fig 5: Gauss-Newton, 4 probes, to convergence, at several noise levels."""
+    g = geometry or pass_geometry()
+    rng = np.random.default_rng(seed)
+    rows = []
+    for var in variances_m2:
+        sig = math.sqrt(var)
+        rms, ok = _track(g, [0, 1, 2, 3], "gauss-newton", None, sig, n_runs, rng)
+        b = range_crlb(g.orbiter_m, np.broadcast_to(g.probes_m, (g.t_s.size, 4, 3)), sig)
+        for k in range(g.t_s.size):
+            rows.append({
+                "scenario": f"orbiter-pass eros noise {var:g} m2", "sample": k, "t_s": g.t_s[k],
+                "elevation_min_deg": g.elevation_min_deg[k], "method": "gauss-newton",
+                "n_probes": 4, "iterations": "converged", "sigma_m": sig,
+                "variance_m2": var, "rms_error_m": rms[k], "rms_crlb_m": b.crlb_m[k],
+                "ok_fraction": ok[k],
+            })
+    return pd.DataFrame(rows)
+
+
+def probe_pass_experiment(
+    n_runs: int = 100,
+    n_samples: int = 51,
+    rates: tuple[int, ...] = (1, 2, 3, 4),
+    range_sigma_m: float = PAPER_SIGMA_M,
+    seed: int = 0,
+    geometry: PassGeometry | None = None,
+) -> pd.DataFrame:
+    """Seed 000 Figs 6-7: fix of the centre probe from ranges along the pass, known orbit.
+
+    ``n_samples`` epochs evenly over the pass. For each rate 1/k and each n (the first n
+    full-rate samples, the time along the pass), every k-th of them is used; Gauss-Newton
+    to convergence from the probe's nominal site. Columns: scenario, rate, n_samples,
+    n_used, rms_error_m, rms_crlb_m, ok_fraction.
+    """
+    g0 = geometry or pass_geometry()
+    t = np.linspace(g0.t_s[0], g0.t_s[-1], n_samples)
+    probe = g0.probes_m[3]
+    lt = two_way_light_time(g0.traj, probe, t)
+    anchors_all = lt.r_orbiter_tag_b_m
+    rng = np.random.default_rng(seed)
+    noise = rng.normal(0.0, range_sigma_m, (n_runs, n_samples))
+    rows = []
+    for k in rates:
+        for n in range(3, n_samples + 1):
+            sel = np.arange(0, n, k)
+            if sel.size < 3:
+                continue
+            a = np.broadcast_to(anchors_all[sel], (n_runs, sel.size, 3))
+            r = lt.two_way_range_m[sel][None, :] + noise[:, sel]
+            res = gauss_newton_batch(a, r, x0_m=probe, max_iterations=30, tol_m=1e-6)
+            err = np.linalg.norm(res.position_m - probe, axis=-1)
+            okm = res.ok
+            b = range_crlb(probe, anchors_all[sel], range_sigma_m)
+            rows.append({
+                "scenario": f"probe-pass eros rate 1/{k}", "rate": f"1/{k}", "n_samples": n,
+                "n_used": sel.size, "sigma_m": range_sigma_m,
+                "rms_error_m": float(_rms(err[okm])) if okm.any() else np.inf,
+                "rms_crlb_m": float(b.crlb_m), "ok_fraction": float(okm.mean()),
+            })
+    return pd.DataFrame(rows)
+
+
+# Seed 000 Tables 1-2: (quantity, statistic) -> {body: value}, SI units.
+PAPER_TABLE1 = {
+    ("speed_rotating_m_s", "mean"): {"vesta": 329.99, "gaspra": 7.605},
+    ("distance_to_surface_m", "mean"): {"vesta": 496e3, "gaspra": 13.3e3},
+    ("distance_to_surface_m", "min"): {"vesta": 223e3, "gaspra": 4.79e3},
+    ("distance_to_surface_m", "max"): {"vesta": 754e3, "gaspra": 22.4e3},
+    ("paper_round_trip_s", "mean"): {"vesta": 1.655e-3, "gaspra": 0.0447e-3},
+    ("paper_round_trip_s", "min"): {"vesta": 0.747e-3, "gaspra": 0.01599e-3},
+    ("paper_round_trip_s", "max"): {"vesta": 2.518e-3, "gaspra": 0.07498e-3},
+}
+PAPER_TABLE2 = {  # delay_ms -> statistic -> {body: distance moved [m]}
+    0.0: {"mean": (0.5464, 0.00034), "min": (0.24635, 0.00012), "max": (0.830928, 0.00057)},
+    0.1: {"mean": (0.579399, 0.00110), "min": (0.279349, 0.00088), "max": (0.863927, 0.00133)},
+    1.0: {"mean": (0.87639, 0.00795), "min": (0.57634, 0.00773), "max": (1.16092, 0.00818)},
+    10.0: {"mean": (3.8463, 0.07639), "min": (3.54625, 0.07617), "max": (4.13083, 0.07662)},
+    100.0: {"mean": (33.5454, 0.7609), "min": (33.2454, 0.7606), "max": (33.8299, 0.7611)},
+}
+
+
+def delay_experiment(
+    delays_s: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1),
+    n_orbits: float = 100.0,
+    n_samples: int = 5000,
+) -> pd.DataFrame:
+    """Seed 000 Tables 1-2 for Vesta (2) and Gaspra, long format: one row per body x
+    delay x quantity x statistic (mean/min/max), columns body, delay_ms, quantity,
+    statistic, value, paper_value (NaN where the paper gives none), note.
+
+    Quantities: speed_rotating_m_s, distance_to_surface_m (radial altitude),
+    paper_round_trip_s (= distance/c, the paper's convention: a one-way time),
+    true_round_trip_s (t_rx - t_tx: 2 x distance/c + d from the light-time solution),
+    distance_moved_paper_m (mean speed x (distance/c + d): the paper's Table 2 formula),
+    distance_moved_true_m (|r_o(t_rx) - r_o(t_tx)|, body frame), range_error_<tag>_m
+    (|two-way range - geometric range at the tag epoch| for each time tag),
+    range_error_delay_unmodelled_m (c d / 2 if d is not subtracted) and
+    position_offset_transmit_tag_m (|r_o(midpoint) - r_o(t_tx)|: the position error of
+    a fix tagged at transmit time, to first order).
+    """
+    rows = []
+    for name, state_n in (("vesta", VESTA2_STATE_N), ("gaspra", GASPRA_STATE_N)):
+        body = CATALOGUE[name]
+        y0 = normalized_to_si(state_n, body)
+        dur = n_orbits * osculating_period_s(y0, body)
+        traj = propagate(name, body, gravity_model("c20c22", body), y0, dur)
+        t = np.linspace(0.0, traj.t_end_s - 10.0, n_samples)
+        s = traj.state(t)
+        speed = np.linalg.norm(s[:, 3:], axis=1)
+        h = body.altitude_approx_m(s[:, :3])
+        nadir = s[:, :3] / np.sqrt(body.shape_function(s[:, :3]) + 1.0)[:, None]
+
+        def add(q, d_ms, x, note=""):
+            for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max)):
+                pv = np.nan
+                if (q, stat) in PAPER_TABLE1 and d_ms == 0.0:
+                    pv = PAPER_TABLE1[(q, stat)][name]
+                if q == "distance_moved_paper_m" and d_ms in PAPER_TABLE2:
+                    pv = PAPER_TABLE2[d_ms][stat][0 if name == "vesta" else 1]
+                rows.append({
+                    "scenario": f"delay {name}", "body": name, "delay_ms": d_ms, "quantity": q,
+                    "statistic": stat, "value": float(fn(x)), "paper_value": pv, "note": note,
+                })
+
+        add("speed_rotating_m_s", 0.0, speed)
+        add("distance_to_surface_m", 0.0, h, "radial altitude over the ellipsoid")
+        add("paper_round_trip_s", 0.0, h / C_M_S, "paper's convention: distance/c (one way)")
+        for d in delays_s:
+            d_ms = round(d * 1e3, 6)
+            m = two_way_light_time(traj, nadir, t, d, "midpoint")
+            lt = {
+                "transmit": np.linalg.norm(m.r_orbiter_tx_b_m - nadir, axis=1),
+                "midpoint": m.true_range_m,
+                "receive": np.linalg.norm(m.r_orbiter_rx_b_m - nadir, axis=1),
+            }
+            add("true_round_trip_s", d_ms, m.t_rx_s - m.t_tx_s, "2 distance/c + d")
+            add("distance_moved_paper_m", d_ms, speed.mean() * (h / C_M_S + d),
+                "mean speed x (distance/c + d), the paper's formula")
+            add("distance_moved_true_m", d_ms,
+                np.linalg.norm(m.r_orbiter_rx_b_m - m.r_orbiter_tx_b_m, axis=1),
+                "body frame, over the true round trip")
+            for tag, true_m in lt.items():
+                add(f"range_error_{tag}_tag_m", d_ms, np.abs(m.two_way_range_m - true_m))
+            add("range_error_delay_unmodelled_m", d_ms, np.full(t.size, 0.5 * C_M_S * d),
+                "if the processing delay is not subtracted")
+            add("position_offset_transmit_tag_m", d_ms,
+                np.linalg.norm(m.r_orbiter_tag_b_m - m.r_orbiter_tx_b_m, axis=1),
+                "fix tagged at t_tx instead of the midpoint")
+    return pd.DataFrame(rows)
+
+
+def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
+    """Per case of a pass experiment: RMS over the pass of the RMS error and of the CRLB,
+    and the same over the middle half of the pass (away from the low-elevation ends)."""
+    def agg(g):
+        n = g["sample"].max() + 1
+        mid = g[(g["sample"] >= n // 4) & (g["sample"] < n - n // 4)]
+        return pd.Series({
+            "rms_error_m": _rms(g["rms_error_m"].to_numpy()),
+            "rms_crlb_m": _rms(g["rms_crlb_m"].to_numpy()),
+            "mid_rms_error_m": _rms(mid["rms_error_m"].to_numpy()),
+            "mid_rms_crlb_m": _rms(mid["rms_crlb_m"].to_numpy()),
+            "max_error_m": g["rms_error_m"].max(),
+            "ok_fraction": g["ok_fraction"].mean(),
+        })
+    keys = ["scenario", "method", "n_probes", "iterations", "sigma_m"]
+    return df.groupby(keys, sort=False)[list(df.columns)].apply(agg).reset_index()
+
+
+def run_ranging_experiments(seed: int = 0, n_runs: int = 100) -> dict[str, pd.DataFrame]:
+    """All of seed 000's experiments: name -> DataFrame (for ``relaysim reproduce``)."""
+    g = pass_geometry()
+    orb = orbiter_pass_experiment(n_runs=n_runs, seed=seed, geometry=g)
+    noise = noise_level_experiment(n_runs=n_runs, seed=seed + 1, geometry=g)
+    return {
+        "orbiter_pass": orb,
+        "orbiter_pass_summary": pass_summary(orb),
+        "noise_levels": noise,
+        "noise_levels_summary": pass_summary(noise),
+        "probe_pass": probe_pass_experiment(n_runs=n_runs, seed=seed + 2, geometry=g),
+        "delay": delay_experiment(),
+    }
+
+
+def benchmark_trilateration(
+    n_fixes: int = 200_000, n_scipy: int = 300, seed: int = 0, workers: int = 2
+) -> dict:
+    """Batch Gauss-Newton (4 anchors, 4 iterations) vs scipy least_squares per fix.
+
+    Returns fixes/s of each (batch with 1 and ``workers`` threads), their ratio and the
+    largest position difference between the two on the scipy subset [m].
+    """
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-5e3, 5e3, (n_fixes, 4, 3))
+    x = rng.uniform(-5e3, 5e3, (n_fixes, 3)) + np.array([0.0, 0.0, 2e4])
+    r = np.linalg.norm(x[:, None] - p, axis=-1) + rng.normal(0.0, PAPER_SIGMA_M, (n_fixes, 4))
+    x0 = x + rng.normal(0.0, 30.0, x.shape)
+    out = {"n_fixes": n_fixes, "n_anchors": 4, "iterations": 4}
+    for w in sorted({1, workers}):
+        t0 = time.perf_counter()
+        res = gauss_newton_batch(p, r, x0_m=x0, iterations=4, workers=w)
+        out[f"batch_fixes_per_s_{w}_threads"] = n_fixes / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    ref = least_squares_batch(p[:n_scipy], r[:n_scipy], x0[:n_scipy])
+    out["scipy_fixes_per_s"] = n_scipy / (time.perf_counter() - t0)
+    best = max(v for k, v in out.items() if k.startswith("batch_fixes"))
+    out["speedup"] = best / out["scipy_fixes_per_s"]
+    out["max_diff_vs_scipy_m"] = float(
+        max(np.abs(ref[i].position_m - res.position_m[i]).max() for i in range(n_scipy))
+    )
+    return out
+
+
+__all__ = [
+    "PassGeometry",
+    "pass_geometry",
+    "orbiter_pass_experiment",
+    "noise_level_experiment",
+    "probe_pass_experiment",
+    "delay_experiment",
+    "pass_summary",
+    "run_ranging_experiments",
+    "benchmark_trilateration",
+]

@@ -1,0 +1,99 @@
+"""ION contact plans (ionrc 'a contact' / 'a range') and the visibility timeline plot."""
+
+import io
+import math
+
+import numpy as np
+import pytest
+
+from relaysim.output.contact_plan import (
+    ion_node_numbers,
+    read_ion_contact_plan,
+    write_ion_contact_plan,
+)
+from relaysim.output.visibility_plot import plot_visibility_timeline
+
+CONTACTS = [
+    ("relay", "p1", 12.3, 600.0),
+    ("relay", "p2", 100.0, 100.7),  # shorter than a whole second after rounding: left out
+    ("relay2", "p1", 1000.5, 2000.2),
+]
+
+
+def test_node_numbers():
+    nodes = ion_node_numbers(["relay", "relay2"], ["p1", "p2"])
+    assert nodes == {"earth": 1, "relay": 10, "relay2": 11, "p1": 100, "p2": 101}
+    with pytest.raises(ValueError, match="unique"):
+        ion_node_numbers(["a"], ["a"])
+
+
+def test_write_read_round_trip_with_ion_units_and_rounding():
+    nodes = ion_node_numbers(["relay", "relay2"], ["p1", "p2"])
+    rates = {("relay", "p1"): 100_000.0, ("relay", "p2"): 20_000.0, ("relay2", "p1"): 8_004.0}
+    owlt = [0.0016, 0.0016, 1.2]
+    fh = io.StringIO()
+    n = write_ion_contact_plan(fh, CONTACTS, rates, owlt, nodes)
+    assert n == 2
+    text = fh.getvalue()
+    # ION format: rate in bytes/s (100 kbit/s = 12500 B/s), times +ss, OWLT whole seconds
+    assert "a contact +13 +600 10 100 12500\n" in text
+    assert "a contact +13 +600 100 10 12500\n" in text
+    assert "a range +13 +600 10 100 1\n" in text
+    assert "a contact +1001 +2000 11 100 1000\n" in text  # floor(8004 / 8) = 1000
+    assert "a range +1001 +2000 11 100 2\n" in text  # ceil(1.2 s)
+    plan = read_ion_contact_plan(io.StringIO(text))
+    assert len(plan.contacts) == 4 and len(plan.ranges) == 2 and plan.skipped == []
+    back = {(c.from_node, c.to_node, c.start_s, c.stop_s, c.rate_bytes_s) for c in plan.contacts}
+    for orb, probe, start, end in (CONTACTS[0], CONTACTS[2]):
+        a, b = nodes[orb], nodes[probe]
+        rate_b = math.floor(rates[(orb, probe)] / 8)
+        s, e = math.ceil(start), math.floor(end)
+        assert {(a, b, s, e, rate_b), (b, a, s, e, rate_b)} <= back
+        assert start <= s < e <= end  # rounded inward: never longer than the window
+    # writing the parsed plan's windows again reproduces the same text
+    again = io.StringIO()
+    pairs = {v: k for k, v in nodes.items()}
+    forward = [c for c in plan.contacts if c.from_node < c.to_node]
+    cts = [(pairs[c.from_node], pairs[c.to_node], c.start_s, c.stop_s) for c in forward]
+    write_ion_contact_plan(
+        again, cts, [8.0 * c.rate_bytes_s for c in forward], [r.owlt_s for r in plan.ranges], nodes
+    )
+    assert again.getvalue() == text
+
+
+def test_reader_skips_other_commands_and_rejects_bad_lines():
+    text = "# comment\n1 1 ionconfig\ns\na contact +0 +10 1 2 125000\n\nm horizon +0\n"
+    plan = read_ion_contact_plan(io.StringIO(text))
+    assert [c.rate_bytes_s for c in plan.contacts] == [125000]
+    assert [line for _, line in plan.skipped] == ["1 1 ionconfig", "s", "m horizon +0"]
+    with pytest.raises(ValueError, match="line 1"):
+        read_ion_contact_plan(io.StringIO("a contact +0 +x 1 2 5\n"))
+    with pytest.raises(ValueError, match="line 2"):
+        read_ion_contact_plan(io.StringIO("#\na range +5 +5 1 2 1\n"))
+
+
+def test_writer_errors_name_the_problem():
+    nodes = ion_node_numbers(["relay"], ["p1"])
+    with pytest.raises(KeyError, match="relay2"):
+        write_ion_contact_plan(io.StringIO(), CONTACTS[2:], 1e5, 0.0, nodes)
+    with pytest.raises(KeyError, match="rates_bps"):
+        write_ion_contact_plan(io.StringIO(), CONTACTS[:1], {}, 0.0, nodes)
+    with pytest.raises(ValueError, match="owlt_s"):
+        write_ion_contact_plan(io.StringIO(), CONTACTS[:1], 1e5, [0.0, 1.0], nodes)
+
+
+def test_visibility_timeline_draws_one_bar_per_window():
+    windows = {
+        ("relay", "p1"): np.array([[0.0, 3600.0], [7200.0, 9000.0]]),
+        ("relay", "p2"): np.array([[1800.0, 2000.0]]),
+        ("relay2", "p1"): np.empty((0, 2)),
+    }
+    ax = plot_visibility_timeline(windows, 4 * 3600.0)
+    bars = [p for coll in ax.collections for p in coll.get_paths()]
+    assert len(bars) == 3
+    assert ax.get_xlim() == (0.0, 4.0)  # hours
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["p1", "p2"]
+    assert len(ax.get_legend().get_texts()) == 2  # one entry per orbiter
+    buf = io.BytesIO()
+    ax.figure.savefig(buf, format="png")
+    assert buf.getvalue()[:8] == b"\x89PNG\r\n\x1a\n"
