@@ -15,8 +15,9 @@ from .gravity import GravityModel
 from .propagate import PropagationSettings, osculating_period_s, propagate
 
 
-def _naive_numpy_rk45(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray, t_end: float,
-                      rtol: float) -> tuple[float, int, np.ndarray]:
+def _naive_numpy_rk45(
+    body: Ellipsoid, gravity: GravityModel, y0: np.ndarray, t_end: float, rtol: float
+) -> tuple[float, int, np.ndarray]:
     """Baseline: RK45 with a right-hand side built from (1, 3) numpy array operations."""
     w = body.omega_rad_s
     coriolis = np.array([[0.0, 2 * w, 0.0], [-2 * w, 0.0, 0.0], [0.0, 0.0, 0.0]])
@@ -24,7 +25,9 @@ def _naive_numpy_rk45(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray, t_
 
     def rhs(_t, y):
         r, v = y[:3], y[3:]
-        return np.concatenate([v, gravity.acceleration(r[None, :])[0] + coriolis @ v + centrifugal @ r])
+        return np.concatenate(
+            [v, gravity.acceleration(r[None, :])[0] + coriolis @ v + centrifugal @ r]
+        )
 
     atol = 1e-12 * np.array([body.a_m] * 3 + [body.a_m * w] * 3)
     t0 = time.perf_counter()
@@ -32,9 +35,14 @@ def _naive_numpy_rk45(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray, t_
     return time.perf_counter() - t0, sol.nfev, sol.y[:, -1]
 
 
-def benchmark_propagation(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray,
-                          n_orbits: float = 100.0, baseline_orbits: float = 10.0,
-                          rtol: float = 1e-11) -> dict[str, float]:
+def benchmark_propagation(
+    body: Ellipsoid,
+    gravity: GravityModel,
+    y0: np.ndarray,
+    n_orbits: float = 100.0,
+    baseline_orbits: float = 10.0,
+    rtol: float = 1e-11,
+) -> dict[str, float]:
     """Wall time and RHS evaluations per orbit: DOP853 + scalar RHS vs RK45 + numpy RHS.
 
     The baseline runs ``baseline_orbits`` and is scaled to ``n_orbits`` (cost is linear in
@@ -45,7 +53,9 @@ def benchmark_propagation(body: Ellipsoid, gravity: GravityModel, y0: np.ndarray
     t0 = time.perf_counter()
     tr = propagate("bench", body, gravity, y0, n_orbits * period, PropagationSettings(rtol=rtol))
     ours_s = time.perf_counter() - t0
-    base_s, base_nfev, base_end = _naive_numpy_rk45(body, gravity, y0, baseline_orbits * period, rtol)
+    base_s, base_nfev, base_end = _naive_numpy_rk45(
+        body, gravity, y0, baseline_orbits * period, rtol
+    )
     scale = n_orbits / baseline_orbits
     diff_m = float(np.linalg.norm(tr.position(baseline_orbits * period) - base_end[:3]))
     return {

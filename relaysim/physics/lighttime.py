@@ -110,7 +110,7 @@ def two_way_light_time(
     t_tx_s: np.ndarray | float,
     delay_s: np.ndarray | float = 0.0,
     time_tag: str = "midpoint",
-    iterations: int = 4,
+    iterations: int = 3,
     tol_s: float = 1e-15,
 ) -> LightTimeResult:
     """Solve N two-way exchanges orbiter -> probe -> orbiter.
@@ -141,19 +141,27 @@ def two_way_light_time(
     r_p_i2 = rotate_z(r_pb, w * (t_tx + dt_up + d))  # probe at reply
     res_up = np.abs(np.linalg.norm(r_p_i - r_o_tx, axis=-1) / C_M_S - dt_up)
 
-    # Downlink: fixed point on dt_down (the orbiter moves at |v_inertial|).
+    # Downlink: fixed point on dt_down (the orbiter moves at |v_inertial|). The last
+    # update's size bounds the remaining error (contraction factor |v|/c).
     t2 = t_tx + dt_up + d
     dt_down = np.linalg.norm(r_p_i2 - r_o_tx, axis=-1) / C_M_S
+    res_down = np.zeros(n)
     for _ in range(iterations):
         r_o_rx = np.atleast_2d(traj.position_inertial(t_tx + (dt_up + d + dt_down)))
-        dt_down = np.linalg.norm(r_o_rx - r_p_i2, axis=-1) / C_M_S
-    r_o_rx = np.atleast_2d(traj.position_inertial(t_tx + (dt_up + d + dt_down)))
-    res_down = np.abs(np.linalg.norm(r_o_rx - r_p_i2, axis=-1) / C_M_S - dt_down)
+        new = np.linalg.norm(r_o_rx - r_p_i2, axis=-1) / C_M_S
+        res_down = np.abs(new - dt_down)
+        dt_down = new
     t_rx = t2 + dt_down
-
     tag_off = time_tag_offset_s(time_tag, dt_up, d, dt_down)
     t_tag = t_tx + tag_off
-    r_o_tag_b = np.atleast_2d(traj.position(t_tag))
+    r_o_tx_b = rotate_z(r_o_tx, -w * t_tx)
+    r_o_rx_b = rotate_z(r_o_rx, -w * (t_tx + (dt_up + d + dt_down)))
+    if time_tag == "transmit":
+        r_o_tag_b = r_o_tx_b
+    elif time_tag == "receive":
+        r_o_tag_b = r_o_rx_b
+    else:
+        r_o_tag_b = np.atleast_2d(traj.position(t_tag))
     true_range = np.linalg.norm(r_o_tag_b - r_pb, axis=-1)
     two_way = 0.5 * C_M_S * (dt_up + dt_down)
     max_res = float(max(res_up.max(initial=0.0), res_down.max(initial=0.0)))
@@ -168,8 +176,8 @@ def two_way_light_time(
         dt_down_s=dt_down,
         r_orbiter_tx_i_m=r_o_tx,
         r_orbiter_rx_i_m=r_o_rx,
-        r_orbiter_tx_b_m=np.atleast_2d(traj.position(t_tx)),
-        r_orbiter_rx_b_m=np.atleast_2d(traj.position(t_tx + (dt_up + d + dt_down))),
+        r_orbiter_tx_b_m=r_o_tx_b,
+        r_orbiter_rx_b_m=r_o_rx_b,
         r_probe_i_m=r_p_i,
         r_probe_b_m=r_pb,
         t_tag_s=t_tag,

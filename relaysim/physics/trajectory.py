@@ -63,6 +63,7 @@ class Trajectory:
     y_nodes: np.ndarray
     _sol: object = field(repr=False, default=None)
     nfev: int = 0
+    _stacked: object = field(repr=False, default=None)
 
     def state(self, t_s: np.ndarray | float) -> np.ndarray:
         """Rotating-frame state at t_s: scalar -> (6,), (N,) -> (N, 6) [m, m/s]."""
@@ -74,6 +75,11 @@ class Trajectory:
             raise ValueError(
                 f"time outside the trajectory [{self.t0_s}, {self.t_end_s}] s of {self.name!r}"
             )
+        if self._stacked is None:
+            self._stacked = _StackedDop853.build(self._sol) or False
+        if self._stacked:
+            y = self._stacked(t.ravel())
+            return y.reshape(t.shape + (6,))
         y = self._sol(t)
         return y.T if t.ndim else y
 
@@ -97,6 +103,44 @@ class Trajectory:
         """Uniform times from t0_s to t_end_s inclusive, spacing <= step_s, (N,) [s]."""
         n = max(int(np.ceil(self.duration_s / step_s)), 1)
         return np.linspace(self.t0_s, self.t_end_s, n + 1)
+
+
+class _StackedDop853:
+    """All DOP853 dense-output polynomials stacked, evaluated in one vectorised call.
+
+    scipy's OdeSolution loops in Python over the segments a call touches; stacking the
+    coefficients once makes evaluation at 1e5-1e6 times a few numpy operations. The
+    polynomial is scipy's own (``Dop853DenseOutput._call_impl``), evaluated identically.
+    """
+
+    def __init__(self, t_old, h, y_old, coef):
+        self.t_old, self.h, self.y_old, self.coef = t_old, h, y_old, coef
+
+    @classmethod
+    def build(cls, sol) -> _StackedDop853 | None:
+        interps = getattr(sol, "interpolants", None)
+        if not interps or any(type(p).__name__ != "Dop853DenseOutput" for p in interps):
+            return None
+        t_old = np.array([p.t_old for p in interps])
+        order = np.argsort(t_old)
+        h = np.array([p.h for p in interps])[order]
+        y_old = np.array([p.y_old for p in interps])[order]
+        coef = np.array([p.F[::-1] for p in interps])[order]  # (n_seg, n_coef, 6), reversed
+        return cls(t_old[order], h, y_old, np.ascontiguousarray(coef.transpose(1, 0, 2)))
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """States (N, 6) at times t (N,) [s]."""
+        seg = np.clip(np.searchsorted(self.t_old, t, side="right") - 1, 0, len(self.t_old) - 1)
+        x = ((t - np.take(self.t_old, seg)) / np.take(self.h, seg))[:, None]
+        x1 = 1.0 - x
+        coef = self.coef
+        y = np.take(coef[0], seg, axis=0)
+        y *= x
+        for i in range(1, coef.shape[0]):
+            y += np.take(coef[i], seg, axis=0)
+            y *= x if i % 2 == 0 else x1
+        y += np.take(self.y_old, seg, axis=0)
+        return y
 
 
 __all__ = ["Trajectory", "rotate_z", "body_to_inertial", "inertial_to_body"]

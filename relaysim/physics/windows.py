@@ -49,60 +49,85 @@ _GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
 def position_evaluator(traj) -> Callable[[np.ndarray], np.ndarray]:
     """A function t_s (N,) -> body-frame positions (N, 3) [m], equal to traj.position.
 
-    For a DOP853-backed Trajectory the dense-output polynomials of all steps are stacked
-    once and evaluated vectorised; anything else falls back to ``traj.position``.
+    (:class:`~relaysim.physics.trajectory.Trajectory` evaluates its dense output
+    vectorised; this adapter also accepts stubs with only ``position``.)
     """
-    sol = getattr(traj, "_sol", None)
-    interps = getattr(sol, "interpolants", None)
-    if not interps or any(type(p).__name__ != "Dop853DenseOutput" for p in interps):
-        return lambda t: np.asarray(traj.position(np.asarray(t, dtype=float))).reshape(-1, 3)
-    t_old = np.array([p.t_old for p in interps])
-    h = np.array([p.h for p in interps])
-    y_old = np.array([p.y_old[:3] for p in interps])
-    coef = np.array([p.F[::-1, :3] for p in interps])  # (n_seg, n_coef, 3), reversed
-    order = np.argsort(t_old)
-    t_old, h, y_old, coef = t_old[order], h[order], y_old[order], coef[order]
-    t0, t1 = float(traj.t0_s), float(traj.t_end_s)
+    return lambda t: np.asarray(traj.position(np.asarray(t, dtype=float))).reshape(-1, 3)
 
-    def evaluate(t_s: np.ndarray) -> np.ndarray:
-        t = np.asarray(t_s, dtype=float).ravel()
-        if t.size and (t.min() < t0 - 1e-9 or t.max() > t1 + 1e-9):
-            raise ValueError(f"time outside the trajectory [{t0}, {t1}] s")
-        seg = np.clip(np.searchsorted(t_old, t, side="right") - 1, 0, len(t_old) - 1)
-        x = ((t - t_old[seg]) / h[seg])[:, None]
-        y = np.zeros((t.size, 3))
-        for i in range(coef.shape[1]):
-            y += coef[seg, i]
-            y *= x if i % 2 == 0 else 1.0 - x
-        return y + y_old[seg]
 
-    return evaluate
+def _node_rates_rad_s(traj) -> np.ndarray | None:
+    """Fastest rate [rad/s] at each integrator node (N,): the spin rate, the orbiter's
+    body-frame speed over its radius |v|/r (angular plus radial motion relative to the
+    surface), and its inertial angular rate about the centre."""
+    y = getattr(traj, "y_nodes", None)
+    if y is None or len(y) < 2:
+        return None
+    r, v = y[:, :3], y[:, 3:]
+    w = np.array([0.0, 0.0, float(traj.omega_rad_s)])
+    r2 = np.sum(r * r, axis=1)
+    rates = [np.full(len(y), abs(float(traj.omega_rad_s)))]
+    rates.append(np.linalg.norm(v, axis=1) / np.sqrt(r2))
+    rates.append(np.linalg.norm(np.cross(r, v + np.cross(w, r)), axis=1) / r2)
+    return np.max(rates, axis=0)
 
 
 def default_step_s(traj, fraction: float = 1.0 / 200.0) -> float:
-    """Bracketing step [s]: ``fraction`` of the shortest of the spin period and the local
-    orbital periods 2 pi / (angular rate) seen in the body and the inertial frames, taken
-    at the trajectory's integrator nodes ``y_nodes`` (N, 6) when the trajectory has them.
+    """Shortest bracketing step [s]: ``fraction`` of the shortest of the spin period and
+    the local orbital periods 2 pi / rate (rates of :func:`_node_rates_rad_s`) at the
+    trajectory's integrator nodes ``y_nodes`` (N, 6), when it has them.
     """
-    rates = [abs(float(traj.omega_rad_s))]
-    y = getattr(traj, "y_nodes", None)
-    if y is not None and len(y) > 1:
-        r, v = y[:, :3], y[:, 3:]
-        w = np.array([0.0, 0.0, float(traj.omega_rad_s)])
-        r2 = np.sum(r * r, axis=1)
-        for vel in (v, v + np.cross(w, r)):
-            rates.append(float(np.max(np.linalg.norm(np.cross(r, vel), axis=1) / r2)))
-    rate = max(rates)
+    rates = _node_rates_rad_s(traj)
+    rate = abs(float(traj.omega_rad_s)) if rates is None else float(np.max(rates))
     if not rate > 0.0:
         return float(traj.t_end_s - traj.t0_s) / 200.0
     return fraction * 2.0 * math.pi / rate
 
 
-def _g_pairs(r_m, r_sites_m, normals, idx, mask_rad):
-    """elevation - mask [rad] for positions r_m (C, 3) against sites idx (C,)."""
+def bracket_grid_s(traj, step_s: float | None = None, fraction: float = 1.0 / 200.0):
+    """Bracketing sample times (N,) [s] from t0_s to t_end_s inclusive.
+
+    With ``step_s``: uniform, spacing <= step_s. Otherwise adaptive: within each
+    integrator step [t_k, t_k+1] the spacing is ``fraction`` of 2 pi / (the faster
+    angular rate at its two ends, :func:`default_step_s`'s rates), never above
+    ``fraction`` of the spin period; without integrator nodes, uniform at the default.
+    """
+    t0, t1 = float(traj.t0_s), float(traj.t_end_s)
+    rates = _node_rates_rad_s(traj) if step_s is None else None
+    t_nodes = getattr(traj, "t_nodes_s", None)
+    if rates is None or t_nodes is None or len(t_nodes) != len(rates):
+        step = default_step_s(traj, fraction) if step_s is None else float(step_s)
+        if not step > 0.0:
+            raise ValueError(f"step_s must be > 0, got {step_s}")
+        return np.linspace(t0, t1, max(int(math.ceil((t1 - t0) / step)), 1) + 1)
+    tn = np.asarray(t_nodes, dtype=float)
+    seg_rate = np.maximum(rates[:-1], rates[1:])
+    seg_step = fraction * 2.0 * math.pi / seg_rate
+    k = np.maximum(np.ceil(np.diff(tn) / seg_step).astype(np.int64), 1)
+    seg = np.repeat(np.arange(len(k)), k)
+    frac = (np.arange(seg.size) - np.repeat(np.cumsum(k) - k, k)) / np.repeat(k, k)
+    t = tn[seg] + frac * np.diff(tn)[seg]
+    return np.concatenate([t, [tn[-1]]])
+
+
+def _h_pairs(r_m, r_sites_m, normals, idx, sin_mask):
+    """sin(elevation) - sin(mask) for positions r_m (C, 3) against sites idx (C,).
+
+    sin is increasing on [-pi/2, pi/2], so this has the sign, the roots and the
+    extrema locations of elevation - mask; it saves the arcsin.
+    """
     d = r_m - r_sites_m[idx]
-    s = np.sum(d * normals[idx], axis=1) / np.linalg.norm(d, axis=1)
-    return np.arcsin(np.clip(s, -1.0, 1.0)) - mask_rad
+    return np.einsum("ij,ij->i", d, normals[idx]) / np.sqrt(np.einsum("ij,ij->i", d, d)) - sin_mask
+
+
+def _h_grid(r_m, r_sites_m, normals, sin_mask):
+    """sin(elevation) - sin(mask), (M, N), for positions r_m (N, 3) and M sites."""
+    out = np.empty((len(r_sites_m), len(r_m)))
+    for m, (p, n) in enumerate(zip(r_sites_m, normals, strict=True)):
+        d = r_m - p
+        out[m] = d @ n
+        out[m] /= np.sqrt(np.einsum("ij,ij->i", d, d))
+    out -= sin_mask
+    return out
 
 
 def _bisect(g, lo, hi, rising, tol_s):
@@ -155,6 +180,8 @@ def find_windows_many(
     """
     if not tol_s > 0.0:
         raise ValueError(f"tol_s must be > 0, got {tol_s}")
+    if not abs(mask_rad) < math.pi / 2.0:
+        raise ValueError(f"mask_rad must lie in (-pi/2, pi/2), got {mask_rad}")
     pos_fn = position_evaluator(traj)
     t0, t1 = float(traj.t0_s), float(traj.t_end_s)
     r_sites, normals = site_arrays(sites)
@@ -163,15 +190,10 @@ def find_windows_many(
         return []
     if not t1 > t0:
         return [np.empty((0, 2)) for _ in range(n_sites)]
-    step = default_step_s(traj) if step_s is None else float(step_s)
-    if not step > 0.0:
-        raise ValueError(f"step_s must be > 0, got {step_s}")
-    n = max(int(math.ceil((t1 - t0) / step)), 1)
-    t = np.linspace(t0, t1, n + 1)
-    r = pos_fn(t)
-    d = r[None, :, :] - r_sites[:, None, :]
-    s = np.einsum("mnk,mk->mn", d, normals) / np.linalg.norm(d, axis=2)
-    g_grid = np.arcsin(np.clip(s, -1.0, 1.0)) - mask_rad  # (M, N+1)
+    t = bracket_grid_s(traj, step_s)
+    n = t.size - 1
+    sin_mask = math.sin(mask_rad)
+    g_grid = _h_grid(pos_fn(t), r_sites, normals, sin_mask)  # (M, N+1), sign of el - mask
     pos = g_grid > 0.0
 
     # 1. sign changes between samples
@@ -193,7 +215,7 @@ def find_windows_many(
         b = t[np.minimum(cj + 1, n)]
 
         def f(tt, cm=cm, sign=sign):
-            return sign * _g_pairs(pos_fn(tt), r_sites, normals, cm, mask_rad)
+            return sign * _h_pairs(pos_fn(tt), r_sites, normals, cm, sin_mask)
 
         t_ext, f_ext = _golden_max(f, a, b, min(tol_s, 1e-3))
         hit = f_ext > 0.0
@@ -205,7 +227,7 @@ def find_windows_many(
 
     # 3. refine all brackets at once
     roots = _bisect(
-        lambda tt: _g_pairs(pos_fn(tt), r_sites, normals, site_of, mask_rad),
+        lambda tt: _h_pairs(pos_fn(tt), r_sites, normals, site_of, sin_mask),
         lo,
         hi,
         rising,
@@ -270,10 +292,7 @@ def sample_windows_many(
     vis = np.empty((len(sites), n), dtype=bool)
     for k0 in range(0, n, chunk):
         tt = t0 + step_s * np.arange(k0, min(k0 + chunk, n))
-        r = pos_fn(tt)
-        d = r[None, :, :] - r_sites[:, None, :]
-        s = np.einsum("mnk,mk->mn", d, normals) / np.linalg.norm(d, axis=2)
-        vis[:, k0 : k0 + tt.size] = np.arcsin(np.clip(s, -1.0, 1.0)) - mask_rad > 0.0
+        vis[:, k0 : k0 + tt.size] = _h_grid(pos_fn(tt), r_sites, normals, math.sin(mask_rad)) > 0
     out = []
     for v in vis:
         edges = np.diff(v.astype(np.int8), prepend=0, append=0)
@@ -419,5 +438,6 @@ __all__ = [
     "window_stats",
     "benchmark_windows",
     "default_step_s",
+    "bracket_grid_s",
     "position_evaluator",
 ]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+from collections.abc import Mapping
 from typing import IO, Any
 
 import numpy as np
@@ -26,7 +27,7 @@ from .model import (
     Scenario,
     TrafficSpec,
 )
-from .overrides import apply_overrides
+from .overrides import apply_overrides, set_path
 
 
 class ScenarioError(Exception):
@@ -149,9 +150,16 @@ def _table(
 
 
 def load_scenario(
-    fh: IO[bytes], source: str = "<scenario>", sets: list[str] | None = None
+    fh: IO[bytes],
+    source: str = "<scenario>",
+    sets: list[str] | None = None,
+    values: Mapping[str, Any] | None = None,
 ) -> Scenario:
-    """Parse, override (``--set key.path=value``) and validate an open binary TOML file."""
+    """Parse, override and validate an open binary TOML file.
+
+    ``sets`` are ``key.path=value`` strings (``--set``); ``values`` maps key paths to
+    already-parsed values (sweep points). Both are applied before validation.
+    """
     problems = _Problems(source)
     try:
         raw = tomllib.load(fh)
@@ -159,6 +167,10 @@ def load_scenario(
         raise ScenarioError([f"{source}: not valid TOML: {exc}"]) from None
     for path, msg in apply_overrides(raw, sets or []):
         problems.add(path, msg)
+    for path, value in (values or {}).items():
+        err = set_path(raw, path, value)
+        if err:
+            problems.add(path, err)
     if problems:
         raise ScenarioError(problems)
     scenario = _build(raw, source, problems)
