@@ -63,10 +63,17 @@ def test_rotation_matters_at_vesta(vesta):
     for i in range(t.size):
         r_p = rotate_z(probe[i], w * t[i])  # inertial position frozen at t_tx
         r_o = tr.position_inertial(t[i])
-        up = brentq(lambda s, r_o=r_o, r_p=r_p: np.linalg.norm(r_p - r_o) - C_M_S * s, 0, 0.1,
-                    xtol=1e-16)
-        dn = brentq(lambda s, i=i, r_p=r_p, up=up: np.linalg.norm(
-            tr.position_inertial(t[i] + up + s) - r_p) - C_M_S * s, 0, 0.1, xtol=1e-16)
+        up = brentq(
+            lambda s, r_o=r_o, r_p=r_p: np.linalg.norm(r_p - r_o) - C_M_S * s, 0, 0.1, xtol=1e-16
+        )
+        dn = brentq(
+            lambda s, i=i, r_p=r_p, up=up: (
+                np.linalg.norm(tr.position_inertial(t[i] + up + s) - r_p) - C_M_S * s
+            ),
+            0,
+            0.1,
+            xtol=1e-16,
+        )
         no_rot.append(0.5 * C_M_S * (up + dn))
     err = np.abs(np.array(no_rot) - ref)
     assert np.max(err) > 10 * MM  # surface speed ~90 m/s x ~1.4 ms light time

@@ -27,7 +27,7 @@ def _ranges(x, p):
 def test_noise_free_recovers_target(method):
     res = trilaterate(ANCHORS, _ranges(TARGET, ANCHORS), method, x0_m=None)
     assert res.status == "ok"
-    assert np.linalg.norm(res.position_m - TARGET) < 1e-3 if method == "lls" else 1 * UM
+    assert np.linalg.norm(res.position_m - TARGET) < 1 * UM
 
 
 @pytest.mark.parametrize("side", [+1.0, -1.0])

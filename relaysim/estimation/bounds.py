@@ -58,14 +58,19 @@ class BoundResult:
 
 
 def sym3_eigenvalues(m: np.ndarray) -> np.ndarray:
-    """Eigenvalues of symmetric 3x3 matrices (..., 3, 3), ascending (..., 3).
+    """Eigenvalues of symmetric positive semi-definite 3x3 matrices (..., 3, 3), ascending.
 
-    Closed form (trigonometric solution of the characteristic cubic): ~10x faster than
-    np.linalg.eigvalsh on stacked matrices; absolute error ~1e-15 x the largest eigenvalue.
+    Closed form: the largest root of the characteristic cubic by the trigonometric
+    formula (well conditioned), then the other two from their sum tr - l_max and product
+    det / l_max, the smallest as product / middle. Unlike the plain trigonometric formula
+    (error ~sqrt(eps) at repeated roots), the absolute error stays ~eps x l_max^2 / l_mid,
+    so condition numbers up to ~1e14 are resolved; ~10x faster than np.linalg.eigvalsh
+    on stacked matrices.
     """
     a, b, c = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
     d, e, f = m[..., 1, 1], m[..., 1, 2], m[..., 2, 2]
-    q = (a + d + f) / 3.0
+    tr = a + d + f
+    q = tr / 3.0
     p1 = b * b + c * c + e * e
     aq, dq, fq = a - q, d - q, f - q
     p = np.sqrt((aq * aq + dq * dq + fq * fq + 2.0 * p1) / 6.0)
@@ -74,8 +79,12 @@ def sym3_eigenvalues(m: np.ndarray) -> np.ndarray:
     det_b = aq * (dq * fq - es * es) - bs * (bs * fq - es * cs) + cs * (bs * es - dq * cs)
     phi = np.arccos(np.clip(0.5 * det_b, -1.0, 1.0)) / 3.0
     lmax = q + 2.0 * p * np.cos(phi)
-    lmin = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
-    lmid = 3.0 * q - lmax - lmin
+    det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c)
+    lsafe = np.where(lmax > 0.0, lmax, 1.0)
+    s2 = np.maximum(tr - lmax, 0.0)  # l_mid + l_min
+    q2 = np.maximum(det / lsafe, 0.0)  # l_mid * l_min (PSD)
+    lmid = 0.5 * (s2 + np.sqrt(np.maximum(s2 * s2 - 4.0 * q2, 0.0)))
+    lmin = np.where(lmid > 0.0, q2 / np.where(lmid > 0.0, lmid, 1.0), 0.0)
     return np.stack([lmin, lmid, lmax], axis=-1)
 
 

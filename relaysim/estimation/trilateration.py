@@ -229,25 +229,26 @@ def three_sphere_batch(
         msg = "anchors collinear: the three spheres meet in a circle"
     xs = base + (sign * z)[:, None] * ez
     return _finish(
-        "three-sphere", xs, p, r, np.zeros(p.shape[0], dtype=int), status, msg,
-        range_sigma_m, max_condition,
+        "three-sphere",
+        xs,
+        p,
+        r,
+        np.zeros(p.shape[0], dtype=int),
+        status,
+        msg,
+        range_sigma_m,
+        max_condition,
     )
 
 
-def lls_batch(
-    anchors_m: np.ndarray,
-    ranges_m: np.ndarray,
+def _lls_impl(
+    p: np.ndarray,
+    r: np.ndarray,
     prior_r_m: np.ndarray | None = None,
     prior_normal: np.ndarray | None = None,
     range_sigma_m: float | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
 ) -> BatchFixResult:
-    """Linear least squares with reference anchor 1, (B, 3) fixes (see module docstring).
-
-    With exactly 3 anchors: :func:`three_sphere_batch` (the prior picks the mirror).
-    Anchors in one plane (or on one line) make A^T A singular: status "degenerate".
-    """
-    p, r = _check(anchors_m, ranges_m)
     m = p.shape[1]
     if m < 3:
         return _too_few("lls", p, r, None, range_sigma_m, 3)
@@ -265,30 +266,30 @@ def lls_batch(
     if not np.all(well):
         msg = "anchors coplanar or collinear: A^T A singular (use >= 4 non-coplanar anchors)"
     return _finish(
-        "lls", x, p, r, np.zeros(p.shape[0], dtype=int), status, msg, range_sigma_m,
+        "lls",
+        x,
+        p,
+        r,
+        np.zeros(p.shape[0], dtype=int),
+        status,
+        msg,
+        range_sigma_m,
         max_condition,
     )
 
 
 def _gauss_newton_impl(
-    anchors_m: np.ndarray,
-    ranges_m: np.ndarray,
-    x0_m: np.ndarray | None = None,
-    iterations: int | None = None,
-    tol_m: float = 1e-6,
-    max_iterations: int = 50,
-    prior_r_m: np.ndarray | None = None,
-    prior_normal: np.ndarray | None = None,
-    range_sigma_m: float | None = None,
-    max_condition: float = DEFAULT_MAX_CONDITION,
+    p: np.ndarray,
+    r: np.ndarray,
+    x0_m: np.ndarray | None,
+    prior_r_m: np.ndarray | None,
+    prior_normal: np.ndarray | None,
+    iterations: int | None,
+    tol_m: float,
+    max_iterations: int,
+    range_sigma_m: float | None,
+    max_condition: float,
 ) -> BatchFixResult:
-    """Gauss-Newton (seed 000 eqs. 5-12) on B fixes at once, (B, 3) [m].
-
-    iterations: a fixed count (status "ok" whatever the last step), or None to iterate
-    each fix until its step is below tol_m [m] (status "not-converged" after
-    max_iterations). x0_m (B, 3) or (3,): initial guess; else see the module docstring.
-    """
-    p, r = _check(anchors_m, ranges_m)
     bsz, m = p.shape[:2]
     if m < 3:
         return _too_few("gauss-newton", p, r, x0_m, range_sigma_m, 3)
@@ -297,7 +298,7 @@ def _gauss_newton_impl(
     elif prior_r_m is not None or prior_normal is not None or m == 3:
         x = three_sphere_batch(p[:, :3], r[:, :3], prior_r_m, prior_normal).position_m
     else:
-        x = lls_batch(p, r).position_m
+        x = _lls_impl(p, r).position_m
     centre = p.mean(axis=1)
     # Centred coordinates (round-off), components laid out (M, B) so that the sums over
     # anchors are row additions: this loop is the hot path of the Monte Carlo.
@@ -441,6 +442,31 @@ def gauss_newton_batch(
     )
 
 
+def lls_batch(
+    anchors_m: np.ndarray,
+    ranges_m: np.ndarray,
+    prior_r_m: np.ndarray | None = None,
+    prior_normal: np.ndarray | None = None,
+    range_sigma_m: float | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+    workers: int = 1,
+) -> BatchFixResult:
+    """Linear least squares with reference anchor 1: anchors (B, M, 3), ranges (B, M)
+    [m] -> (B, 3) fixes [m] (see module docstring).
+
+    With exactly 3 anchors: :func:`three_sphere_batch` (the prior picks the mirror).
+    Anchors in one plane (or on one line) make A^T A singular: status "degenerate".
+    """
+    return _chunked(
+        _lls_impl,
+        anchors_m,
+        ranges_m,
+        {"prior_r_m": prior_r_m, "prior_normal": prior_normal},
+        {"range_sigma_m": range_sigma_m, "max_condition": max_condition},
+        workers,
+    )
+
+
 def least_squares_fix(
     anchors_m: np.ndarray,
     ranges_m: np.ndarray,
@@ -466,13 +492,25 @@ def least_squares_fix(
         return d / np.maximum(np.linalg.norm(d, axis=-1), 1e-300)[:, None]
 
     sol = least_squares(
-        resid, np.asarray(x0_m, dtype=float) - centre, jac=jac, method=solver,
-        xtol=xtol, ftol=1e-15, gtol=1e-15,
+        resid,
+        np.asarray(x0_m, dtype=float) - centre,
+        jac=jac,
+        method=solver,
+        xtol=xtol,
+        ftol=1e-15,
+        gtol=1e-15,
     )
     status = np.array(["ok" if sol.success else "not-converged"], dtype="<U16")
     res = _finish(
-        "least-squares", (sol.x + centre)[None], p[None], r[None], np.array([sol.nfev]),
-        status, "" if sol.success else sol.message, range_sigma_m, max_condition,
+        "least-squares",
+        (sol.x + centre)[None],
+        p[None],
+        r[None],
+        np.array([sol.nfev]),
+        status,
+        "" if sol.success else sol.message,
+        range_sigma_m,
+        max_condition,
     )
     return res.fix(0)
 
@@ -503,8 +541,9 @@ def trilaterate(
     """One fix from anchors (M, 3) and ranges (M,) [m] by ``method`` (see FIX_METHODS).
 
     kwargs go to the batch method (x0_m, iterations, prior_r_m, prior_normal,
-    range_sigma_m, ...). With ``fallback``, a Gauss-Newton fix that did not converge is
-    redone by Levenberg-Marquardt from the same start.
+    range_sigma_m, ...; "lls" ignores the Gauss-Newton ones). With ``fallback``, a
+    Gauss-Newton fix that did not converge is redone by Levenberg-Marquardt from the
+    same start.
     """
     try:
         fn = FIX_METHODS[method]
@@ -514,13 +553,19 @@ def trilaterate(
         ) from None
     p = np.asarray(anchors_m, dtype=float)[None]
     r = np.asarray(ranges_m, dtype=float)[None]
+    if method == "lls":  # a direct method: no initial guess or iteration settings
+        for key in ("x0_m", "iterations", "tol_m", "max_iterations"):
+            kwargs.pop(key, None)
     for key in ("x0_m", "prior_r_m", "prior_normal"):
         if kwargs.get(key) is not None:
             kwargs[key] = np.asarray(kwargs[key], dtype=float).reshape(1, 3)
     res = fn(p, r, **kwargs).fix(0)
     if fallback and method == "gauss-newton" and res.status == "not-converged":
         lm = least_squares_fix(
-            p[0], r[0], res.position_m, range_sigma_m=kwargs.get("range_sigma_m"),
+            p[0],
+            r[0],
+            res.position_m,
+            range_sigma_m=kwargs.get("range_sigma_m"),
             max_condition=kwargs.get("max_condition", DEFAULT_MAX_CONDITION),
         )
         return FixResult(**{**lm.__dict__, "message": f"LM fallback: {lm.message}"})

@@ -168,17 +168,27 @@ def orbiter_pass_experiment(
     for method, n_probes, it in cases:
         idx = [0, 1, 2, 3][:n_probes]
         rms, ok = _track(g, idx, method, it, range_sigma_m, n_runs, rng)
-        b = range_crlb(g.orbiter_m, np.broadcast_to(g.probes_m[idx], (g.t_s.size, n_probes, 3)),
-                       range_sigma_m)
+        b = range_crlb(
+            g.orbiter_m, np.broadcast_to(g.probes_m[idx], (g.t_s.size, n_probes, 3)), range_sigma_m
+        )
         for k in range(g.t_s.size):
-            rows.append({
-                "scenario": f"orbiter-pass eros {method} {n_probes} probes"
-                + (f" {it} it" if it else ""),
-                "sample": k, "t_s": g.t_s[k], "elevation_min_deg": g.elevation_min_deg[k],
-                "method": method, "n_probes": n_probes, "iterations": it,
-                "sigma_m": range_sigma_m, "rms_error_m": rms[k], "rms_crlb_m": b.crlb_m[k],
-                "pdop": b.pdop[k], "ok_fraction": ok[k],
-            })
+            rows.append(
+                {
+                    "scenario": f"orbiter-pass eros {method} {n_probes} probes"
+                    + (f" {it} it" if it else ""),
+                    "sample": k,
+                    "t_s": g.t_s[k],
+                    "elevation_min_deg": g.elevation_min_deg[k],
+                    "method": method,
+                    "n_probes": n_probes,
+                    "iterations": it,
+                    "sigma_m": range_sigma_m,
+                    "rms_error_m": rms[k],
+                    "rms_crlb_m": b.crlb_m[k],
+                    "pdop": b.pdop[k],
+                    "ok_fraction": ok[k],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -197,13 +207,22 @@ def noise_level_experiment(
         rms, ok = _track(g, [0, 1, 2, 3], "gauss-newton", None, sig, n_runs, rng)
         b = range_crlb(g.orbiter_m, np.broadcast_to(g.probes_m, (g.t_s.size, 4, 3)), sig)
         for k in range(g.t_s.size):
-            rows.append({
-                "scenario": f"orbiter-pass eros noise {var:g} m2", "sample": k, "t_s": g.t_s[k],
-                "elevation_min_deg": g.elevation_min_deg[k], "method": "gauss-newton",
-                "n_probes": 4, "iterations": "converged", "sigma_m": sig,
-                "variance_m2": var, "rms_error_m": rms[k], "rms_crlb_m": b.crlb_m[k],
-                "ok_fraction": ok[k],
-            })
+            rows.append(
+                {
+                    "scenario": f"orbiter-pass eros noise {var:g} m2",
+                    "sample": k,
+                    "t_s": g.t_s[k],
+                    "elevation_min_deg": g.elevation_min_deg[k],
+                    "method": "gauss-newton",
+                    "n_probes": 4,
+                    "iterations": "converged",
+                    "sigma_m": sig,
+                    "variance_m2": var,
+                    "rms_error_m": rms[k],
+                    "rms_crlb_m": b.crlb_m[k],
+                    "ok_fraction": ok[k],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -241,12 +260,18 @@ def probe_pass_experiment(
             err = np.linalg.norm(res.position_m - probe, axis=-1)
             okm = res.ok
             b = range_crlb(probe, anchors_all[sel], range_sigma_m)
-            rows.append({
-                "scenario": f"probe-pass eros rate 1/{k}", "rate": f"1/{k}", "n_samples": n,
-                "n_used": sel.size, "sigma_m": range_sigma_m,
-                "rms_error_m": float(_rms(err[okm])) if okm.any() else np.inf,
-                "rms_crlb_m": float(b.crlb_m), "ok_fraction": float(okm.mean()),
-            })
+            rows.append(
+                {
+                    "scenario": f"probe-pass eros rate 1/{k}",
+                    "rate": f"1/{k}",
+                    "n_samples": n,
+                    "n_used": sel.size,
+                    "sigma_m": range_sigma_m,
+                    "rms_error_m": float(_rms(err[okm])) if okm.any() else np.inf,
+                    "rms_crlb_m": float(b.crlb_m),
+                    "ok_fraction": float(okm.mean()),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -300,17 +325,25 @@ def delay_experiment(
         h = body.altitude_approx_m(s[:, :3])
         nadir = s[:, :3] / np.sqrt(body.shape_function(s[:, :3]) + 1.0)[:, None]
 
-        def add(q, d_ms, x, note=""):
+        def add(q, d_ms, x, note="", name=name):
             for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max)):
                 pv = np.nan
                 if (q, stat) in PAPER_TABLE1 and d_ms == 0.0:
                     pv = PAPER_TABLE1[(q, stat)][name]
                 if q == "distance_moved_paper_m" and d_ms in PAPER_TABLE2:
                     pv = PAPER_TABLE2[d_ms][stat][0 if name == "vesta" else 1]
-                rows.append({
-                    "scenario": f"delay {name}", "body": name, "delay_ms": d_ms, "quantity": q,
-                    "statistic": stat, "value": float(fn(x)), "paper_value": pv, "note": note,
-                })
+                rows.append(
+                    {
+                        "scenario": f"delay {name}",
+                        "body": name,
+                        "delay_ms": d_ms,
+                        "quantity": q,
+                        "statistic": stat,
+                        "value": float(fn(x)),
+                        "paper_value": pv,
+                        "note": note,
+                    }
+                )
 
         add("speed_rotating_m_s", 0.0, speed)
         add("distance_to_surface_m", 0.0, h, "radial altitude over the ellipsoid")
@@ -324,35 +357,53 @@ def delay_experiment(
                 "receive": np.linalg.norm(m.r_orbiter_rx_b_m - nadir, axis=1),
             }
             add("true_round_trip_s", d_ms, m.t_rx_s - m.t_tx_s, "2 distance/c + d")
-            add("distance_moved_paper_m", d_ms, speed.mean() * (h / C_M_S + d),
-                "mean speed x (distance/c + d), the paper's formula")
-            add("distance_moved_true_m", d_ms,
+            add(
+                "distance_moved_paper_m",
+                d_ms,
+                speed.mean() * (h / C_M_S + d),
+                "mean speed x (distance/c + d), the paper's formula",
+            )
+            add(
+                "distance_moved_true_m",
+                d_ms,
                 np.linalg.norm(m.r_orbiter_rx_b_m - m.r_orbiter_tx_b_m, axis=1),
-                "body frame, over the true round trip")
+                "body frame, over the true round trip",
+            )
             for tag, true_m in lt.items():
                 add(f"range_error_{tag}_tag_m", d_ms, np.abs(m.two_way_range_m - true_m))
-            add("range_error_delay_unmodelled_m", d_ms, np.full(t.size, 0.5 * C_M_S * d),
-                "if the processing delay is not subtracted")
-            add("position_offset_transmit_tag_m", d_ms,
+            add(
+                "range_error_delay_unmodelled_m",
+                d_ms,
+                np.full(t.size, 0.5 * C_M_S * d),
+                "if the processing delay is not subtracted",
+            )
+            add(
+                "position_offset_transmit_tag_m",
+                d_ms,
                 np.linalg.norm(m.r_orbiter_tag_b_m - m.r_orbiter_tx_b_m, axis=1),
-                "fix tagged at t_tx instead of the midpoint")
+                "fix tagged at t_tx instead of the midpoint",
+            )
     return pd.DataFrame(rows)
 
 
 def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case of a pass experiment: RMS over the pass of the RMS error and of the CRLB,
     and the same over the middle half of the pass (away from the low-elevation ends)."""
+
     def agg(g):
         n = g["sample"].max() + 1
         mid = g[(g["sample"] >= n // 4) & (g["sample"] < n - n // 4)]
-        return pd.Series({
-            "rms_error_m": _rms(g["rms_error_m"].to_numpy()),
-            "rms_crlb_m": _rms(g["rms_crlb_m"].to_numpy()),
-            "mid_rms_error_m": _rms(mid["rms_error_m"].to_numpy()),
-            "mid_rms_crlb_m": _rms(mid["rms_crlb_m"].to_numpy()),
-            "max_error_m": g["rms_error_m"].max(),
-            "ok_fraction": g["ok_fraction"].mean(),
-        })
+        return pd.Series(
+            {
+                "rms_error_m": _rms(g["rms_error_m"].to_numpy()),
+                "rms_crlb_m": _rms(g["rms_crlb_m"].to_numpy()),
+                "mid_rms_error_m": _rms(mid["rms_error_m"].to_numpy()),
+                "mid_rms_crlb_m": _rms(mid["rms_crlb_m"].to_numpy()),
+                "max_error_m": g["rms_error_m"].max(),
+                "ok_fraction": g["ok_fraction"].mean(),
+            }
+        )
+
     keys = ["scenario", "method", "n_probes", "iterations", "sigma_m"]
     return df.groupby(keys, sort=False)[list(df.columns)].apply(agg).reset_index()
 
