@@ -40,6 +40,7 @@ class RunResult:
     notes: list[str] = field(default_factory=list)
     sites: list = field(default_factory=list)
     windows: dict = field(default_factory=dict)
+    ranging: object = None
 
 
 def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[OrbitStats]]:

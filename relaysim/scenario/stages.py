@@ -60,6 +60,73 @@ def _empty():
     return np.empty((0, 2))
 
 
-STAGES = [stage_visibility]
+def stage_ranging(result) -> None:
+    """Two-way ranging exchanges over the contact windows, and the fixes they give."""
+    sc = result.scenario
+    rg = sc.ranging
+    if rg is None:
+        return
+    import numpy as np
 
-__all__ = ["STAGES", "stage_visibility"]
+    from ..network.ranging import RangingConfig, simulate_ranging
+    from ..output.ranging_tables import fixes_frame, ranges_frame
+
+    cfg = RangingConfig(
+        interval_s=rg.interval_s,
+        processing_delay_s=rg.processing_delay_s,
+        processing_jitter_s=rg.processing_jitter_s,
+        range_sigma_m=rg.range_sigma_m,
+        schedule=rg.schedule,
+        time_tag=rg.time_tag,
+        fix_method=rg.fix_method,
+        gn_iterations=rg.gn_iterations or None,
+        min_anchors=rg.min_anchors,
+        fix_window_s=rg.fix_window_s or None,
+        probe_fix_downsample=rg.probe_fix_downsample,
+    )
+    trajs = {n: t for n, t in result.trajectories.items() if t.duration_s > 0}
+    if not trajs:
+        result.notes.append("ranging skipped: no orbiter trajectory has a positive duration")
+        return
+    res = simulate_ranging(
+        cfg,
+        trajs,
+        {s.name: s.r_m for s in result.sites},
+        result.windows,
+        sc.body.omega_rad_s,
+        min(t.t_end_s for t in trajs.values()),
+        np.random.default_rng(sc.seed),
+    )
+    result.ranging = res
+    result.tables["ranges"] = ranges_frame(res)
+    result.tables["fixes"] = fixes_frame(res)
+    result.tables["fix_summary"] = fix_summary(result.tables["fixes"])
+
+
+def fix_summary(fixes):
+    """Per (target, method): count, RMS error and RMS Cramér-Rao bound [m], ok fraction."""
+    import pandas as pd
+
+    if fixes.empty:
+        return pd.DataFrame(columns=["target", "method", "n_fixes", "rms_error_m", "rms_crlb_m"])
+    ok = fixes[fixes["status"] == "ok"] if "status" in fixes else fixes
+    g = ok.groupby(["target", "method"])
+    out = pd.DataFrame(
+        {
+            "n_fixes": g.size(),
+            "rms_error_m": g["error_m"].apply(lambda e: float((e**2).mean() ** 0.5)),
+            "rms_crlb_m": g["crlb_m"].apply(lambda e: float((e**2).mean() ** 0.5)),
+        }
+    ).reset_index()
+    n_all = (
+        fixes.groupby(["target", "method"])
+        .size()
+        .reindex(pd.MultiIndex.from_frame(out[["target", "method"]]))
+    )
+    out["ok_fraction"] = out["n_fixes"].to_numpy() / n_all.to_numpy()
+    return out
+
+
+STAGES = [stage_visibility, stage_ranging]
+
+__all__ = ["STAGES", "stage_visibility", "stage_ranging"]
