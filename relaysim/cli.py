@@ -58,6 +58,52 @@ def cmd_info(_args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    import functools
+
+    from .scenario.headline import point_problems, sweep_point
+    from .scenario.sweep import grid_points, parse_vary, read_sweep_csv, run_sweep
+
+    sc = _load(args)  # the base scenario must be valid before any point runs
+    text = Path(args.scenario).read_bytes()
+    vary = parse_vary(args.vary or [])
+    if not vary and not args.samples:
+        raise _BadInput(["sweep: give at least one --vary key.path=v1,v2,... or --samples N"])
+    points = grid_points(vary, samples=args.samples, base_seed=args.seed)
+    out = Path(args.out) if args.out else Path("reports") / f"{sc.name}-sweep"
+    out.mkdir(parents=True, exist_ok=True)
+    res = run_sweep(
+        points,
+        functools.partial(sweep_point, text, str(args.scenario), list(args.set or [])),
+        out / "sweep.csv",
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        progress=not args.quiet,
+        validate_point=functools.partial(
+            point_problems, text, str(args.scenario), list(args.set or [])
+        ),
+    )
+    df = read_sweep_csv(res.csv_path)
+    y = args.plot or "visible_fraction_mean"
+    if vary and y in df.columns:
+        from matplotlib.figure import Figure
+
+        from .output.sweep_plot import plot_sweep
+
+        fig = Figure(figsize=(7, 4))
+        plot_sweep(df, next(iter(vary)), y, ax=fig.add_subplot(1, 1, 1))
+        fig.savefig(out / "sweep.png", dpi=110, bbox_inches="tight")
+    if not args.quiet:
+        print(
+            f"{res.status}: {res.n_ok} ok, {res.n_error} failed, {res.n_skipped} resumed "
+            f"of {res.n_points} points in {res.elapsed_s:.1f} s -> {res.csv_path}"
+        )
+        for pid, msg in res.failures:
+            print(f"  point {pid} failed: {msg}")
+    return 0 if res.status == "ok" else 1
+
+
 def cmd_keys(_args) -> int:
     from .scenario.keys import keys_markdown
 
@@ -86,13 +132,30 @@ def build_parser() -> argparse.ArgumentParser:
     i.set_defaults(func=cmd_info)
     k = sub.add_parser("keys", help="print every scenario key as a Markdown table")
     k.set_defaults(func=cmd_keys)
-    for extra in EXTRA_COMMANDS:
-        extra(sub)
+    w = sub.add_parser("sweep", help="a what-if grid (or Monte Carlo seeds) of one scenario")
+    w.add_argument("scenario")
+    w.add_argument(
+        "--vary",
+        action="append",
+        metavar="KEY.PATH=V1,V2,...",
+        help="a key and its values (start:stop:num for a linspace); repeatable",
+    )
+    w.add_argument("--samples", type=int, help="Monte Carlo: N seeds per grid point")
+    w.add_argument("--seed", type=int, help="base seed (default: the scenario's)")
+    w.add_argument("--set", action="append", metavar="KEY.PATH=VALUE")
+    w.add_argument("--workers", type=int, help="local processes (default: all cores; 0: inline)")
+    w.add_argument("--scheduler", help="address of a Dask distributed scheduler")
+    w.add_argument("--out", help="output directory (default reports/<name>-sweep/)")
+    w.add_argument("--resume", action="store_true", help="skip the points already in sweep.csv")
+    w.add_argument("--plot", metavar="COLUMN", help="figure to plot against the first key")
+    w.add_argument("--quiet", action="store_true")
+    w.set_defaults(func=cmd_sweep)
     return p
 
 
-EXTRA_COMMANDS: list = []
-"""Functions adding further subcommands (reproduce, sweep, bench) to the parser."""
+class _BadInput(Exception):
+    def __init__(self, problems: list[str]):
+        self.problems = problems
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -103,8 +166,16 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0) and EXIT_BAD_INPUT
     try:
         return args.func(args)
-    except ScenarioError as exc:
+    except (ScenarioError, _BadInput) as exc:
         for line in exc.problems:
+            print(f"error: {line}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as exc:
+        from .scenario.sweep import SweepError
+
+        if not isinstance(exc, SweepError):
+            raise
+        for line in exc.errors:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except FileExistsError as exc:

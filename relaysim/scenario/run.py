@@ -41,6 +41,7 @@ class RunResult:
     sites: list = field(default_factory=list)
     windows: dict = field(default_factory=dict)
     ranging: object = None
+    make_plots: bool = True
 
 
 def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
@@ -60,11 +61,15 @@ def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[Orbit
     return trajs, stats
 
 
-def run_scenario(scenario: Scenario) -> RunResult:
-    """Run every stage the scenario asks for; returns the in-memory result."""
+def run_scenario(scenario: Scenario, plots: bool | None = None) -> RunResult:
+    """Run every stage the scenario asks for; returns the in-memory result.
+
+    ``plots`` overrides the scenario's ``output.plots`` (sweeps run without figures).
+    """
     t0 = time.perf_counter()
     trajs, stats = propagate_all(scenario)
     result = RunResult(scenario, trajs, stats)
+    result.make_plots = scenario.plots if plots is None else plots
     result.timings_s["propagation"] = time.perf_counter() - t0
     result.tables["orbit"] = orbit_frame(stats)
     for tr in trajs.values():

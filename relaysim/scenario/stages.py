@@ -45,7 +45,7 @@ def stage_visibility(result) -> None:
     result.tables["sites"] = sites_frame(sites, los)
     result.tables["visibility"] = visibility_frame(rows)
     result.tables["contacts"] = contacts_frame(windows)
-    if sc.plots:
+    if result.make_plots:
         fig, ax = _figure()
         plot_visibility_timeline(
             windows, max(t.t_end_s for t in result.trajectories.values()), ax=ax
