@@ -104,6 +104,20 @@ def cmd_sweep(args) -> int:
     return 0 if res.status == "ok" else 1
 
 
+def cmd_reproduce(args) -> int:
+    from .scenario.reproduce import reproduce
+
+    rep = reproduce(
+        Path(args.out), Path(args.scenarios) if args.scenarios else None, workers=args.workers
+    )
+    if not args.quiet:
+        print(
+            f"wrote {rep.out_dir}/README.md and {len(rep.tables)} tables in "
+            f"{rep.timings_s['seed003_and_000_wall']:.1f} s"
+        )
+    return 0
+
+
 def cmd_keys(_args) -> int:
     from .scenario.keys import keys_markdown
 
@@ -150,6 +164,13 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--plot", metavar="COLUMN", help="figure to plot against the first key")
     w.add_argument("--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)
+
+    rp = sub.add_parser("reproduce", help="every experiment of the seed papers, beside theirs")
+    rp.add_argument("--out", default="reports/paper", help="output directory (reports/paper/)")
+    rp.add_argument("--scenarios", help="directory of the seed scenarios (default scenarios/)")
+    rp.add_argument("--workers", type=int, help="processes for the scenarios (default: cores)")
+    rp.add_argument("--quiet", action="store_true")
+    rp.set_defaults(func=cmd_reproduce)
     return p
 
 

@@ -333,23 +333,28 @@ class WindowStats:
     mean_radius_visible_m: float
 
 
-def _window_samples(windows: np.ndarray, dt_max_s: float = 10.0, n_min: int = 50):
-    """Sample times inside each window: max(n_min, ceil(len / dt_max_s)) + 1 points.
+def _window_samples(windows: np.ndarray, n: int = 64):
+    """n + 1 equally spaced times in each window (K, 2), vectorised.
 
-    Returns (t (P,), trapezoid weights (P,) [s]) over all windows.
+    Returns (t (K, n+1), trapezoid weights (K, n+1) [s]).
     """
-    ts, ws = [], []
-    for start, end in windows:
-        k = max(n_min, int(math.ceil((end - start) / dt_max_s)))
-        tt = np.linspace(start, end, k + 1)
-        w = np.full(k + 1, (end - start) / k)
-        w[0] *= 0.5
-        w[-1] *= 0.5
-        ts.append(tt)
-        ws.append(w)
-    if not ts:
-        return np.empty(0), np.empty(0)
-    return np.concatenate(ts), np.concatenate(ws)
+    u = np.linspace(0.0, 1.0, n + 1)
+    length = windows[:, 1] - windows[:, 0]
+    t = windows[:, :1] + length[:, None] * u[None, :]
+    w = np.broadcast_to((length / n)[:, None], t.shape).copy()
+    w[:, 0] *= 0.5
+    w[:, -1] *= 0.5
+    return t, w
+
+
+def _refine_extremum(f, t: np.ndarray, values: np.ndarray, sign: float) -> float:
+    """The extremum (sign +1: max, -1: min) of f over the sampled grids t (K, n+1),
+    refined by golden section between the neighbours of the best sample."""
+    k, i = np.unravel_index(np.argmax(sign * values), values.shape)
+    a = t[k, max(i - 1, 0)]
+    b = t[k, min(i + 1, t.shape[1] - 1)]
+    _, best = _golden_max(lambda x: sign * f(x), np.array([a]), np.array([b]), 1e-3)
+    return float(max(sign * values[k, i], best[0]) * sign)
 
 
 def window_stats(
@@ -358,8 +363,10 @@ def window_stats(
     """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s].
 
     max_gap_s includes the time before the first and after the last window. Range,
-    altitude and radius while visible are sampled densely (50 points per window or one
-    every 10 s, whichever is more) and time-weighted by the trapezoid rule.
+    altitude and radius while visible are sampled at 65 points per window and
+    time-weighted by the trapezoid rule (the means); the minimum and maximum range are
+    refined by golden section around the best sample (to 1 ms), altitude extremes are
+    the sampled ones.
     """
     w = np.asarray(windows, dtype=float).reshape(-1, 2)
     t0 = float(traj.t0_s)
@@ -371,10 +378,17 @@ def window_stats(
     if w.shape[0] == 0:
         return WindowStats(0.0, 0, nan, nan, float(duration_s), nan, nan, nan, nan, nan, nan, nan)
     tt, wt = _window_samples(w)
-    r = position_evaluator(traj)(tt)
-    rng = np.linalg.norm(r - site.r_m, axis=1)
-    rad = np.linalg.norm(r, axis=1)
-    alt = body.altitude_approx_m(r) if body is not None else np.full(rng.shape, nan)
+    pos = position_evaluator(traj)
+    r = pos(tt.ravel())
+    rng = np.linalg.norm(r - site.r_m, axis=1).reshape(tt.shape)
+    rad = np.linalg.norm(r, axis=1).reshape(tt.shape)
+    alt = (
+        body.altitude_approx_m(r).reshape(tt.shape) if body is not None else np.full(tt.shape, nan)
+    )
+
+    def range_at(x):
+        return np.linalg.norm(pos(x) - site.r_m, axis=1)
+
     return WindowStats(
         visible_fraction=total / float(duration_s),
         n_windows=int(w.shape[0]),
@@ -382,8 +396,8 @@ def window_stats(
         max_window_s=float(np.max(lengths)),
         max_gap_s=max_gap,
         mean_range_visible_m=float(np.sum(rng * wt) / total),
-        min_range_visible_m=float(np.min(rng)),
-        max_range_visible_m=float(np.max(rng)),
+        min_range_visible_m=_refine_extremum(range_at, tt, rng, -1.0),
+        max_range_visible_m=_refine_extremum(range_at, tt, rng, +1.0),
         mean_altitude_visible_m=float(np.sum(alt * wt) / total),
         min_altitude_visible_m=float(np.min(alt)),
         max_altitude_visible_m=float(np.max(alt)),

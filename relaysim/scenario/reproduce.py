@@ -1,0 +1,185 @@
+"""``relaysim reproduce``: every experiment of seeds 003 and 000 beside the papers' numbers.
+
+Seed 003: the six Table 1 scenarios are run in full (each into ``<out>/<scenario>/``, as
+``relaysim run`` would), then their tables are gathered with the paper's values. Seed 000:
+the ranging experiments of :mod:`relaysim.scenario.ranging_experiments`. The index
+``<out>/README.md`` is written last.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..output.ranging_plots import save_ranging_figures
+from ..output.tables import markdown, write_csv
+from . import paper_data
+from .load import load_scenario_path
+from .ranging_experiments import run_ranging_experiments
+from .run import run_scenario, write_result
+
+SEED_003_SCENARIOS = ("vesta1", "vesta2", "eros", "gaspra", "tempel2", "ida")
+
+
+@dataclass
+class Reproduction:
+    out_dir: Path
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    timings_s: dict[str, float] = field(default_factory=dict)
+    figures: list[str] = field(default_factory=list)
+
+
+def default_scenarios_dir() -> Path:
+    """``scenarios/`` of the working directory, else the one beside the package source."""
+    here = Path("scenarios")
+    if (here / "gaspra.toml").exists():
+        return here
+    return Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dict[str, float]]:
+    """Worker: run one scenario, write its directory, return its tables and timings."""
+    t0 = time.perf_counter()
+    sc = load_scenario_path(path)
+    res = run_scenario(sc)
+    write_result(res, Path(out_dir) / sc.name)
+    res.timings_s["total"] = time.perf_counter() - t0
+    return sc.name, res.tables, res.timings_s
+
+
+def _with_paper(
+    ours: pd.DataFrame,
+    paper: pd.DataFrame,
+    on: list[str],
+    col: str,
+    paper_col: str,
+    scale: float = 1.0,
+) -> pd.DataFrame:
+    p = paper[on + [paper_col]].rename(columns={paper_col: "paper_value"})
+    p["paper_value"] = p["paper_value"] * scale
+    df = ours.merge(p, on=on, how="left")
+    df["difference"] = df[col] - df["paper_value"]
+    df["relative_difference"] = df["difference"] / df["paper_value"]
+    return df
+
+
+def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame]:
+    """orbit_statistics, visibility_probability, send_rates, networking_rates, buffer_peaks."""
+
+    def cat(name):
+        parts = [t[name].assign(scenario=s) for s, t in runs.items() if name in t]
+        if not parts:
+            return pd.DataFrame()
+        df = pd.concat(parts, ignore_index=True)
+        return df[["scenario"] + [c for c in df.columns if c != "scenario"]]
+
+    out = {}
+    orbit = cat("orbit")
+    vis = cat("visibility")
+    if not vis.empty:
+        rv = vis.groupby("scenario").agg(
+            mean_range_visible_m=("mean_range_visible_m", "mean"),
+            min_range_visible_m=("min_range_visible_m", "min"),
+            max_range_visible_m=("max_range_visible_m", "max"),
+        )
+        orbit = orbit.merge(rv.reset_index(), on="scenario", how="left")
+    delay = paper_data.load("seed000_tables1to2_delay.csv")
+    speed = delay[delay.quantity == "Average Velocity"].set_index("body")["value"]
+    orbit["paper_value"] = orbit["scenario"].map(
+        {"vesta2": speed["vesta"], "gaspra": speed["gaspra"]}
+    )
+    orbit["paper_quantity"] = np.where(
+        orbit["paper_value"].notna(), "seed 000 Table 1 'Average Velocity' [m/s]", ""
+    )
+    orbit["difference"] = orbit["mean_speed_rotating_m_s"] - orbit["paper_value"]
+    out["orbit_statistics"] = orbit
+    table2 = paper_data.load("seed003_table2_visibility.csv")
+    out["visibility_probability"] = _with_paper(
+        vis, table2, ["scenario", "probe"], "visible_fraction", "visible_fraction"
+    )
+    rates = cat("rates")
+    if not rates.empty:
+        table3 = paper_data.load("seed003_table3_send_rates.csv")
+        out["send_rates"] = _with_paper(
+            rates, table3, ["scenario", "probe"], "send_rate_bps", "send_rate_kbps", 1e3
+        )
+        # eq. (7) applied to the paper's own Table 2 fractions, alpha 0.1 and 0.2: does the
+        # paper's Table 3 follow from its Table 2?
+        t23 = table2.merge(table3, on=["scenario", "probe"])
+        for a in (0.1, 0.2):
+            t23[f"eq7_alpha_{a}_bps"] = (1 / t23.visible_fraction + a) * 20e3
+        out["send_rates"] = (
+            out["send_rates"]
+            .merge(
+                t23[["scenario", "probe", "eq7_alpha_0.1_bps", "eq7_alpha_0.2_bps"]],
+                on=["scenario", "probe"],
+                how="left",
+            )
+            .rename(
+                columns={
+                    "eq7_alpha_0.1_bps": "paper_p_eq7_alpha_0.1_bps",
+                    "eq7_alpha_0.2_bps": "paper_p_eq7_alpha_0.2_bps",
+                }
+            )
+        )
+    net = cat("network")
+    if not net.empty:
+        tables49 = paper_data.load("seed003_tables4to9_networking.csv")
+        out["networking_rates"] = _with_paper(
+            net,
+            tables49,
+            ["scenario", "src", "dst"],
+            "effective_rate_bps",
+            "effective_rate_kbps",
+            1e3,
+        )
+    buf = cat("buffers")
+    if not buf.empty:
+        out["buffer_peaks"] = buf
+    return out
+
+
+def reproduce(
+    out_dir: Path, scenarios_dir: Path | None = None, workers: int | None = None, n_runs: int = 100
+) -> Reproduction:
+    """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rep = Reproduction(out_dir)
+    sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
+    paths = [str(sdir / f"{n}.toml") for n in SEED_003_SCENARIOS]
+    t0 = time.perf_counter()
+    runs: dict[str, dict[str, pd.DataFrame]] = {}
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_run_one, p, str(out_dir)) for p in paths]
+        ranging = run_ranging_experiments(n_runs=n_runs)  # meanwhile, in this process
+        for f in futures:
+            name, tables, timings = f.result()
+            runs[name] = tables
+            rep.timings_s[name] = timings["total"]
+    rep.timings_s["seed003_and_000_wall"] = time.perf_counter() - t0
+    rep.tables.update(seed003_tables(runs))
+    rep.tables["orbiter_fix_error"] = ranging["orbiter_pass_summary"]
+    rep.tables["orbiter_fix_error_by_sample"] = ranging["orbiter_pass"]
+    rep.tables["noise_level_fix_error"] = ranging["noise_levels_summary"]
+    rep.tables["surface_fix_error"] = ranging["probe_pass"]
+    rep.tables["delay_analysis"] = ranging["delay"]
+    for name, df in rep.tables.items():
+        write_csv(df, out_dir / f"{name}.csv")
+    rep.figures = [Path(p).name for p in save_ranging_figures(ranging, out_dir)]
+    (out_dir / "README.md").write_text(render_index(rep, runs))
+    return rep
+
+
+def render_index(rep: Reproduction, runs: dict) -> str:
+    from .reproduce_index import index_markdown
+
+    return index_markdown(rep, runs)
+
+
+__all__ = ["reproduce", "seed003_tables", "SEED_003_SCENARIOS", "Reproduction", "markdown"]
