@@ -118,6 +118,21 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from .scenario.bench import run_benchmarks
+
+    say = (lambda *_: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    path = run_benchmarks(
+        Path(args.out),
+        Path(args.scenarios) if args.scenarios else None,
+        full_reproduce=not args.no_reproduce,
+        progress=say,
+    )
+    if not args.quiet:
+        print(f"wrote {path}")
+    return 0
+
+
 def cmd_keys(_args) -> int:
     from .scenario.keys import keys_markdown
 
@@ -171,6 +186,13 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, help="processes for the scenarios (default: cores)")
     rp.add_argument("--quiet", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
+
+    bn = sub.add_parser("bench", help="benchmarks against naive baselines -> benchmarks.md")
+    bn.add_argument("--out", default="reports", help="output directory (default reports/)")
+    bn.add_argument("--scenarios", help="directory of the seed scenarios (default scenarios/)")
+    bn.add_argument("--no-reproduce", action="store_true", help="skip the full reproduce")
+    bn.add_argument("--quiet", action="store_true")
+    bn.set_defaults(func=cmd_bench)
     return p
 
 
