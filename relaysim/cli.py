@@ -23,12 +23,18 @@ def _load(args) -> object:
 
 
 def cmd_run(args) -> int:
-    from .scenario.run import run_scenario, write_result
+    from .scenario.run import EXPORTS, run_scenario, write_result
 
     sc = _load(args)
     out = Path(args.out) if args.out else Path("reports") / sc.name
+    exports = [e.strip() for item in (args.export or []) for e in item.split(",") if e.strip()]
+    bad = [e for e in exports if e not in EXPORTS]
+    if bad:
+        raise _BadInput(
+            [f"--export: unknown format {b!r}; valid: {', '.join(EXPORTS)}" for b in bad]
+        )
     result = run_scenario(sc)
-    write_result(result, out)
+    write_result(result, out, exports)
     if not args.quiet:
         print(f"wrote {out}/ ({', '.join(sorted(result.tables))})")
         for n in result.notes:
@@ -149,6 +155,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", help="output directory (default reports/<scenario name>/)")
     r.add_argument("--seed", type=int, help="override the scenario seed")
     r.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a key")
+    r.add_argument(
+        "--export",
+        action="append",
+        metavar="FORMAT[,FORMAT]",
+        help="also write ion (contact plan), oem (CCSDS orbit), tdm (CCSDS ranges)",
+    )
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(func=cmd_run)
 

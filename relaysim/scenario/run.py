@@ -82,8 +82,49 @@ def run_scenario(scenario: Scenario, plots: bool | None = None) -> RunResult:
     return result
 
 
-def write_result(result: RunResult, out_dir: Path) -> Path:
-    """Write every table as CSV, the figures as PNG and summary.md, atomically into out_dir."""
+EXPORTS = ("ion", "oem", "tdm")
+"""``relaysim run --export`` formats: ION contact plan, CCSDS OEM (orbits), CCSDS TDM (ranges)."""
+
+
+def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]:
+    """Write the requested exports into directory ``out``; returns notes on what was skipped."""
+    from ..output.ccsds import write_oem, write_tdm
+    from ..output.contact_plan import ion_node_numbers, write_ion_contact_plan
+    from ..physics.constants import C_M_S
+
+    notes = []
+    sc = result.scenario
+    if "ion" in exports:
+        contacts = [
+            (o, p, float(a), float(b)) for (o, p), w in result.windows.items() for a, b in w
+        ]
+        contacts.sort(key=lambda c: c[2])
+        vis = result.tables.get("visibility")
+        owlt = {}
+        if vis is not None:
+            for row in vis.itertuples():
+                owlt[(row.orbiter, row.probe)] = float(row.max_range_visible_m) / C_M_S
+        nodes = ion_node_numbers([o.name for o in sc.orbiters], [p.name for p in sc.probes])
+        with open(out / "contact_plan.ion", "w") as fh:
+            write_ion_contact_plan(fh, contacts, sc.relay.link_rate_bps, owlt or 0.0, nodes)
+    if "oem" in exports:
+        trajs = [t for t in result.trajectories.values() if t.duration_s > 0]
+        if trajs:
+            step = (sc.period_s or sc.duration_s) / 100.0
+            write_oem(out / "orbit.oem", trajs, step, center_name=sc.body.name.upper())
+        else:
+            notes.append("oem export skipped: no trajectory of positive duration")
+    if "tdm" in exports:
+        if result.ranging is not None and result.ranging.ranges:
+            write_tdm(out / "ranges.tdm", result.ranging.ranges)
+        else:
+            notes.append("tdm export skipped: the scenario has no [ranging] table (or no ranges)")
+    return notes
+
+
+def write_result(result: RunResult, out_dir: Path, exports: list[str] | None = None) -> Path:
+    """Write every table as CSV, the figures as PNG, the exports and summary.md, atomically
+    into out_dir."""
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
@@ -92,6 +133,7 @@ def write_result(result: RunResult, out_dir: Path) -> Path:
             write_csv(df, stage / f"{name}.csv")
         for name, fig in result.figures.items():
             fig.savefig(stage / f"{name}.png", dpi=110, bbox_inches="tight")
+        result.notes += write_exports(result, stage, exports or [])
         (stage / "summary.md").write_text(render_summary(result))
         manifest = {
             "scenario": result.scenario.name,
