@@ -1,0 +1,161 @@
+"""End to end from the command line: every bundled scenario runs; outputs keep the contract."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from relaysim.cli import main
+from relaysim.output.ccsds import read_oem, read_tdm
+from relaysim.output.contact_plan import read_ion_contact_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+CONTRACT = {
+    "orbit.csv": [
+        "orbiter",
+        "status",
+        "end_s",
+        "mean_speed_rotating_m_s",
+        "mean_speed_inertial_m_s",
+        "min_altitude_m",
+        "max_altitude_m",
+        "min_radius_m",
+        "max_radius_m",
+        "jacobi_rel_drift",
+    ],
+    "visibility.csv": [
+        "orbiter",
+        "probe",
+        "lat_deg",
+        "lon_deg",
+        "visible_fraction",
+        "n_windows",
+        "mean_window_s",
+        "max_window_s",
+        "max_gap_s",
+        "mean_range_visible_m",
+        "min_range_visible_m",
+        "max_range_visible_m",
+    ],
+    "contacts.csv": ["orbiter", "probe", "start_s", "end_s"],
+    "rates.csv": ["probe", "visible_fraction", "alpha", "data_rate_bps", "send_rate_bps"],
+    "buffers.csv": [
+        "node",
+        "generated_bits",
+        "delivered_bits",
+        "dropped_bits",
+        "final_bits",
+        "peak_bits",
+        "mean_bits",
+    ],
+    "network.csv": ["src", "dst", "link_rate_bps", "delivered_bits", "effective_rate_bps"],
+}
+RANGING_CONTRACT = {
+    "ranges.csv": ["t_tx_s", "t_rx_s", "orbiter", "probe", "true_range_m", "measured_range_m"],
+    "fixes.csv": ["t_s", "target", "method", "n_anchors", "error_m", "crlb_m"],
+}
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_every_bundled_scenario_runs_to_completion(path, tmp_path):
+    out = tmp_path / path.stem
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    assert (out / "summary.md").exists()
+    contract = dict(CONTRACT)
+    text = path.read_text()
+    if "[ranging]" in text:
+        contract.update(RANGING_CONTRACT)
+    if "[traffic]" not in text and "[relay]" not in text:
+        for k in ("rates.csv", "buffers.csv", "network.csv"):
+            contract.pop(k)
+    for name, cols in contract.items():
+        df = pd.read_csv(out / name)
+        missing = [c for c in cols if c not in df.columns]
+        assert not missing, f"{name} lacks {missing}"
+    orbit = pd.read_csv(out / "orbit.csv")
+    assert (orbit.status == "ok").all()
+    assert (orbit.jacobi_rel_drift < 1e-6).all()
+    vis = pd.read_csv(out / "visibility.csv")
+    assert vis.visible_fraction.between(0, 1).all()
+
+
+def test_impact_mid_run_is_a_result(tmp_path):
+    """Vesta with [0, 1.5, 0, 3, 0, 1.0] hits the surface: status impact, partial tables."""
+    out = tmp_path / "impact"
+    rc = main(
+        [
+            "run",
+            str(ROOT / "scenarios" / "vesta1.toml"),
+            "--out",
+            str(out),
+            "--quiet",
+            "--set",
+            "orbiters.0.state_normalized=[0.0, 1.5, 0.0, 3.0, 0.0, 1.0]",
+            "--set",
+            "duration_orbits=20",
+        ]
+    )
+    assert rc == 0
+    orbit = pd.read_csv(out / "orbit.csv")
+    assert orbit.status.item() == "impact"
+    assert 0 < orbit.end_s.item()
+    contacts = pd.read_csv(out / "contacts.csv")
+    assert (contacts.end_s <= orbit.end_s.item() + 1e-6).all()
+    assert "impact" in (out / "summary.md").read_text()
+
+
+def test_exports_round_trip(tmp_path):
+    src = tmp_path / "r.toml"
+    src.write_text(
+        (ROOT / "scenarios" / "gaspra.toml")
+        .read_text()
+        .replace("duration_orbits = 100", "duration_orbits = 2")
+        + "\n[ranging]\ninterval_s = 120.0\n"
+    )
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "run",
+                str(src),
+                "--out",
+                str(out),
+                "--quiet",
+                "--export",
+                "ion,oem",
+                "--export",
+                "tdm",
+            ]
+        )
+        == 0
+    )
+    with open(out / "contact_plan.ion") as fh:
+        plan = read_ion_contact_plan(fh)
+    contacts = pd.read_csv(out / "contacts.csv")
+    long_enough = (np.floor(contacts.end_s) - np.ceil(contacts.start_s)) > 0
+    assert len(plan.contacts) == 2 * long_enough.sum()
+    seg = read_oem(out / "orbit.oem")[0]
+    assert seg.state_m.shape[1] == 6 and len(seg.t_s) > 100
+    tracks = read_tdm(out / "ranges.tdm")
+    ranges = pd.read_csv(out / "ranges.csv")
+    assert sum(len(t.range_m) for t in tracks) == len(ranges)
+    got = np.sort(np.concatenate([t.range_m for t in tracks]))
+    np.testing.assert_allclose(got, np.sort(ranges.measured_range_m), atol=1e-6)
+
+
+def test_unknown_export_is_bad_input(tmp_path, capsys):
+    rc = main(
+        [
+            "run",
+            str(ROOT / "scenarios" / "gaspra.toml"),
+            "--out",
+            str(tmp_path / "o"),
+            "--export",
+            "kml",
+        ]
+    )
+    assert rc == 2 and "kml" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
