@@ -123,20 +123,14 @@ RELAY = {
     "matrix": Key("bool", True, "compute the effective rate of every ordered probe pair"),
     "scheduling": Key(
         "str",
-        "dedicated",
-        "orbiter receiver: a channel per probe, or one shared",
-        choices=("dedicated", "largest-buffer-first", "round-robin"),
+        "independent",
+        "orbiter receiver: a channel per probe (seed 003), or one shared by this policy",
+        choices=("independent", "largest-buffer-first", "round-robin"),
     ),
 }
 
 EARTH = {
-    "link_rate_kbps": Key(
-        "float",
-        "inf",
-        'orbiter-to-Earth downlink rate [kbit/s], or "inf"',
-        "positive",
-        allow_inf=True,
-    ),
+    "link_rate_kbps": Key("float", 1000.0, "orbiter-to-Earth downlink rate [kbit/s]", "positive"),
     "orbiter_buffer_capacity_kbit": Key(
         "float", "inf", 'orbiter store capacity [kbit], or "inf"', "positive", allow_inf=True
     ),

@@ -24,7 +24,7 @@ from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import PropagationSettings, propagate
 from ..physics.trajectory import Trajectory
 from .model import Scenario
-from .stages import STAGES
+from .stages import SKIPPED, STAGES
 
 
 @dataclass
@@ -41,6 +41,7 @@ class RunResult:
     sites: list = field(default_factory=list)
     windows: dict = field(default_factory=dict)
     ranging: object = None
+    network: object = None
     make_plots: bool = True
 
 
@@ -77,8 +78,8 @@ def run_scenario(scenario: Scenario, plots: bool | None = None) -> RunResult:
             result.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
     for stage in STAGES:
         t1 = time.perf_counter()
-        stage(result)
-        result.timings_s[stage.__name__.removeprefix("stage_")] = time.perf_counter() - t1
+        if stage(result) is not SKIPPED:
+            result.timings_s[stage.__name__.removeprefix("stage_")] = time.perf_counter() - t1
     return result
 
 

@@ -14,6 +14,9 @@ from ..physics.surface import site_from_latlon
 from ..physics.visibility import sites_see_each_other
 from ..physics.windows import find_windows_many, window_stats
 
+SKIPPED = object()
+"""What a stage returns when the scenario does not ask for it (no timing is recorded)."""
+
 
 def _figure():
     from matplotlib.figure import Figure
@@ -65,7 +68,7 @@ def stage_ranging(result) -> None:
     sc = result.scenario
     rg = sc.ranging
     if rg is None:
-        return
+        return SKIPPED
     import numpy as np
 
     from ..network.ranging import RangingConfig, simulate_ranging
@@ -87,7 +90,7 @@ def stage_ranging(result) -> None:
     trajs = {n: t for n, t in result.trajectories.items() if t.duration_s > 0}
     if not trajs:
         result.notes.append("ranging skipped: no orbiter trajectory has a positive duration")
-        return
+        return SKIPPED
     res = simulate_ranging(
         cfg,
         trajs,
@@ -127,6 +130,75 @@ def fix_summary(fixes):
     return out
 
 
-STAGES = [stage_visibility, stage_ranging]
+def stage_network(result) -> None:
+    """Probe buffers (eq. 7 send rates), the relay to Earth, the probe-to-probe matrix."""
+    sc = result.scenario
+    trajs = [t for t in result.trajectories.values() if t.duration_s > 0]
+    if not trajs or not result.windows:
+        result.notes.append("network skipped: no orbiter trajectory of positive duration")
+        return SKIPPED
+    from ..network.simulate import NetworkConfig, simulate_network
+    from ..output.buffer_plot import plot_buffers
+    from ..output.network_tables import (
+        buffer_timeseries_table,
+        buffers_table,
+        network_table,
+        rates_table,
+    )
+    from ..physics.constants import C_M_S
 
-__all__ = ["STAGES", "stage_visibility", "stage_ranging"]
+    tr, rl, ea = sc.traffic, sc.relay, sc.earth
+    cfg = NetworkConfig(
+        fidelity=tr.fidelity,
+        data_rate_bps=tr.data_rate_bps,
+        alpha=tr.alpha,
+        send_rate_bps=tr.send_rate_bps,
+        capacity_bits=tr.buffer_capacity_bits,
+        drop_policy=tr.drop_policy,
+        bundle_bits=tr.bundle_bits,
+        earth_rate_bps=ea.link_rate_bps,
+        orbiter_capacity_bits=ea.orbiter_buffer_capacity_bits,
+        scheduling=rl.scheduling,
+        relay_link_rate_bps=rl.link_rate_bps,
+        relay_pairs=rl.matrix,
+        event_log=False,
+    )
+    duration = min(t.t_end_s for t in trajs)
+    windows = {k: _clip(w, duration) for k, w in result.windows.items()}
+    vis = result.tables.get("visibility")
+    owlt = {}
+    if vis is not None:  # mean range while visible / c: the link's light time
+        for row in vis.itertuples():
+            if row.mean_range_visible_m == row.mean_range_visible_m:  # not NaN
+                owlt[(row.orbiter, row.probe)] = float(row.mean_range_visible_m) / C_M_S
+    res = simulate_network(cfg, windows, owlt, duration)
+    result.network = res
+    if res.message:
+        result.notes.append(f"network: {res.message}")
+    result.tables["rates"] = rates_table(res)
+    result.tables["buffers"] = buffers_table(res)
+    result.tables["buffer_timeseries"] = buffer_timeseries_table(res)
+    if res.relay is not None:
+        result.tables["network"] = network_table(res.relay)
+    if result.make_plots:
+        fig, ax = _figure()
+        plot_buffers(
+            res.timeseries,
+            ax=ax,
+            nodes=[s.name for s in result.sites],
+            title=f"{sc.name}: data in probe buffers",
+        )
+        result.figures["buffers"] = fig
+
+
+def _clip(w, t_end_s):
+    import numpy as np
+
+    w = np.asarray(w, dtype=float).reshape(-1, 2)
+    w = w[w[:, 0] < t_end_s]
+    return np.column_stack([w[:, 0], np.minimum(w[:, 1], t_end_s)])
+
+
+STAGES = [stage_visibility, stage_network, stage_ranging]
+
+__all__ = ["SKIPPED", "STAGES", "stage_visibility", "stage_network", "stage_ranging"]
