@@ -39,11 +39,14 @@ class Buffer:
         self.dropped_bits = 0.0
         self.service_bps = 0.0  # link rate currently offered to this queue
         self.saturated = False  # a saturated source always has data (generates on demand)
+        self.t_ref_s = 0.0  # the state is known at this time
 
-    def advance(self, dt_s: float) -> None:
-        """Evolve the state by dt_s >= 0 with the current rates."""
-        if dt_s > 0:
-            self._advance_impl(dt_s)
+    def advance_to(self, t_s: float) -> None:
+        """Evolve the state to t_s >= t_ref_s with the current rates."""
+        dt = t_s - self.t_ref_s
+        if dt > 0:
+            self._advance_impl(dt)
+            self.t_ref_s = t_s
 
     def settle(self, t_s: float) -> tuple[list[str], list]:
         """Resolve what is due at event time t_s: (event kinds, departing bundles)."""
@@ -87,14 +90,17 @@ class Link:
         self.up = windows is None
         self.departed_bits = 0.0
         self.arrived_bits = 0.0
+        self.t_ref_s = 0.0
 
     @property
     def in_flight_bits(self) -> float:
         return self.departed_bits - self.arrived_bits
 
-    def advance(self, dt_s: float) -> None:
-        if dt_s > 0:
-            self._advance_impl(dt_s)
+    def advance_to(self, t_s: float) -> None:
+        dt = t_s - self.t_ref_s
+        if dt > 0:
+            self._advance_impl(dt)
+            self.t_ref_s = t_s
 
     def _advance_impl(self, dt_s: float) -> None:
         """Fluid links integrate their rates; bundle links move only at events."""

@@ -93,12 +93,14 @@ def synthetic_contact_plan(
     seed: int = 0,
     orbiter: str = "relay",
     mean_fraction: float = 0.3,
+    modulation: float = 0.5,
 ) -> tuple[dict[tuple[str, str], np.ndarray], float]:
     """A random orbit-like contact plan: (windows keyed by (orbiter, "p1".."pN"), duration_s).
 
     Each probe gets about one pass per orbit, of random phase and a length drawn around
     mean_fraction * period_s, with a slow modulation over the run (as seed 003's orbits
-    favour some probes for a while). Only for tests and benchmarks.
+    favour some probes for a while) of relative amplitude ``modulation``. Only for tests
+    and benchmarks.
     """
     rng = np.random.default_rng(seed)
     duration_s = n_orbits * period_s
@@ -107,9 +109,17 @@ def synthetic_contact_plan(
         phase = rng.uniform(0, period_s)
         k = np.arange(n_orbits)
         centre = k * period_s + phase + rng.normal(0, 0.05 * period_s, n_orbits)
-        mod = 1 + 0.5 * np.sin(2 * np.pi * k / n_orbits * rng.uniform(0.5, 2) + rng.uniform(0, 6))
+        mod = 1 + modulation * np.sin(
+            2 * np.pi * k / n_orbits * rng.uniform(0.5, 2) + rng.uniform(0, 6)
+        )
         half = 0.5 * mean_fraction * period_s * mod * rng.uniform(0.6, 1.4, n_orbits)
         w = np.column_stack([centre - half, centre + half])
         w = np.clip(w, 0, duration_s)
         plan[(orbiter, f"p{i + 1}")] = union_windows([w[w[:, 1] > w[:, 0]]])
     return plan, duration_s
+
+
+def clip_windows(windows: np.ndarray, t_end_s: float) -> np.ndarray:
+    """Windows (K, 2) [s] cut to [0, t_end_s] (empty ones removed)."""
+    w = np.minimum(np.asarray(windows, dtype=float).reshape(-1, 2), t_end_s)
+    return w[w[:, 1] > w[:, 0]]

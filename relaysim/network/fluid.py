@@ -67,12 +67,12 @@ class FluidBuffer(Buffer):
         kinds = []
         net = self.net_bps
         tol = _SNAP_S * max(abs(net), 1.0)
-        if self.level_bits < 0 or (net < 0 and 0 < self.level_bits <= tol):
+        if self.level_bits < 0 or (net < 0 and self.level_bits <= tol):
             self.sent_bits += self.level_bits  # the remainder left with the outflow
             self.level_bits = 0.0
             kinds.append("buffer-empty")
         cap = self.capacity_bits
-        if self.level_bits > cap or (net > 0 and cap - tol <= self.level_bits < cap):
+        if self.level_bits > cap or (net > 0 and self.level_bits >= cap - tol):
             self.dropped_bits += self.level_bits - cap
             self.level_bits = cap
             kinds.append("buffer-full")

@@ -5,8 +5,9 @@
   differ per bundle.
 - ``SCHEDULING_POLICIES``: how an orbiter's receiver is shared among the probes in view
   ("independent": one channel per probe, seed 003's assumption; "largest-buffer-first",
-  "round-robin": one probe at a time, decided at contact edges and when the served
-  probe's buffer empties).
+  "round-robin": one probe at a time, decided only at the orbiter's contact edges, so
+  the fluid model stays exact and free of Zeno switching; a served probe whose buffer
+  is empty keeps the receiver, passing its data through).
 - ``VISIBILITY_BASES``: which visible fraction p enters seed 003 eq. (7)
   ("best-orbiter": the probe's best single orbiter; "union": any orbiter in view).
 """
@@ -60,11 +61,11 @@ DROP_POLICIES: dict[str, Callable] = {"drop-tail": _drop_tail, "drop-oldest": _d
 def _largest_buffer_first(
     visible: Sequence[str], levels: Mapping[str, float], current: str | None, at_edge: bool
 ) -> str | None:
-    """At a contact edge, or when the served probe has left or emptied: the visible probe
-    holding most data (ties: first in order); otherwise keep the current one."""
+    """At each contact edge of the orbiter: the visible probe holding most data (ties:
+    the current one, else first in order); between edges the choice stands."""
     if not visible:
         return None
-    if current in visible and not at_edge and levels[current] > 0:
+    if current in visible and not at_edge:
         return current
     best = max(visible, key=lambda p: levels[p])  # max keeps the first among ties
     if current in visible and levels[best] <= levels[current]:
@@ -75,20 +76,18 @@ def _largest_buffer_first(
 def _round_robin(
     visible: Sequence[str], levels: Mapping[str, float], current: str | None, at_edge: bool
 ) -> str | None:
-    """The served probe keeps the receiver until it leaves view or empties; then the next
-    visible probe (cyclic, in node order) that holds data, else the next visible one."""
+    """The served probe keeps the receiver until its contact ends; then the next visible
+    probe in cyclic node order that holds data, else the next visible one."""
     if not visible:
         return None
-    if current in visible and levels[current] > 0:
+    if current in visible:
         return current
     order = sorted(levels)
     start = order.index(current) + 1 if current in order else 0
     cyc = [order[(start + k) % len(order)] for k in range(len(order))]
     cand = [p for p in cyc if p in visible]
     with_data = [p for p in cand if levels[p] > 0]
-    if with_data:
-        return with_data[0]
-    return current if current in visible else cand[0]
+    return with_data[0] if with_data else cand[0]
 
 
 SCHEDULING_POLICIES: dict[str, Callable | None] = {

@@ -1,0 +1,176 @@
+"""Store-and-forward relay between probes (seed 003 §4): the effective-rate matrix.
+
+For every ordered pair (i, j) an independent experiment: a saturated source at probe i
+sends to probe j through the orbiter(s), uplink only while i sees an orbiter, downlink
+only while j does, both at ``link_rate_bps``; effective rate = bits delivered to j /
+duration. Methods (``RELAY_METHODS``):
+
+- "min-plus" (one orbiter): exact tandem fluid queue. With A(s) the bits uplinked by s
+  (rate x contact time of i, delayed by the uplink light time) and S(s) the downlink
+  capacity offered by s (rate x contact time of j), the bits delivered by T are
+  D = min_{s <= T'} [A(s) + S(T') - S(s)], T' = T - downlink light time (Reich's formula
+  for a work-conserving server; the minimum is attained at a window edge).
+- "cgr": contact graph routing over any number of orbiters (routing.cgr_delivered_bits).
+- "fluid", "bundle": the SimPy engine, one Environment per pair (for cross-checks and
+  the benchmark).
+- "auto": "min-plus" with one orbiter, else "cgr".
+
+Why i -> j differs from j -> i: D <= rate x min(p_i, p_j) x T always (neither hop can
+carry more than its contact time), with equality only if every uplinked bit finds
+downlink time later in the run. What is lost depends on the order of the windows: the
+destination's contacts before the source's first one carry nothing, and bits uplinked
+after the destination's last usable contact stay at the orbiter. Swapping the roles
+swaps which probe's early and late windows are wasted, so the two directions differ.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from relaysim.network.contacts import contact_time_s, union_windows, visible_fraction
+from relaysim.network.engine import EngineSpec, NetworkEngine, SourceSpec
+from relaysim.network.policies import lookup
+from relaysim.network.records import PairRate, RelayMatrix
+from relaysim.network.routing import cgr_delivered_bits, orbiters_of, probes_of
+
+
+def as_pair_windows(windows: Mapping, orbiter: str = "relay") -> dict[tuple[str, str], np.ndarray]:
+    """Accept {probe: (K, 2)} (one orbiter, named ``orbiter``) or {(orbiter, probe): (K, 2)}."""
+    out = {}
+    for key, w in windows.items():
+        k = key if isinstance(key, tuple) else (orbiter, key)
+        out[k] = np.asarray(w, dtype=float).reshape(-1, 2)
+    return out
+
+
+def min_plus_delivered_bits(
+    src_windows: np.ndarray,
+    dst_windows: np.ndarray,
+    rate_bps: float,
+    duration_s: float,
+    owlt_up_s: float = 0.0,
+    owlt_down_s: float = 0.0,
+) -> float:
+    """Exact delivered bits of the one-orbiter tandem fluid queue (module docstring)."""
+    t_end = duration_s - owlt_down_s
+    if t_end <= 0:
+        return 0.0
+    cand = np.concatenate([[0.0, t_end], src_windows.ravel() + owlt_up_s, dst_windows.ravel()])
+    s = cand[(cand >= 0) & (cand <= t_end)]
+    arrived = rate_bps * contact_time_s(src_windows, np.maximum(s - owlt_up_s, 0.0))
+    arrived = np.where(s >= owlt_up_s, arrived, 0.0)
+    served = rate_bps * contact_time_s(dst_windows, s)
+    served_end = rate_bps * float(contact_time_s(dst_windows, t_end))
+    return float(np.min(arrived + served_end - served))
+
+
+def _pair_min_plus(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
+    if len(orbs) != 1:
+        raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
+    o = orbs[0]
+    empty = np.zeros((0, 2))
+    return (
+        min_plus_delivered_bits(
+            w.get((o, i), empty),
+            w.get((o, j), empty),
+            rate,
+            duration_s,
+            owlt.get((o, i), 0.0),
+            owlt.get((o, j), 0.0),
+        ),
+        0,
+    )
+
+
+def _pair_cgr(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
+    up = {o: w[(o, i)] for o in orbs if (o, i) in w}
+    down = {o: w[(o, j)] for o in orbs if (o, j) in w}
+    return cgr_delivered_bits(up, down, rate, rate, duration_s)[0], 0
+
+
+def _pair_engine(fidelity):
+    def run(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
+        spec = EngineSpec(
+            sources=(SourceSpec(i, math.inf, j, math.inf, dict.fromkeys(orbs, rate)),),
+            windows={k: v for k, v in w.items() if k[1] in (i, j)},
+            owlt_s=owlt,
+            earth_rate_bps=0.0,
+            earth_windows=None,
+            earth_owlt_s=0.0,
+            downlink_rate_bps=rate,
+            routing="earliest-delivery",
+            fidelity=fidelity,
+            bundle_bits=bundle_bits,
+            event_log=False,
+            orbiters=tuple(orbs),
+        )
+        eng = NetworkEngine(spec)
+        eng.run(duration_s)
+        return sum(link.arrived_bits for link in eng.downlinks.values()), eng.env.event_count
+
+    return run
+
+
+RELAY_METHODS = {
+    "min-plus": _pair_min_plus,
+    "cgr": _pair_cgr,
+    "fluid": _pair_engine("fluid"),
+    "bundle": _pair_engine("bundle"),
+}
+
+
+def relay_matrix(
+    windows: Mapping,
+    link_rate_bps: float,
+    duration_s: float,
+    method: str = "auto",
+    owlt: Mapping[tuple[str, str], float] | None = None,
+    bundle_bits: float = 1000.0,
+    probes: list[str] | None = None,
+) -> RelayMatrix:
+    """Effective rates for every ordered probe pair (seed 003 §4, Tables 4-9).
+
+    windows: {probe: (K, 2)} for one orbiter or {(orbiter, probe): (K, 2)} [s];
+    link_rate_bps both hops; owlt {(orbiter, probe): s} (default 0). Returns a
+    :class:`RelayMatrix` whose pairs carry delivered bits, effective rate [bit/s] and
+    the approximation link rate x min(p_i, p_j) (p: visible fraction, union over orbiters).
+    """
+    if not link_rate_bps > 0 or not duration_s > 0:
+        raise ValueError("link_rate_bps and duration_s must be > 0")
+    w = as_pair_windows(windows)
+    orbs = orbiters_of(w)
+    if method == "auto":
+        method = "min-plus" if len(orbs) == 1 else "cgr"
+    fn = lookup(RELAY_METHODS, method, "relay method")
+    probes = probes or probes_of(w)
+    owlt = dict(owlt or {})
+    p = {
+        q: visible_fraction(union_windows([w[(o, q)] for o in orbs if (o, q) in w]), duration_s)
+        for q in probes
+    }
+    pairs, events = [], 0
+    for i in probes:
+        for j in probes:
+            if i == j:
+                continue
+            bits, n = fn(w, i, j, orbs, link_rate_bps, duration_s, owlt, bundle_bits)
+            events += n
+            pairs.append(
+                PairRate(
+                    i, j, link_rate_bps, bits, bits / duration_s, link_rate_bps * min(p[i], p[j])
+                )
+            )
+    return RelayMatrix("ok", "", method, duration_s, link_rate_bps, tuple(pairs), events)
+
+
+def time_relay_matrix(
+    windows, link_rate_bps, duration_s, method, **kw
+) -> tuple[RelayMatrix, float]:
+    """relay_matrix and its wall time [s] (for the benchmark)."""
+    t0 = time.perf_counter()
+    out = relay_matrix(windows, link_rate_bps, duration_s, method=method, **kw)
+    return out, time.perf_counter() - t0

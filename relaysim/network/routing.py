@@ -1,0 +1,119 @@
+"""Routing: which orbiter a probe hands its data to, and contact graph routing (CGR).
+
+``ROUTE_CHOICES`` (the scenario's ``routing`` string, used by the SimPy engine at every
+event): among the orbiters a probe sees now,
+- "first-visible": the first in orbiter order;
+- "earliest-delivery": the one whose onward link (to Earth, or to the destination
+  probe) is available soonest (ties: orbiter order). Volume is not accounted here.
+
+:func:`cgr_delivered_bits` is the volume-aware contact graph routing of a saturated bulk
+transfer probe i -> orbiter(s) -> probe j (like ION's CGR): the time-expanded contact
+graph is cut at every window edge into elementary intervals, so that each
+sub-contact lies wholly before, after, or at the same time as any other; data sent in an
+interval takes the route with the earliest delivery (hop count as tie-break, equal here
+for two-hop routes; then orbiter order) among contacts with volume left, and that volume
+is deducted. Within one interval an orbiter forwards what it receives (cut-through of a
+fluid), so with one orbiter this equals the exact tandem-queue result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+
+from relaysim.network.contacts import contact_time_s
+
+
+def _first_visible(cands: Sequence[str], next_onward_s: Callable[[str], float]) -> str | None:
+    return cands[0] if cands else None
+
+
+def _earliest_delivery(cands: Sequence[str], next_onward_s: Callable[[str], float]) -> str | None:
+    if not cands:
+        return None
+    return min(cands, key=next_onward_s)  # min keeps the first among ties
+
+
+ROUTE_CHOICES: dict[str, Callable] = {
+    "first-visible": _first_visible,
+    "earliest-delivery": _earliest_delivery,
+}
+
+
+def elementary_intervals(plans: Sequence[np.ndarray], duration_s: float) -> np.ndarray:
+    """Breakpoints (M+1,) [s]: 0, duration_s and every window edge of every plan."""
+    edges = [np.array([0.0, duration_s])] + [np.asarray(w, float).ravel() for w in plans]
+    t = np.unique(np.concatenate(edges))
+    return t[(t >= 0) & (t <= duration_s)]
+
+
+def _in_contact(w: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(M,) bool: whether each interval [t_k, t_k+1] lies in a window of w (K, 2)."""
+    return np.diff(contact_time_s(w, t)) > 0
+
+
+def cgr_delivered_bits(
+    up_windows: Mapping[str, np.ndarray],
+    down_windows: Mapping[str, np.ndarray],
+    uplink_rate_bps: float,
+    downlink_rate_bps: float,
+    duration_s: float,
+) -> tuple[float, dict[str, float]]:
+    """Bits a saturated source delivers through orbiters by duration_s, routed by CGR.
+
+    up_windows: orbiter -> (K, 2) [s] windows of the source probe; down_windows: orbiter
+    -> windows of the destination probe. The source has one transmitter (one orbiter at a
+    time). Returns (delivered_bits, bits carried per orbiter).
+    """
+    orbiters = sorted(set(up_windows) | set(down_windows))
+    t = elementary_intervals([*up_windows.values(), *down_windows.values()], duration_s)
+    length = np.diff(t)
+    m = len(length)
+    empty = np.zeros((0, 2))
+    up = {o: _in_contact(up_windows.get(o, empty), t) for o in orbiters}
+    res = {
+        o: downlink_rate_bps * length * _in_contact(down_windows.get(o, empty), t) for o in orbiters
+    }
+    ptr = dict.fromkeys(orbiters, 0)
+    carried = dict.fromkeys(orbiters, 0.0)
+    any_up = np.zeros(m, bool)
+    for o in orbiters:
+        any_up |= up[o]
+    for k in np.flatnonzero(any_up):
+        vol = uplink_rate_bps * length[k]
+        cands = [o for o in orbiters if up[o][k]]
+        while vol > 0:
+            best, best_m = None, m
+            for o in cands:
+                j = max(ptr[o], k)
+                r = res[o]
+                while j < m and r[j] <= 0:
+                    j += 1
+                ptr[o] = j  # everything in [max(ptr, k), j) is used up
+                if j < best_m:
+                    best, best_m = o, j
+            if best is None:
+                break
+            a = min(vol, res[best][best_m])
+            res[best][best_m] -= a
+            vol -= a
+            carried[best] += a
+    return float(sum(carried.values())), carried
+
+
+def orbiters_of(windows: Mapping[tuple[str, str], np.ndarray]) -> list[str]:
+    return sorted({o for o, _ in windows})
+
+
+def probes_of(windows: Mapping[tuple[str, str], np.ndarray]) -> list[str]:
+    return sorted({p for _, p in windows})
+
+
+__all__ = [
+    "ROUTE_CHOICES",
+    "cgr_delivered_bits",
+    "elementary_intervals",
+    "orbiters_of",
+    "probes_of",
+]

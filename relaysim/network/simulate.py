@@ -1,0 +1,296 @@
+"""Public entry points: NetworkConfig, simulate_network, benchmark_network.
+
+Call from ``relaysim run`` as::
+
+    cfg = NetworkConfig(data_rate_bps=20e3, alpha=0.1, capacity_bits=math.inf)
+    res = simulate_network(cfg, windows, owlt, duration_s)   # windows {(orbiter, probe): (K, 2)}
+    res.nodes, res.timeseries, res.rates, res.relay            # -> output.network_tables
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from relaysim.network.contacts import clip_windows, probe_windows, validate_windows
+from relaysim.network.engine import FIDELITIES, EngineSpec, NetworkEngine, SourceSpec
+from relaysim.network.policies import (
+    DROP_POLICIES,
+    SCHEDULING_POLICIES,
+    VISIBILITY_BASES,
+    lookup,
+    send_rate_eq7_bps,
+)
+from relaysim.network.records import (
+    NetworkResult,
+    NodeStats,
+    ProbeRate,
+    latency_stats,
+    series_peak_mean,
+)
+from relaysim.network.relay import RELAY_METHODS, relay_matrix, time_relay_matrix
+from relaysim.network.routing import ROUTE_CHOICES, orbiters_of, probes_of
+
+PerProbe = float | Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Network settings, SI units. A ``PerProbe`` field is one value for every probe or a
+    {probe: value} mapping (probes not listed fall back to the field's default).
+
+    fidelity: "fluid" (default, exact piecewise-linear) | "bundle".
+    data_rate_bps: data generated per probe, default 20e3 (seed 003); math.inf = saturated.
+    alpha: margin of seed 003 eq. (7), default 0.1.
+    send_rate_bps: probe -> orbiter rate; None (default) = auto by eq. (7).
+    visibility_basis: p of eq. (7): "best-orbiter" (default) | "union" (any orbiter).
+    capacity_bits: probe buffer capacity, default math.inf.
+    drop_policy: "drop-tail" (default) | "drop-oldest".
+    bundle_bits: bundle size in bundle fidelity, default 1000.
+    destinations: {probe: "earth" | other probe}; default None = every probe to "earth".
+    earth_rate_bps: orbiter -> Earth rate, default 1e6.
+    earth_availability: "always" (default) or (K, 2) windows [s] of the Earth link.
+    earth_owlt_s: orbiter -> Earth light time, default 0 (bits within it are in flight).
+    orbiter_capacity_bits: capacity of each orbiter queue (one per destination), default inf.
+    scheduling: "independent" (default: a channel per probe, seed 003) |
+        "largest-buffer-first" | "round-robin" (one probe per orbiter receiver).
+    routing: orbiter choice of a probe seeing several: "first-visible" (default) |
+        "earliest-delivery".
+    relay_link_rate_bps: orbiter -> probe rate, and both hops of the §4 relay matrix,
+        default 100e3 (seed 003).
+    relay_method: "auto" (default) | "min-plus" | "cgr" | "fluid" | "bundle".
+    relay_pairs: compute the §4 relay matrix in simulate_network, default True.
+    event_log: keep the event log (contact edges, buffer empty/full), default True.
+    """
+
+    fidelity: str = "fluid"
+    data_rate_bps: PerProbe = 20e3
+    alpha: float = 0.1
+    send_rate_bps: PerProbe | None = None
+    visibility_basis: str = "best-orbiter"
+    capacity_bits: PerProbe = math.inf
+    drop_policy: str = "drop-tail"
+    bundle_bits: float = 1000.0
+    destinations: Mapping[str, str] | None = None
+    earth_rate_bps: float = 1e6
+    earth_availability: str | np.ndarray = "always"
+    earth_owlt_s: float = 0.0
+    orbiter_capacity_bits: float = math.inf
+    scheduling: str = "independent"
+    routing: str = "first-visible"
+    relay_link_rate_bps: float = 100e3
+    relay_method: str = "auto"
+    relay_pairs: bool = True
+    event_log: bool = True
+
+    def __post_init__(self):
+        lookup(FIDELITIES, self.fidelity, "fidelity")
+        lookup(DROP_POLICIES, self.drop_policy, "drop policy")
+        lookup(SCHEDULING_POLICIES, self.scheduling, "scheduling policy")
+        lookup(ROUTE_CHOICES, self.routing, "routing")
+        lookup(VISIBILITY_BASES, self.visibility_basis, "visibility basis")
+        if self.relay_method != "auto":
+            lookup(RELAY_METHODS, self.relay_method, "relay method")
+        for name in ("bundle_bits", "relay_link_rate_bps", "orbiter_capacity_bits"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
+        if not self.earth_rate_bps >= 0 or not self.alpha >= 0:
+            raise ValueError("earth_rate_bps and alpha must be >= 0")
+        if isinstance(self.earth_availability, str) and self.earth_availability != "always":
+            raise ValueError("earth_availability: 'always' or a (K, 2) array of windows [s]")
+
+
+def _per_probe(value, probe: str, default):
+    if isinstance(value, Mapping):
+        return value.get(probe, default)
+    return default if value is None else value
+
+
+def probe_rates(cfg: NetworkConfig, windows, duration_s: float, probes) -> tuple[ProbeRate, ...]:
+    """Visible fraction, data rate and send rate (given, or eq. 7) of every probe."""
+    basis = VISIBILITY_BASES[cfg.visibility_basis]
+    out = []
+    for q in probes:
+        p = basis(probe_windows(windows, q), duration_s)
+        g = _per_probe(cfg.data_rate_bps, q, 20e3)
+        given = _per_probe(cfg.send_rate_bps, q, None)
+        send = send_rate_eq7_bps(p, cfg.alpha, g) if given is None else float(given)
+        out.append(ProbeRate(q, p, cfg.alpha, g, send))
+    return tuple(out)
+
+
+def simulate_network(
+    config: NetworkConfig,
+    windows: Mapping[tuple[str, str], np.ndarray],
+    owlt: Mapping[tuple[str, str], float] | None,
+    duration_s: float,
+) -> NetworkResult:
+    """Run the network on [0, duration_s].
+
+    windows {(orbiter, probe): (K, 2) [s]}, sorted disjoint, on [0, duration_s];
+    owlt {(orbiter, probe): one-way light time [s]} or None (0). Returns a
+    :class:`NetworkResult` (status "ok", or "degraded" with a message, e.g. a probe that
+    never sees an orbiter, whose eq. (7) send rate is undefined and set to 0).
+    """
+    if not duration_s > 0:
+        raise ValueError(f"duration_s must be > 0 (got {duration_s})")
+    w = {k: validate_windows(v, duration_s, f"windows[{k}]") for k, v in windows.items()}
+    owlt = dict(owlt or {})
+    probes, orbiters = probes_of(w), orbiters_of(w)
+    rates = probe_rates(config, w, duration_s, probes)
+    messages = []
+    sources = []
+    for r in rates:
+        send = r.send_rate_bps
+        if not math.isfinite(send):
+            messages.append(f"probe {r.probe} never sees an orbiter: send rate set to 0")
+            send = 0.0
+        dest = (config.destinations or {}).get(r.probe, "earth")
+        if dest != "earth" and dest not in probes:
+            raise ValueError(f"destinations[{r.probe!r}] = {dest!r}: not 'earth' nor a probe")
+        cap = _per_probe(config.capacity_bits, r.probe, math.inf)
+        sources.append(
+            SourceSpec(r.probe, r.data_rate_bps, dest, cap, dict.fromkeys(orbiters, send))
+        )
+    earth_w = config.earth_availability
+    earth_w = None if isinstance(earth_w, str) else validate_windows(earth_w, duration_s, "earth")
+    spec = EngineSpec(
+        sources=tuple(sources),
+        windows=w,
+        owlt_s=owlt,
+        earth_rate_bps=config.earth_rate_bps,
+        earth_windows=earth_w,
+        earth_owlt_s=config.earth_owlt_s,
+        downlink_rate_bps=config.relay_link_rate_bps,
+        orbiter_capacity_bits=config.orbiter_capacity_bits,
+        drop_policy=config.drop_policy,
+        scheduling=config.scheduling,
+        routing=config.routing,
+        fidelity=config.fidelity,
+        bundle_bits=config.bundle_bits,
+        event_log=config.event_log,
+        orbiters=tuple(orbiters),
+    )
+    eng = NetworkEngine(spec)
+    eng.run(duration_s)
+    relay = None
+    if config.relay_pairs and len(probes) > 1:
+        relay = relay_matrix(
+            w, config.relay_link_rate_bps, duration_s, config.relay_method, owlt, config.bundle_bits
+        )
+    return _result(eng, config, rates, relay, duration_s, "; ".join(messages))
+
+
+def _result(eng: NetworkEngine, cfg, rates, relay, duration_s: float, message: str):
+    nodes, series = {}, {}
+    for q, b in eng.probe_buf.items():
+        s = series[q] = eng.recorders[q].array()
+        peak, mean = series_peak_mean(s, duration_s)
+        lat = latency_stats(eng.latencies_s[q]) if eng.bundle else None
+        nodes[q] = NodeStats(
+            q, "probe", b.accepted_bits, b.sent_bits, b.dropped_bits, b.level_bits, peak, mean,
+            b.capacity_bits, lat,
+        )  # fmt: skip
+    for o in eng.orbiters:
+        bufs = [b for (oo, _d), b in eng.orb_buf.items() if oo == o]
+        s = series[o] = eng.recorders[o].array()
+        peak, mean = series_peak_mean(s, duration_s)
+        nodes[o] = NodeStats(
+            o, "orbiter", sum(b.accepted_bits for b in bufs), sum(b.sent_bits for b in bufs),
+            sum(b.dropped_bits for b in bufs), sum(b.level_bits for b in bufs), peak, mean,
+            cfg.orbiter_capacity_bits,
+        )  # fmt: skip
+    by_dest: dict[str, float] = {}
+    for (_o, d), link in eng.downlinks.items():
+        by_dest[d] = by_dest.get(d, 0.0) + link.arrived_bits
+    if "earth" in by_dest:
+        e = by_dest["earth"]
+        nodes["earth"] = NodeStats("earth", "sink", e, e, 0.0, 0.0, 0.0, 0.0)
+    bufs = eng._all_buffers()
+    links = [*eng.uplinks.values(), *eng.downlinks.values()]
+    return NetworkResult(
+        status="degraded" if message else "ok",
+        message=message,
+        fidelity=cfg.fidelity,
+        duration_s=duration_s,
+        nodes=nodes,
+        timeseries=series,
+        rates=rates,
+        generated_bits=sum(b.accepted_bits for b in eng.probe_buf.values()),
+        delivered_bits=sum(by_dest.values()),
+        held_bits=sum(b.level_bits for b in bufs),
+        in_flight_bits=sum(link.in_flight_bits for link in links),
+        dropped_bits=sum(b.dropped_bits for b in bufs),
+        event_count=eng.env.event_count,
+        events=tuple(eng.events),
+        relay=relay,
+        delivered_by_dest=by_dest,
+    )
+
+
+def benchmark_network(
+    windows: Mapping[tuple[str, str], np.ndarray],
+    duration_s: float,
+    link_rate_bps: float = 100e3,
+    bundle_bits: float = 1000.0,
+    bundle_duration_s: float | None = None,
+) -> dict[str, float]:
+    """Cost of the 30-pair relay matrix and of the buffer run, fluid vs bundle.
+
+    Fluid (SimPy) and the pure min-plus/CGR computation run on the whole plan; bundle mode
+    on its first bundle_duration_s (default 0.2 % of the run: ~1e7 events) and is
+    extrapolated linearly to duration_s. Returns numbers: wall times [s], SimPy event
+    counts, extrapolations and ratios.
+    """
+    w = {k: validate_windows(v, duration_s) for k, v in windows.items()}
+    tb = bundle_duration_s or 0.002 * duration_s
+    wb = {k: clip_windows(v, tb) for k, v in w.items()}
+    scale = duration_s / tb
+    out: dict[str, float] = {"duration_s": duration_s, "bundle_duration_s": tb}
+    m_pure, t_pure = time_relay_matrix(w, link_rate_bps, duration_s, "auto")
+    m_fluid, t_fluid = time_relay_matrix(w, link_rate_bps, duration_s, "fluid")
+    m_bundle, t_bundle = time_relay_matrix(wb, link_rate_bps, tb, "bundle", bundle_bits=bundle_bits)
+    out.update(
+        n_pairs=len(m_fluid.pairs),
+        relay_pure_wall_s=t_pure,
+        relay_fluid_wall_s=t_fluid,
+        relay_fluid_events=m_fluid.event_count,
+        relay_bundle_wall_s=t_bundle,
+        relay_bundle_events=m_bundle.event_count,
+        relay_bundle_wall_extrapolated_s=t_bundle * scale,
+        relay_bundle_events_extrapolated=m_bundle.event_count * scale,
+        relay_max_abs_diff_fluid_vs_pure_bits=max(
+            abs(a.delivered_bits - b.delivered_bits)
+            for a, b in zip(m_fluid.pairs, m_pure.pairs, strict=True)
+        ),
+    )
+    out["relay_events_ratio"] = out["relay_bundle_events_extrapolated"] / max(
+        m_fluid.event_count, 1
+    )
+    out["relay_wall_ratio"] = out["relay_bundle_wall_extrapolated_s"] / max(t_fluid, 1e-12)
+    quiet = NetworkConfig(relay_pairs=False, event_log=False)
+    for name, cfg, plan, dur in (
+        ("buffers_fluid", quiet, w, duration_s),
+        (
+            "buffers_bundle",
+            NetworkConfig(
+                fidelity="bundle", relay_pairs=False, event_log=False, bundle_bits=bundle_bits
+            ),
+            wb,
+            tb,
+        ),
+    ):
+        t0 = time.perf_counter()
+        res = simulate_network(cfg, plan, None, dur)
+        out[f"{name}_wall_s"] = time.perf_counter() - t0
+        out[f"{name}_events"] = res.event_count
+    out["buffers_bundle_events_extrapolated"] = out["buffers_bundle_events"] * scale
+    out["buffers_bundle_wall_extrapolated_s"] = out["buffers_bundle_wall_s"] * scale
+    out["buffers_events_ratio"] = out["buffers_bundle_events_extrapolated"] / max(
+        out["buffers_fluid_events"], 1
+    )
+    return out

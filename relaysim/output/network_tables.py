@@ -1,0 +1,78 @@
+"""DataFrames for the network outputs: rates.csv, buffers.csv, buffer_timeseries.csv,
+network.csv (column names fixed by design.md; units in the names, SI)."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from relaysim.network.records import NetworkResult, RelayMatrix
+
+RATES_COLUMNS = ["probe", "visible_fraction", "alpha", "data_rate_bps", "send_rate_bps"]
+BUFFERS_COLUMNS = [
+    "node",
+    "generated_bits",
+    "delivered_bits",
+    "dropped_bits",
+    "final_bits",
+    "peak_bits",
+    "mean_bits",
+]
+LATENCY_COLUMNS = ["latency_n", "latency_mean_s", "latency_p50_s", "latency_p95_s", "latency_max_s"]
+NETWORK_COLUMNS = [
+    "src",
+    "dst",
+    "link_rate_bps",
+    "delivered_bits",
+    "effective_rate_bps",
+    "approx_min_p_rate_bps",
+]
+
+
+def rates_table(result: NetworkResult) -> pd.DataFrame:
+    """One row per probe: visible fraction, alpha, data and send rates [bit/s]."""
+    rows = [[getattr(r, c) for c in RATES_COLUMNS] for r in result.rates]
+    return pd.DataFrame(rows, columns=RATES_COLUMNS)
+
+
+def buffers_table(result: NetworkResult) -> pd.DataFrame:
+    """One row per node (probes, orbiters, earth) [bit]; latency columns in bundle mode."""
+    bundle = result.fidelity == "bundle"
+    rows = []
+    for s in result.nodes.values():
+        row = {c: getattr(s, c) for c in BUFFERS_COLUMNS}
+        row["kind"] = s.kind
+        if bundle:
+            lat = s.latency
+            vals = [lat.n, lat.mean_s, lat.p50_s, lat.p95_s, lat.max_s] if lat else [None] * 5
+            row.update(zip(LATENCY_COLUMNS, vals, strict=True))
+        rows.append(row)
+    cols = BUFFERS_COLUMNS + ["kind"] + (LATENCY_COLUMNS if bundle else [])
+    return pd.DataFrame(rows, columns=cols)
+
+
+def buffer_timeseries_table(result: NetworkResult) -> pd.DataFrame:
+    """Long format (node, t_s, bits): the breakpoints of every node's buffer level."""
+    frames = [
+        pd.DataFrame({"node": node, "t_s": s[:, 0], "bits": s[:, 1]})
+        for node, s in result.timeseries.items()
+    ]
+    if not frames:
+        return pd.DataFrame(columns=["node", "t_s", "bits"])
+    return pd.concat(frames, ignore_index=True)
+
+
+def network_table(relay: RelayMatrix | NetworkResult) -> pd.DataFrame:
+    """One row per ordered probe pair of the §4 relay experiment."""
+    if isinstance(relay, NetworkResult):
+        relay = relay.relay
+    pairs = relay.pairs if relay is not None else ()
+    return pd.DataFrame(
+        [[getattr(p, c) for c in NETWORK_COLUMNS] for p in pairs], columns=NETWORK_COLUMNS
+    )
+
+
+def network_matrix(relay: RelayMatrix, unit_bps: float = 1e3) -> pd.DataFrame:
+    """The effective rates as a src x dst matrix in units of unit_bps (kbit/s default),
+    laid out like seed 003 Tables 4-9."""
+    df = network_table(relay)
+    return df.pivot(index="src", columns="dst", values="effective_rate_bps") / unit_bps

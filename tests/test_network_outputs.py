@@ -1,0 +1,83 @@
+"""Registries, eq. (7), public API, output tables and the buffer plot."""
+
+import math
+
+import matplotlib
+import numpy as np
+import pytest
+
+import relaysim.network as net
+from relaysim.network import NetworkConfig, send_rate_eq7_bps, simulate_network
+from relaysim.network.contacts import synthetic_contact_plan, union_windows
+from relaysim.output.buffer_plot import plot_buffers
+from relaysim.output.network_tables import (
+    buffer_timeseries_table,
+    buffers_table,
+    network_matrix,
+    network_table,
+    rates_table,
+)
+
+
+def test_public_api():
+    assert sorted(net.__all__) == sorted(set(net.__all__))
+    for name in net.__all__:
+        assert hasattr(net, name), name
+
+
+@pytest.mark.parametrize(
+    "field,value,valid",
+    [("fidelity", "packet", "bundle, fluid"), ("drop_policy", "random", "drop-oldest"),
+     ("scheduling", "fifo", "round-robin"), ("routing", "x", "earliest-delivery")],
+)  # fmt: skip
+def test_unknown_names_list_valid_ones(field, value, valid):
+    with pytest.raises(ValueError, match=valid):
+        NetworkConfig(**{field: value})
+
+
+def test_eq7_against_seed003_table3():
+    # seed 003 Table 2 -> Table 3 (alpha 0.1, 20 kbit/s): Gaspra probe 1 p = 0.23172 ->
+    # 88.3 kbit/s (the paper prints 90, rounded up); Tempel2 probe 2 p = 0.48868 -> 42.9 (44)
+    assert send_rate_eq7_bps(0.23172, 0.1, 20e3) == pytest.approx(88.311e3, abs=1.0)
+    assert send_rate_eq7_bps(0.48868, 0.1, 20e3) == pytest.approx(42.927e3, abs=1.0)
+    assert math.isinf(send_rate_eq7_bps(0.0, 0.1, 20e3))
+
+
+def test_visibility_basis_union_vs_best():
+    w = {("o1", "p1"): np.array([[0.0, 30.0]]), ("o2", "p1"): np.array([[20.0, 50.0]])}
+    best = simulate_network(NetworkConfig(relay_pairs=False), w, None, 100.0).rates[0]
+    uni = simulate_network(
+        NetworkConfig(relay_pairs=False, visibility_basis="union"), w, None, 100.0
+    ).rates[0]
+    assert best.visible_fraction == pytest.approx(0.3)
+    assert uni.visible_fraction == pytest.approx(0.5)
+    assert union_windows(w.values()).tolist() == [[0.0, 50.0]]
+
+
+def test_probe_never_visible_is_degraded_not_an_exception():
+    w = {("o1", "p1"): np.zeros((0, 2)), ("o1", "p2"): np.array([[0.0, 5.0]])}
+    res = simulate_network(NetworkConfig(), w, None, 10.0)
+    assert res.status == "degraded" and "p1" in res.message
+    assert res.nodes["p1"].final_bits == pytest.approx(20e3 * 10)
+
+
+@pytest.mark.parametrize("fidelity", ["fluid", "bundle"])
+def test_tables_and_plot(fidelity):
+    w, T = synthetic_contact_plan(n_probes=3, n_orbits=2, period_s=300.0, seed=1)
+    res = simulate_network(NetworkConfig(fidelity=fidelity, bundle_bits=2e4), w, None, T)
+    rt = rates_table(res)
+    assert list(rt.columns) == ["probe", "visible_fraction", "alpha", "data_rate_bps",
+                                "send_rate_bps"]  # fmt: skip
+    bt = buffers_table(res)
+    assert set(bt["node"]) == {"p1", "p2", "p3", "relay", "earth"}
+    assert ("latency_p95_s" in bt.columns) == (fidelity == "bundle")
+    ts = buffer_timeseries_table(res)
+    assert list(ts.columns) == ["node", "t_s", "bits"] and len(ts) > 10
+    nt = network_table(res)
+    assert len(nt) == 6 and "approx_min_p_rate_bps" in nt.columns
+    assert network_matrix(res.relay).shape == (3, 3)
+    ax = plot_buffers(res.timeseries, nodes=["p1", "p2", "p3"])
+    assert matplotlib.get_backend().lower() == "agg"
+    assert len(ax.lines) == 3 and ax.get_xlabel() == "time [h]"
+    x, y = ax.lines[0].get_data()
+    assert np.max(y) == pytest.approx(res.nodes["p1"].peak_bits / 1e3)
