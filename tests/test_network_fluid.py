@@ -132,8 +132,11 @@ def test_conservation_and_capacity_random_plans(
         n = res.nodes[q]
         local = n.generated_bits - n.delivered_bits - n.dropped_bits - n.final_bits
         assert abs(local) <= 1e-9 * n.generated_bits
+    # the orbiter keeps one queue per destination, each of capacity 3 cap; its series is
+    # their sum
+    n_queues = len({"earth", *(dests or {}).values()})
     for o in {o for o, _ in plan}:
-        assert res.timeseries[o][:, 1].max() <= 3 * cap * (1 + 1e-12)
+        assert res.timeseries[o][:, 1].max() <= n_queues * 3 * cap * (1 + 1e-12)
     assert res.in_flight_bits >= -1e-6
 
 
