@@ -68,9 +68,8 @@ def test_every_bundled_scenario_runs_to_completion(path, tmp_path):
     text = path.read_text()
     if "[ranging]" in text:
         contract.update(RANGING_CONTRACT)
-    if "[traffic]" not in text and "[relay]" not in text:
-        for k in ("rates.csv", "buffers.csv", "network.csv"):
-            contract.pop(k)
+    if "matrix = false" in text:
+        contract.pop("network.csv")
     for name, cols in contract.items():
         df = pd.read_csv(out / name)
         missing = [c for c in cols if c not in df.columns]
@@ -80,6 +79,17 @@ def test_every_bundled_scenario_runs_to_completion(path, tmp_path):
     assert (orbit.jacobi_rel_drift < 1e-6).all()
     vis = pd.read_csv(out / "visibility.csv")
     assert vis.visible_fraction.between(0, 1).all()
+    # every bit accounted for at every probe: generated = delivered + held + dropped
+    buf = pd.read_csv(out / "buffers.csv")
+    probes = buf[buf.node.isin(vis.probe)]
+    held = probes.delivered_bits + probes.final_bits + probes.dropped_bits
+    np.testing.assert_allclose(held, probes.generated_bits, rtol=1e-9)
+    gen = probes.generated_bits.sum()
+    earth = buf[buf.node == "earth"].delivered_bits.sum()
+    orbiters = buf[buf.node.isin(orbit.orbiter)].final_bits.sum()
+    assert earth + orbiters + probes.final_bits.sum() + probes.dropped_bits.sum() == pytest.approx(
+        gen, rel=1e-6
+    )  # the rest is in flight on a link (light time, ~1e-6 of the total)
 
 
 def test_impact_mid_run_is_a_result(tmp_path):
@@ -144,6 +154,35 @@ def test_exports_round_trip(tmp_path):
     assert sum(len(t.range_m) for t in tracks) == len(ranges)
     got = np.sort(np.concatenate([t.range_m for t in tracks]))
     np.testing.assert_allclose(got, np.sort(ranges.measured_range_m), atol=1e-6)
+
+
+def test_bad_vary_exits_2_naming_the_key(tmp_path, capsys):
+    scen = str(ROOT / "scenarios" / "gaspra.toml")
+    for spec, key in (
+        ("visibility.elevation_mask=0,5", "visibility.elevation_mask"),
+        ("visibility.elevation_mask_deg=0,95", "visibility.elevation_mask_deg"),
+        ("traffic.alpha", "traffic.alpha"),
+        ("traffic.alpha=", "traffic.alpha"),
+    ):
+        rc = main(["sweep", scen, "--vary", spec, "--out", str(tmp_path / "s"), "--quiet"])
+        err = capsys.readouterr().err
+        assert rc == 2, spec
+        assert key in err and "Traceback" not in err, err
+    assert not (tmp_path / "s" / "sweep.csv").exists()
+
+
+def test_sweep_end_to_end(tmp_path):
+    out = tmp_path / "s"
+    rc = main(["sweep", str(ROOT / "scenarios" / "gaspra.toml"), "--vary",
+               "visibility.elevation_mask_deg=0,10", "--set", "duration_orbits=3", "--out",
+               str(out), "--workers", "0", "--quiet"])  # fmt: skip
+    assert rc == 0
+    df = pd.read_csv(out / "sweep.csv")
+    assert list(df["visibility.elevation_mask_deg"]) == [0, 10]
+    assert (df.status == "ok").all()
+    # a higher mask can only shorten every window
+    assert df.visible_fraction_mean.iloc[1] < df.visible_fraction_mean.iloc[0]
+    assert (out / "sweep.png").exists()
 
 
 def test_unknown_export_is_bad_input(tmp_path, capsys):

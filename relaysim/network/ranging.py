@@ -162,6 +162,32 @@ class RangingResult:
     message: str = ""
 
 
+RESIDUAL_GATE_SIGMA = 4.0
+"""A fix whose range residual RMS exceeds this many sigma (+ 1 mm) is flagged."""
+
+
+MAX_EPOCH_SPREAD_S = 1.0
+"""An orbiter fix from ranges tagged further apart than this is flagged "mixed-epochs"."""
+
+
+def _vet(res, anchors: np.ndarray, sigma: float, outward: np.ndarray | None = None):
+    """(status, message) of a fix after two sanity gates, so that a wrong answer is never
+    reported "ok": the range residual RMS against the noise (catches divergence and ranges
+    of different epochs combined), and, for an orbiter, the side of the probes it lies on
+    (catches the mirror solution below the surface)."""
+    if res.status != "ok":
+        return res.status, res.message
+    limit = RESIDUAL_GATE_SIGMA * sigma + 1e-3
+    if not res.residual_rms_m <= limit:
+        return "inconsistent", (
+            f"range residual RMS {res.residual_rms_m:.4g} m > {limit:.4g} m "
+            f"({RESIDUAL_GATE_SIGMA:g} sigma): diverged, or ranges of different epochs"
+        )
+    if outward is not None and float(np.dot(res.position_m - anchors.mean(axis=0), outward)) <= 0:
+        return "implausible", "fix below the probes' plane (mirror solution inside the body)"
+    return "ok", res.message
+
+
 def _tick_plan(windows_by_probe, order, t_stop_s, interval_s):
     """(ticks (K,) [s], in-contact (K, P) bool) for ticks with at least one probe in contact."""
     ticks = []
@@ -286,6 +312,14 @@ def simulate_ranging(
                 if prev is not None and t_fix - prev[0] <= config.guess_max_age_s:
                     kw["x0_m"] = prev[1]
             res = trilaterate(anchors, ranges, config.fix_method, **kw)
+            status, message = _vet(res, anchors, sigma, kw["prior_normal"])
+            spread_s = t_fix - min(r.t_tag_s for r in fresh)
+            if status == "ok" and spread_s > MAX_EPOCH_SPREAD_S:
+                status = "mixed-epochs"
+                message = (
+                    f"ranges from epochs {spread_s:.4g} s apart: the orbiter's motion between "
+                    "them is not modelled (use schedule = simultaneous)"
+                )
             truth = tr.position(t_fix)
             bound = range_crlb(truth, anchors, sigma)
             out.fixes.append(
@@ -298,13 +332,13 @@ def simulate_ranging(
                     error_m=float(np.linalg.norm(res.position_m - truth)),
                     crlb_m=float(bound.crlb_m),
                     pdop=float(bound.pdop),
-                    status=res.status,
+                    status=status,
                     iterations=res.iterations,
                     position_m=tuple(map(float, res.position_m)),
-                    message=res.message,
+                    message=message,
                 )
             )
-            if res.ok:
+            if status == "ok":
                 prev = (t_fix, res.position_m)
 
     def probe_estimator(orbiter: str):
@@ -351,6 +385,7 @@ def simulate_ranging(
                 max_iterations=config.gn_max_iterations,
                 range_sigma_m=sigma,
             )
+            status, message = _vet(res, anchors, sigma)
             bound = range_crlb(truth, anchors, sigma)
             out.fixes.append(
                 FixRecord(
@@ -362,10 +397,10 @@ def simulate_ranging(
                     error_m=float(np.linalg.norm(res.position_m - truth)),
                     crlb_m=float(bound.crlb_m),
                     pdop=float(bound.pdop),
-                    status=res.status,
+                    status=status,
                     iterations=res.iterations,
                     position_m=tuple(map(float, res.position_m)),
-                    message=res.message,
+                    message=message,
                 )
             )
 

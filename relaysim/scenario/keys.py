@@ -144,7 +144,7 @@ RANGING = {
         "float",
         0.316,
         "1-sigma range noise [m] (seed 000's 'variance 0.1 m' is sigma^2 = 0.1 m^2)",
-        "nonneg",
+        "positive",
     ),
     "schedule": Key(
         "str",
@@ -166,6 +166,8 @@ RANGING = {
     "fix_window_s": Key(
         "float", 0.0, "ranges within this span form one fix (0: one interval)", "nonneg"
     ),
+    "orbiter_fixes": Key("bool", True, "fix the orbiter from the probes' ranges"),
+    "probe_fixes": Key("bool", True, "fix each probe from the ranges of each pass (known orbit)"),
     "probe_fix_downsample": Key(
         "int", 1, "use every k-th range of a pass for probe fixes", "positive"
     ),

@@ -273,6 +273,8 @@ def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
             min_anchors=rg["min_anchors"],
             fix_window_s=rg["fix_window_s"],
             probe_fix_downsample=rg["probe_fix_downsample"],
+            orbiter_fixes=rg["orbiter_fixes"],
+            probe_fixes=rg["probe_fixes"],
         ),
         propagation=PropagationSpec(prop["rtol"], prop["escape_radius_a"], prop["sample_step_s"]),
         plots=tables["output"]["plots"],

@@ -68,6 +68,8 @@ class RangingSpec:
     min_anchors: int
     fix_window_s: float
     probe_fix_downsample: int
+    orbiter_fixes: bool = True
+    probe_fixes: bool = True
 
 
 @dataclass(frozen=True)

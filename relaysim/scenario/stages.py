@@ -86,6 +86,8 @@ def stage_ranging(result) -> None:
         min_anchors=rg.min_anchors,
         fix_window_s=rg.fix_window_s or None,
         probe_fix_downsample=rg.probe_fix_downsample,
+        orbiter_fixes=rg.orbiter_fixes,
+        probe_fixes=rg.probe_fixes,
     )
     trajs = {n: t for n, t in result.trajectories.items() if t.duration_s > 0}
     if not trajs:
@@ -107,27 +109,30 @@ def stage_ranging(result) -> None:
 
 
 def fix_summary(fixes):
-    """Per (target, method): count, RMS error and RMS Cramér-Rao bound [m], ok fraction."""
+    """Per (target, method): fixes, how many are "ok", and the RMS error and RMS
+    Cramér-Rao bound [m] of the ok ones (NaN when none is); the other statuses counted."""
+    import numpy as np
     import pandas as pd
 
+    cols = ["target", "method", "n_fixes", "n_ok", "rms_error_m", "rms_crlb_m", "flagged"]
     if fixes.empty:
-        return pd.DataFrame(columns=["target", "method", "n_fixes", "rms_error_m", "rms_crlb_m"])
-    ok = fixes[fixes["status"] == "ok"] if "status" in fixes else fixes
-    g = ok.groupby(["target", "method"])
-    out = pd.DataFrame(
-        {
-            "n_fixes": g.size(),
-            "rms_error_m": g["error_m"].apply(lambda e: float((e**2).mean() ** 0.5)),
-            "rms_crlb_m": g["crlb_m"].apply(lambda e: float((e**2).mean() ** 0.5)),
-        }
-    ).reset_index()
-    n_all = (
-        fixes.groupby(["target", "method"])
-        .size()
-        .reindex(pd.MultiIndex.from_frame(out[["target", "method"]]))
-    )
-    out["ok_fraction"] = out["n_fixes"].to_numpy() / n_all.to_numpy()
-    return out
+        return pd.DataFrame(columns=cols)
+    rows = []
+    for (target, method), g in fixes.groupby(["target", "method"], sort=False):
+        ok = g[g["status"] == "ok"]
+        other = g.loc[g["status"] != "ok", "status"].value_counts()
+        rows.append(
+            {
+                "target": target,
+                "method": method,
+                "n_fixes": len(g),
+                "n_ok": len(ok),
+                "rms_error_m": float(np.sqrt(np.mean(ok["error_m"] ** 2))) if len(ok) else np.nan,
+                "rms_crlb_m": float(np.sqrt(np.mean(ok["crlb_m"] ** 2))) if len(ok) else np.nan,
+                "flagged": ", ".join(f"{k} {v}" for k, v in other.items()) or "-",
+            }
+        )
+    return pd.DataFrame(rows, columns=cols)
 
 
 def stage_network(result) -> None:
