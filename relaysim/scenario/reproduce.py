@@ -24,6 +24,7 @@ from .ranging_experiments import run_ranging_experiments
 from .run import run_scenario, write_result
 
 SEED_003_SCENARIOS = ("vesta1", "vesta2", "eros", "gaspra", "tempel2", "ida")
+BULKY_TABLES = ("contacts", "buffer_timeseries")
 
 
 @dataclass
@@ -47,7 +48,15 @@ def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dic
     t0 = time.perf_counter()
     sc = load_scenario_path(path)
     res = run_scenario(sc)
+    tables = dict(res.tables)
+    for bulky in BULKY_TABLES:  # `relaysim run` regenerates them; keep reports/ small
+        res.tables.pop(bulky, None)
+    res.notes.append(
+        "written by `relaysim reproduce`, without the bulky tables "
+        f"({', '.join(BULKY_TABLES)}): `relaysim run {path}` writes them"
+    )
     write_result(res, Path(out_dir) / sc.name)
+    res.tables = tables
     res.timings_s["total"] = time.perf_counter() - t0
     return sc.name, res.tables, res.timings_s
 
@@ -130,7 +139,7 @@ def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.Dat
     net = cat("network")
     if not net.empty:
         tables49 = paper_data.load("seed003_tables4to9_networking.csv")
-        out["networking_rates"] = _with_paper(
+        nr = _with_paper(
             net,
             tables49,
             ["scenario", "src", "dst"],
@@ -138,6 +147,12 @@ def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.Dat
             "effective_rate_kbps",
             1e3,
         )
+        # the paper's own claim on its own numbers: rate ~ link x min(p_i, p_j) of Table 2
+        p = table2.set_index(["scenario", "probe"])["visible_fraction"]
+        p_src = p.reindex(pd.MultiIndex.from_frame(nr[["scenario", "src"]])).to_numpy()
+        p_dst = p.reindex(pd.MultiIndex.from_frame(nr[["scenario", "dst"]])).to_numpy()
+        nr["paper_link_x_min_p_bps"] = nr["link_rate_bps"] * np.minimum(p_src, p_dst)
+        out["networking_rates"] = nr
     buf = cat("buffers")
     if not buf.empty:
         out["buffer_peaks"] = buf

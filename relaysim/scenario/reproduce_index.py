@@ -27,6 +27,18 @@ def _networking_summary(net: pd.DataFrame) -> pd.DataFrame:
     if "approx_min_p_rate_bps" in net:
         ratio = net.effective_rate_bps / net.approx_min_p_rate_bps
         out["ours_rate_over_link_x_min_p"] = ratio.groupby(net.scenario).mean()
+    if "paper_link_x_min_p_bps" in net:
+        ratio = net.paper_value / net.paper_link_x_min_p_bps
+        out["paper_rate_over_link_x_min_paper_p"] = ratio.groupby(net.scenario).mean()
+        asym = net.merge(
+            net, left_on=["scenario", "src", "dst"], right_on=["scenario", "dst", "src"]
+        )
+        out["ours_mean_abs_asymmetry_kbps"] = (
+            asym.effective_rate_bps_x - asym.effective_rate_bps_y
+        ).abs().groupby(asym.scenario).mean() / 1e3
+        out["paper_mean_abs_asymmetry_kbps"] = (
+            asym.paper_value_x - asym.paper_value_y
+        ).abs().groupby(asym.scenario).mean() / 1e3
     return out.reset_index()
 
 
