@@ -50,7 +50,7 @@ def _circle(radius_m=20e3, omega_orbit=1.3e-4, omega_body=2.5e-4, t_end_s=5.0e4)
         "",
         np.array([0.0, t_end_s]),
         np.zeros((2, 6)),
-        _sol=sol,
+        interpolant=lambda t: inertial_to_body(inertial(t), t, omega_body),
     )
     return tr, inertial
 

@@ -8,6 +8,8 @@ import pytest
 from relaysim.physics.body import CATALOGUE, Ellipsoid
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.propagate import (
+    INTEGRATORS,
+    PropagationSettings,
     jacobi_integral,
     normalized_to_si,
     osculating_period_s,
@@ -91,3 +93,44 @@ def test_osculating_period_matches_circular_orbit():
     )
     with pytest.raises(ValueError, match="unbound"):
         osculating_period_s(np.array([r, 0, 0, 0, 2 * v, 0]), GASPRA)
+
+
+@pytest.mark.parametrize(
+    "body_name, state_n, n_orbits, max_nfev_per_orbit",
+    [
+        ("gaspra", [0.0, 1.25, 0.0, 2.95, 0.0, 1.65], 10, 1500),
+        ("vesta", [0.0, 1.5, 0.0, 3.0, 0.0, 1.35], 10, 1500),
+        # Tempel 2's osculating "orbit" is ~24 spins and ~20 close passes long
+        ("tempel2", [1.35, 0.0, 0.0, 0.0, -3.0, 0.35], 3, 12000),
+    ],
+)
+def test_integrators_agree(body_name, state_n, n_orbits, max_nfev_per_orbit):
+    """Every integrator of the registry against the others: Fortran DOP853 + quintic Hermite
+    vs solve_ivp DOP853 + its own dense output, at 2000 random times, to 1e-7 a."""
+    body = CATALOGUE[body_name]
+    g = gravity_model("c20c22", body)
+    y0 = normalized_to_si(state_n, body)
+    dur = n_orbits * osculating_period_s(y0, body)
+    runs = {m: propagate("x", body, g, y0, dur, PropagationSettings(method=m)) for m in INTEGRATORS}
+    t = np.random.default_rng(1).uniform(0.0, dur, 2000)
+    ref = runs.pop("dop853-dense")
+    for method, tr in runs.items():
+        err = np.linalg.norm(tr.position(t) - ref.position(t), axis=1)
+        assert err.max() < 1e-7 * body.a_m, method
+        assert tr.nfev < max_nfev_per_orbit * n_orbits  # right-hand side evaluations
+
+
+def test_integrators_agree_on_impact_time():
+    g = gravity_model("c20c22", VESTA)
+    y0 = normalized_to_si([0.0, 1.5, 0.0, 3.0, 0.0, 1.0], VESTA)
+    t = [
+        propagate("x", VESTA, g, y0, 30 * 86400.0, PropagationSettings(method=m)).t_end_s
+        for m in INTEGRATORS
+    ]
+    assert max(t) - min(t) < 1e-3  # s
+
+
+def test_unknown_integrator_lists_valid():
+    with pytest.raises(KeyError, match="dop853-dense"):
+        propagate("x", GASPRA, gravity_model("point", GASPRA), np.array([2e4, 0, 0, 0, 1, 0]),
+                  10.0, PropagationSettings(method="rk4"))  # fmt: skip

@@ -43,7 +43,8 @@ def benchmark_propagation(
     baseline_orbits: float = 10.0,
     rtol: float = 1e-11,
 ) -> dict[str, float]:
-    """Wall time and RHS evaluations per orbit: DOP853 + scalar RHS vs RK45 + numpy RHS.
+    """Wall time and RHS evaluations per orbit: the default integrator (Fortran DOP853,
+    scalar RHS) vs scipy solve_ivp's DOP853 (same RHS) and vs RK45 with a numpy RHS.
 
     The baseline runs ``baseline_orbits`` and is scaled to ``n_orbits`` (cost is linear in
     time for a bounded orbit); both use the same tolerances. Also reports the two end
@@ -53,6 +54,10 @@ def benchmark_propagation(
     t0 = time.perf_counter()
     tr = propagate("bench", body, gravity, y0, n_orbits * period, PropagationSettings(rtol=rtol))
     ours_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    dense = propagate("bench", body, gravity, y0, n_orbits * period,
+                      PropagationSettings(rtol=rtol, method="dop853-dense"))  # fmt: skip
+    dense_s = time.perf_counter() - t0
     base_s, base_nfev, base_end = _naive_numpy_rk45(
         body, gravity, y0, baseline_orbits * period, rtol
     )
@@ -62,6 +67,8 @@ def benchmark_propagation(
         "orbits": n_orbits,
         "ours_s": ours_s,
         "ours_nfev_per_orbit": tr.nfev / n_orbits,
+        "solve_ivp_dop853_s": dense_s,
+        "solve_ivp_nfev_per_orbit": dense.nfev / n_orbits,
         "baseline_s": base_s * scale,
         "baseline_nfev_per_orbit": base_nfev / baseline_orbits,
         "ratio": base_s * scale / ours_s,

@@ -17,7 +17,7 @@ class OrbitStats:
     """Time-averaged statistics over [t0, t_end] from a uniform sampling (SI units).
 
     Altitude is radial (|r| minus the body radius in that direction); radius is |r|.
-    ``jacobi_rel_drift`` is max |J(t) - J(0)| / |J(0)| over the samples.
+    ``jacobi_rel_drift`` is max |J(t) - J(0)| / |J(0)| over the integrator's nodes.
     """
 
     orbiter: str
@@ -53,7 +53,8 @@ def orbit_statistics(
     r = rot[:, :3]
     rad = np.linalg.norm(r, axis=1)
     alt = body.altitude_approx_m(r)
-    jac = jacobi_integral(rot, gravity, body.omega_rad_s)
+    # the integrator's own states (not the interpolant's) measure its conservation
+    jac = jacobi_integral(traj.y_nodes, gravity, body.omega_rad_s)
     drift = float(np.max(np.abs(jac - jac[0])) / abs(jac[0]))
     # Time averages: samples are uniform, so the trapezoid mean is the sample mean with
     # half weights at the ends.

@@ -17,11 +17,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import ode, solve_ivp
+from scipy.optimize import brentq
 
 from .body import Ellipsoid
 from .gravity import GravityModel
-from .trajectory import Trajectory, body_to_inertial
+from .trajectory import QuinticHermite, StackedDop853, Trajectory, body_to_inertial
 
 
 @dataclass(frozen=True)
@@ -31,7 +32,7 @@ class PropagationSettings:
     rtol: float = 1e-11
     atol_scale: float = 1e-12
     escape_radius_factor: float = 200.0
-    method: str = "DOP853"
+    method: str = "dop853"
 
 
 def normalized_to_si(state_n: np.ndarray, body: Ellipsoid) -> np.ndarray:
@@ -78,86 +79,177 @@ def propagate(
     duration_s: float,
     settings: PropagationSettings | None = None,
 ) -> Trajectory:
-    """Propagate a rotating-frame SI state (6,) for duration_s; returns a :class:`Trajectory`."""
+    """Propagate a rotating-frame SI state (6,) for duration_s; returns a :class:`Trajectory`.
+
+    ``settings.method`` picks the integrator from :data:`INTEGRATORS`.
+    """
     settings = settings or PropagationSettings()
+    try:
+        integrate = INTEGRATORS[settings.method]
+    except KeyError:
+        raise KeyError(
+            f"unknown integrator {settings.method!r}; valid: {', '.join(INTEGRATORS)}"
+        ) from None
     y0 = np.asarray(state0, dtype=float)
     w = body.omega_rad_s
-    a2, b2, c2 = (body.a_m**2, body.b_m**2, body.c_m**2)
     r_esc = settings.escape_radius_factor * body.a_m
-    if body.shape_function(y0[:3]) <= 0.0:
-        return Trajectory(
-            name,
-            w,
-            0.0,
-            0.0,
-            "impact",
-            "initial state is inside or on the body",
-            np.array([0.0]),
-            y0[None, :].copy(),
-            None,
-            0,
-        )
-    if np.linalg.norm(y0[:3]) >= r_esc:
-        return Trajectory(
-            name,
-            w,
-            0.0,
-            0.0,
-            "escape",
-            "initial state is outside the escape sphere",
-            np.array([0.0]),
-            y0[None, :].copy(),
-            None,
-            0,
-        )
+    for bad, status, why in (
+        (body.shape_function(y0[:3]) <= 0.0, "impact", "initial state is inside or on the body"),
+        (np.linalg.norm(y0[:3]) >= r_esc, "escape", "initial state is outside the escape sphere"),
+    ):
+        if bad:
+            return Trajectory(name, w, 0.0, 0.0, status, why, np.array([0.0]), y0[None, :].copy())
+    p = _Problem(body, gravity, r_esc)
+    out = integrate(p, y0, float(duration_s), settings)
+    t_event, kind = out.t_event, out.event
+    if out.failed:
+        status, msg = "failed", f"integrator failed: {out.message}"
+    elif kind == "impact":
+        status, msg = "impact", f"met the surface at t = {t_event:.3f} s"
+    elif kind == "escape":
+        status, msg = "escape", f"left r = {r_esc:.4g} m at t = {t_event:.3f} s"
+    else:
+        status, msg = "ok", "ran the full duration"
+    return Trajectory(
+        name, w, 0.0, float(out.t[-1]), status, msg, out.t, out.y, out.interpolant, out.nfev
+    )
 
-    acc = gravity.acceleration_xyz
-    w2 = w * w
 
-    def rhs(_t, y):
-        x, yy, z, vx, vy, vz = y.tolist()
-        ax, ay, az = acc(x, yy, z)
-        return [vx, vy, vz, ax + 2.0 * w * vy + w2 * x, ay - 2.0 * w * vx + w2 * yy, az]
+class _Problem:
+    """The right-hand side and the terminal event functions of one propagation."""
+
+    def __init__(self, body: Ellipsoid, gravity: GravityModel, r_esc_m: float):
+        self.body, self.gravity, self.r_esc2 = body, gravity, r_esc_m * r_esc_m
+        self.w = body.omega_rad_s
+        self.inv_axes2 = 1.0 / body.semi_axes_m**2
+        self.nfev = 0
+        acc, w, w2 = gravity.acceleration_xyz, self.w, self.w * self.w
+
+        def rhs(_t, y):
+            self.nfev += 1
+            x, yy, z, vx, vy, vz = y.tolist()
+            ax, ay, az = acc(x, yy, z)
+            return [vx, vy, vz, ax + 2.0 * w * vy + w2 * x, ay - 2.0 * w * vx + w2 * yy, az]
+
+        self.rhs = rhs
+
+    def accelerations(self, y: np.ndarray) -> np.ndarray:
+        """Rotating-frame accelerations (N, 3) at states y (N, 6), vectorised."""
+        w = self.w
+        a = self.gravity.acceleration(y[:, :3])
+        a[:, 0] += 2.0 * w * y[:, 4] + w * w * y[:, 0]
+        a[:, 1] += -2.0 * w * y[:, 3] + w * w * y[:, 1]
+        return a
+
+    def impact(self, y) -> float:
+        """x^2/a^2 + y^2/b^2 + z^2/c^2 - 1: crosses zero downward at the surface."""
+        return float(np.dot(np.asarray(y[:3]) ** 2, self.inv_axes2)) - 1.0
+
+    def escape(self, y) -> float:
+        """|r|^2 - r_esc^2: crosses zero upward at the escape sphere."""
+        return float(np.dot(y[:3], y[:3])) - self.r_esc2
+
+
+class _Integration:
+    """What an integrator returns: nodes, interpolant, terminal event, cost."""
+
+    def __init__(self, t, y, interpolant, nfev, event=None, t_event=None, failed=False, message=""):
+        self.t, self.y, self.interpolant, self.nfev = t, y, interpolant, nfev
+        self.event, self.t_event, self.failed, self.message = event, t_event, failed, message
+
+
+def _atol(body: Ellipsoid, settings: PropagationSettings) -> np.ndarray:
+    """Absolute tolerances scaled by a (positions) and a omega (velocities), (6,)."""
+    v = body.a_m * body.omega_rad_s
+    return settings.atol_scale * np.array([body.a_m] * 3 + [v] * 3)
+
+
+def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
+    """Hairer's DOP853 (Fortran, via scipy.integrate.ode) stepping; every accepted step
+    recorded; quintic Hermite interpolation on the nodes with exact accelerations.
+
+    The events are monitored at each step (``solout`` stops the run at the first step
+    that crosses one) and then root-found on the interpolant to 1 µs. Several times
+    faster than scipy's Python DOP853 for the same steps (its per-step overhead).
+    """
+    ts, ys = [0.0], [y0.copy()]
+    hit = {}
+
+    def solout(t, y):
+        if t <= ts[-1]:
+            return 0
+        ts.append(t)
+        ys.append(y.copy())
+        if p.impact(y) <= 0.0:
+            hit["event"] = "impact"
+            return -1
+        if p.escape(y) >= 0.0:
+            hit["event"] = "escape"
+            return -1
+        return 0
+
+    r = ode(p.rhs).set_integrator(
+        "dop853", rtol=settings.rtol, atol=float(np.min(_atol(p.body, settings))),
+        nsteps=2**31 - 1,
+    )  # fmt: skip
+    r.set_solout(solout)
+    r.set_initial_value(y0, 0.0)
+    r.integrate(t_end)
+    failed = not r.successful() and "event" not in hit
+    t = np.array(ts)
+    y = np.array(ys)
+    interp = QuinticHermite(t, y, p.accelerations(y))
+    event = hit.get("event")
+    t_event = None
+    if event:
+        fn = p.impact if event == "impact" else p.escape
+        t_event = brentq(lambda s: fn(interp(np.array([s]))[0]), t[-2], t[-1], xtol=1e-6)
+        y_end = interp(np.array([t_event]))
+        t, y = np.append(t[:-1], t_event), np.vstack([y[:-1], y_end])
+        interp = QuinticHermite(t, y, p.accelerations(y))
+    msg = f"scipy ode/dop853 return code {r.get_return_code()}" if failed else ""
+    return _Integration(t, y, interp, p.nfev, event, t_event, failed, msg)
+
+
+def _integrate_solve_ivp(p: _Problem, y0, t_end, settings) -> _Integration:
+    """scipy.integrate.solve_ivp's DOP853 with its 7th-order dense output (slower)."""
 
     def impact(_t, y):
-        return y[0] * y[0] / a2 + y[1] * y[1] / b2 + y[2] * y[2] / c2 - 1.0
+        return p.impact(y)
 
     impact.terminal = True
     impact.direction = -1
 
     def escape(_t, y):
-        return y[0] * y[0] + y[1] * y[1] + y[2] * y[2] - r_esc * r_esc
+        return p.escape(y)
 
     escape.terminal = True
     escape.direction = 1
 
-    scale_r = body.a_m
-    scale_v = body.a_m * w
-    atol = settings.atol_scale * np.array([scale_r] * 3 + [scale_v] * 3)
     sol = solve_ivp(
-        rhs,
-        (0.0, float(duration_s)),
-        y0,
-        method=settings.method,
-        rtol=settings.rtol,
-        atol=atol,
-        dense_output=True,
-        events=(impact, escape),
-    )
-    if sol.status < 0:
-        status, msg = "failed", f"integrator failed: {sol.message}"
-    elif sol.t_events[0].size:
-        status, msg = "impact", f"met the surface at t = {sol.t_events[0][0]:.3f} s"
-    elif sol.t_events[1].size:
-        status, msg = "escape", f"left r = {r_esc:.4g} m at t = {sol.t_events[1][0]:.3f} s"
-    else:
-        status, msg = "ok", "ran the full duration"
-    return Trajectory(
-        name, w, 0.0, float(sol.t[-1]), status, msg, sol.t, sol.y.T.copy(), sol.sol, sol.nfev
-    )
+        p.rhs, (0.0, t_end), y0, method="DOP853", rtol=settings.rtol,
+        atol=_atol(p.body, settings), dense_output=True, events=(impact, escape),
+    )  # fmt: skip
+    event = t_event = None
+    for kind, te in zip(("impact", "escape"), sol.t_events, strict=True):
+        if te.size:
+            event, t_event = kind, float(te[0])
+    interp = StackedDop853.build(sol.sol) or (lambda t: sol.sol(t).T)
+    return _Integration(sol.t, sol.y.T.copy(), interp, sol.nfev, event, t_event,
+                        sol.status < 0, sol.message)  # fmt: skip
+
+
+INTEGRATORS = {
+    "dop853": _integrate_fortran,
+    "dop853-dense": _integrate_solve_ivp,
+}
+"""Integrators keyed by ``propagation.method``: Hairer's Fortran DOP853 with quintic
+Hermite interpolation (default, fast), or scipy's solve_ivp DOP853 with its own 7th-order
+dense output (the cross-check)."""
 
 
 __all__ = [
+    "INTEGRATORS",
     "PropagationSettings",
     "propagate",
     "jacobi_integral",

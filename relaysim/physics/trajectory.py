@@ -7,6 +7,7 @@ v_inertial(t) = Rz(omega t) (v_body(t) + omega z_hat x r_body(t)).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,6 +52,8 @@ class Trajectory:
     ``status`` is ``"ok"`` (ran the full duration), ``"impact"`` (met the surface at
     t_end_s) or ``"escape"`` (left the escape sphere at t_end_s); ``message`` says more.
     ``t_nodes_s`` are the integrator's step times (N,), ``y_nodes`` the states there (N, 6).
+    ``interpolant`` maps times (N,) [s] to rotating-frame states (N, 6) between the nodes
+    (None for a trajectory of one instant, e.g. one that starts inside the body).
     """
 
     name: str
@@ -61,27 +64,20 @@ class Trajectory:
     message: str
     t_nodes_s: np.ndarray
     y_nodes: np.ndarray
-    _sol: object = field(repr=False, default=None)
+    interpolant: Callable[[np.ndarray], np.ndarray] | None = field(repr=False, default=None)
     nfev: int = 0
-    _stacked: object = field(repr=False, default=None)
 
     def state(self, t_s: np.ndarray | float) -> np.ndarray:
         """Rotating-frame state at t_s: scalar -> (6,), (N,) -> (N, 6) [m, m/s]."""
         t = np.asarray(t_s, dtype=float)
-        if self._sol is None:  # a trajectory of one instant (e.g. started inside the body)
+        if self.interpolant is None:  # a trajectory of one instant (e.g. started inside)
             y = np.broadcast_to(self.y_nodes[0], t.shape + (6,)).copy()
             return y
         if np.any(t < self.t0_s - 1e-9) or np.any(t > self.t_end_s + 1e-9):
             raise ValueError(
                 f"time outside the trajectory [{self.t0_s}, {self.t_end_s}] s of {self.name!r}"
             )
-        if self._stacked is None:
-            self._stacked = _StackedDop853.build(self._sol) or False
-        if self._stacked:
-            y = self._stacked(t.ravel())
-            return y.reshape(t.shape + (6,))
-        y = self._sol(t)
-        return y.T if t.ndim else y
+        return self.interpolant(t.ravel()).reshape(t.shape + (6,))
 
     def position(self, t_s: np.ndarray | float) -> np.ndarray:
         """Rotating-frame position at t_s: scalar -> (3,), (N,) -> (N, 3) [m]."""
@@ -105,7 +101,45 @@ class Trajectory:
         return np.linspace(self.t0_s, self.t_end_s, n + 1)
 
 
-class _StackedDop853:
+class QuinticHermite:
+    """Quintic Hermite interpolation of states from positions, velocities and
+    accelerations at the nodes, evaluated vectorised.
+
+    Between two nodes the position is the unique quintic matching r, v and a at both ends
+    (error O(h^6)); the velocity is its derivative (O(h^5)). Used with integrators that
+    give no dense output of their own. Nodes t (N,) [s], states y (N, 6) [m, m/s],
+    accelerations acc (N, 3) [m/s^2].
+    """
+
+    def __init__(self, t: np.ndarray, y: np.ndarray, acc: np.ndarray):
+        self.t, self.y, self.acc = np.asarray(t), np.asarray(y), np.asarray(acc)
+
+    def __call__(self, t_s: np.ndarray) -> np.ndarray:
+        """States (N, 6) at times t_s (N,) [s]."""
+        t = np.asarray(t_s, dtype=float)
+        n = self.t.size
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, max(n - 2, 0))
+        t0 = self.t[i]
+        h = (self.t[np.minimum(i + 1, n - 1)] - t0)[:, None]
+        hs = np.where(h > 0, h, 1.0)
+        s = (t - t0)[:, None] / hs
+        p0, v0, a0 = self.y[i, :3], self.y[i, 3:], self.acc[i]
+        j = np.minimum(i + 1, n - 1)
+        p1, v1, a1 = self.y[j, :3], self.y[j, 3:], self.acc[j]
+        s2, s3 = s * s, s * s * s
+        s4, s5 = s3 * s, s3 * s2
+        h00, h01 = 1 - 10 * s3 + 15 * s4 - 6 * s5, 10 * s3 - 15 * s4 + 6 * s5
+        h10, h11 = s - 6 * s3 + 8 * s4 - 3 * s5, -4 * s3 + 7 * s4 - 3 * s5
+        h20, h21 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5), 0.5 * (s3 - 2 * s4 + s5)
+        pos = h00 * p0 + h01 * p1 + hs * (h10 * v0 + h11 * v1) + hs * hs * (h20 * a0 + h21 * a1)
+        d00, d01 = -30 * s2 + 60 * s3 - 30 * s4, 30 * s2 - 60 * s3 + 30 * s4
+        d10, d11 = 1 - 18 * s2 + 32 * s3 - 15 * s4, -12 * s2 + 28 * s3 - 15 * s4
+        d20, d21 = 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4), 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
+        vel = (d00 * p0 + d01 * p1) / hs + d10 * v0 + d11 * v1 + hs * (d20 * a0 + d21 * a1)
+        return np.concatenate([pos, vel], axis=1)
+
+
+class StackedDop853:
     """All DOP853 dense-output polynomials stacked, evaluated in one vectorised call.
 
     scipy's OdeSolution loops in Python over the segments a call touches; stacking the
@@ -117,7 +151,7 @@ class _StackedDop853:
         self.t_old, self.h, self.y_old, self.coef = t_old, h, y_old, coef
 
     @classmethod
-    def build(cls, sol) -> _StackedDop853 | None:
+    def build(cls, sol) -> StackedDop853 | None:
         interps = getattr(sol, "interpolants", None)
         if not interps or any(type(p).__name__ != "Dop853DenseOutput" for p in interps):
             return None
@@ -143,4 +177,11 @@ class _StackedDop853:
         return y
 
 
-__all__ = ["Trajectory", "rotate_z", "body_to_inertial", "inertial_to_body"]
+__all__ = [
+    "Trajectory",
+    "QuinticHermite",
+    "StackedDop853",
+    "rotate_z",
+    "body_to_inertial",
+    "inertial_to_body",
+]

@@ -174,6 +174,12 @@ RANGING = {
 }
 
 PROPAGATION = {
+    "method": Key(
+        "str",
+        "dop853",
+        "integrator: Fortran DOP853 + quintic Hermite, or solve_ivp DOP853 + its dense output",
+        choices=("dop853", "dop853-dense"),
+    ),
     "rtol": Key("float", 1e-11, "integrator relative tolerance", "positive"),
     "escape_radius_a": Key("float", 200.0, "escape sphere radius in units of a", "positive"),
     "sample_step_s": Key(

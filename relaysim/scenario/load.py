@@ -276,7 +276,9 @@ def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
             orbiter_fixes=rg["orbiter_fixes"],
             probe_fixes=rg["probe_fixes"],
         ),
-        propagation=PropagationSpec(prop["rtol"], prop["escape_radius_a"], prop["sample_step_s"]),
+        propagation=PropagationSpec(
+            prop["rtol"], prop["escape_radius_a"], prop["sample_step_s"], prop["method"]
+        ),
         plots=tables["output"]["plots"],
     )
 

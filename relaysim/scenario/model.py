@@ -77,6 +77,7 @@ class PropagationSpec:
     rtol: float
     escape_radius_a: float
     sample_step_s: float
+    method: str = "dop853"
 
 
 @dataclass(frozen=True)

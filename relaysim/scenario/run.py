@@ -52,6 +52,7 @@ def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[Orbit
     settings = PropagationSettings(
         rtol=scenario.propagation.rtol,
         escape_radius_factor=scenario.propagation.escape_radius_a,
+        method=scenario.propagation.method,
     )
     trajs, stats = {}, []
     for orb in scenario.orbiters:
