@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from relaysim.output.ranging_plots import plot_noise_levels, plot_pass_errors, plot_probe_pass
-from relaysim.output.ranging_tables import delay_tables, to_markdown
+from relaysim.output.ranging_tables import delay_tables
+from relaysim.output.tables import markdown
 from relaysim.scenario.ranging_experiments import (
     PAPER_TABLE2,
     delay_experiment,
@@ -56,7 +57,7 @@ def test_probe_pass_error_falls_with_samples(geom):
 
 def test_delay_experiment_conventions():
     df = delay_experiment(n_orbits=3.0, n_samples=400)
-    md = to_markdown(delay_tables(df))
+    md = markdown(delay_tables(df))
     assert "paper" in md
     for body in ("vesta", "gaspra"):
         b = df[df["body"] == body].set_index(["quantity", "delay_ms", "statistic"])["value"]

@@ -188,6 +188,25 @@ def _vet(res, anchors: np.ndarray, sigma: float, outward: np.ndarray | None = No
     return "ok", res.message
 
 
+def _fix_record(t_s, target, kind, res, truth_m, anchors, sigma, status, message) -> FixRecord:
+    """The record of one fix: its error against the truth and the CRLB of its geometry."""
+    bound = range_crlb(truth_m, anchors, sigma)
+    return FixRecord(
+        t_s=float(t_s),
+        target=target,
+        kind=kind,
+        method=res.method,
+        n_anchors=len(anchors),
+        error_m=float(np.linalg.norm(res.position_m - truth_m)),
+        crlb_m=float(bound.crlb_m),
+        pdop=float(bound.pdop),
+        status=status,
+        iterations=res.iterations,
+        position_m=tuple(map(float, res.position_m)),
+        message=message,
+    )
+
+
 def _tick_plan(windows_by_probe, order, t_stop_s, interval_s):
     """(ticks (K,) [s], in-contact (K, P) bool) for ticks with at least one probe in contact."""
     ticks = []
@@ -320,23 +339,18 @@ def simulate_ranging(
                     f"ranges from epochs {spread_s:.4g} s apart: the orbiter's motion between "
                     "them is not modelled (use schedule = simultaneous)"
                 )
-            truth = tr.position(t_fix)
-            bound = range_crlb(truth, anchors, sigma)
             out.fixes.append(
-                FixRecord(
-                    t_s=float(t_fix),
-                    target=orbiter,
-                    kind="orbiter",
-                    method=res.method,
-                    n_anchors=len(fresh),
-                    error_m=float(np.linalg.norm(res.position_m - truth)),
-                    crlb_m=float(bound.crlb_m),
-                    pdop=float(bound.pdop),
-                    status=status,
-                    iterations=res.iterations,
-                    position_m=tuple(map(float, res.position_m)),
-                    message=message,
-                )
+                _fix_record(
+                    t_fix,
+                    orbiter,
+                    "orbiter",
+                    res,
+                    tr.position(t_fix),
+                    anchors,
+                    sigma,
+                    status,
+                    message,
+                )  # fmt: skip
             )
             if status == "ok":
                 prev = (t_fix, res.position_m)
@@ -386,22 +400,8 @@ def simulate_ranging(
                 range_sigma_m=sigma,
             )
             status, message = _vet(res, anchors, sigma)
-            bound = range_crlb(truth, anchors, sigma)
             out.fixes.append(
-                FixRecord(
-                    t_s=t_fix,
-                    target=probe,
-                    kind="probe",
-                    method=res.method,
-                    n_anchors=len(recs),
-                    error_m=float(np.linalg.norm(res.position_m - truth)),
-                    crlb_m=float(bound.crlb_m),
-                    pdop=float(bound.pdop),
-                    status=status,
-                    iterations=res.iterations,
-                    position_m=tuple(map(float, res.position_m)),
-                    message=message,
-                )
+                _fix_record(t_fix, probe, "probe", res, truth, anchors, sigma, status, message)
             )
 
     for orbiter in traj_by_orbiter:

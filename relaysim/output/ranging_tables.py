@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import asdict
-from pathlib import Path
 
 import pandas as pd
 
@@ -52,29 +51,10 @@ def delay_tables(delay_df: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
-def to_markdown(df: pd.DataFrame, floatfmt: str = ".4g") -> str:
-    """A DataFrame as a Markdown table (tabulate via DataFrame.to_markdown)."""
-    return df.to_markdown(index=False, floatfmt=floatfmt)
-
-
-def write_frames(frames: dict[str, pd.DataFrame], out_dir) -> list[Path]:
-    """Each frame to <out_dir>/<name>.csv; returns the paths."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, df in frames.items():
-        p = out / f"{name}.csv"
-        df.to_csv(p, index=False)
-        paths.append(p)
-    return paths
-
-
 __all__ = [
     "RANGES_COLUMNS",
     "FIXES_COLUMNS",
     "ranges_frame",
     "fixes_frame",
     "delay_tables",
-    "to_markdown",
-    "write_frames",
 ]

@@ -6,6 +6,7 @@ import platform
 
 import pandas as pd
 
+from ..output.network_tables import BUFFERS_COLUMNS
 from ..output.ranging_tables import delay_tables
 from ..output.tables import markdown
 
@@ -144,19 +145,7 @@ def index_markdown(rep, runs: dict) -> str:
             "### Buffers over 100 orbits, Figs 3-8 (`buffer_peaks.csv`)",
             "",
             markdown(
-                _cols(
-                    t["buffer_peaks"],
-                    [
-                        "scenario",
-                        "node",
-                        "generated_bits",
-                        "delivered_bits",
-                        "dropped_bits",
-                        "final_bits",
-                        "peak_bits",
-                        "mean_bits",
-                    ],
-                ),
+                _cols(t["buffer_peaks"], ["scenario", *BUFFERS_COLUMNS]),
                 ".5g",
             ),
             "",
