@@ -38,8 +38,8 @@ def _machine() -> str:
             f"{i['num_threads']} threads)"
             for i in threadpoolctl.threadpool_info()
         )
-    except ImportError:  # pragma: no cover
-        blas = "unknown"
+    except ImportError:  # pragma: no cover - threadpoolctl is optional
+        blas = "not reported (threadpoolctl not installed)"
     return (
         f"{platform.platform()}, {os.cpu_count()} logical cores, Python "
         f"{platform.python_version()}; numpy {numpy.__version__}, scipy {scipy.__version__}, "
@@ -70,9 +70,10 @@ def run_benchmarks(
         rows.append({"scenario": name, **b})
     sections.append(
         _section(
-            "Propagation: 100 orbits, DOP853 with a scalar right-hand side vs RK45 with a numpy "
-            "right-hand side (same tolerances; baseline timed on 10 orbits, 2 for tempel2, and "
-            "scaled)",
+            "Propagation: 100 orbits, Hairer's DOP853 (Fortran, via scipy.integrate.ode) with a "
+            "scalar right-hand side vs scipy solve_ivp's DOP853 and vs RK45 with a numpy "
+            "right-hand side (same tolerances; RK45 timed on 10 orbits, 2 for tempel2, and "
+            "scaled; ratio = RK45 / ours; end_state_difference_m: ours vs RK45)",
             pd.DataFrame(rows),
         )
     )
@@ -114,7 +115,7 @@ def run_benchmarks(
         sections.append(
             _section(
                 "Network, gaspra, 6 probes x 100 orbits: fluid (events only at contact edges and "
-                "buffer empty/full) vs bundle mode at 1 kbit bundles (run on 3 % of the plan and "
+                "buffer empty/full) vs bundle mode at 1 kbit bundles (run on 0.2 % of the plan and "
                 "extrapolated); the 30-pair relay matrix and the probe-buffer run",
                 pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
             )
