@@ -114,7 +114,10 @@ def cmd_reproduce(args) -> int:
     from .scenario.reproduce import reproduce
 
     rep = reproduce(
-        Path(args.out), Path(args.scenarios) if args.scenarios else None, workers=args.workers
+        Path(args.out),
+        Path(args.scenarios) if args.scenarios else None,
+        workers=args.workers,
+        progress=not args.quiet,
     )
     if not args.quiet:
         print(

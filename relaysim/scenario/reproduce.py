@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from ..output.ranging_plots import save_ranging_figures
 from ..output.tables import markdown, write_csv
@@ -160,7 +161,11 @@ def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.Dat
 
 
 def reproduce(
-    out_dir: Path, scenarios_dir: Path | None = None, workers: int | None = None, n_runs: int = 100
+    out_dir: Path,
+    scenarios_dir: Path | None = None,
+    workers: int | None = None,
+    n_runs: int = 100,
+    progress: bool = False,
 ) -> Reproduction:
     """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``."""
     out_dir = Path(out_dir)
@@ -172,11 +177,14 @@ def reproduce(
     runs: dict[str, dict[str, pd.DataFrame]] = {}
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_one, p, str(out_dir)) for p in paths]
-        ranging = run_ranging_experiments(n_runs=n_runs)  # meanwhile, in this process
-        for f in futures:
-            name, tables, timings = f.result()
-            runs[name] = tables
-            rep.timings_s[name] = timings["total"]
+        with tqdm(total=len(paths) + 1, desc="reproduce", unit="exp", disable=not progress) as bar:
+            ranging = run_ranging_experiments(n_runs=n_runs)  # meanwhile, in this process
+            bar.update()
+            for f in futures:
+                name, tables, timings = f.result()
+                runs[name] = tables
+                rep.timings_s[name] = timings["total"]
+                bar.update()
     rep.timings_s["seed003_and_000_wall"] = time.perf_counter() - t0
     rep.tables.update(seed003_tables(runs))
     rep.tables["orbiter_fix_error"] = ranging["orbiter_pass_summary"]
