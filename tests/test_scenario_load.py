@@ -1,0 +1,65 @@
+"""The loader converts units once, at the edge, and applies overrides before validation."""
+
+import io
+import math
+
+import pytest
+
+from relaysim.physics.body import CATALOGUE
+from relaysim.physics.propagate import normalized_to_si, osculating_period_s
+from relaysim.scenario.load import load_scenario
+
+BASE = b"""
+name = "t"
+duration_days = 2.5
+[body]
+catalogue = "vesta"
+density_g_cm3 = 3.0
+[[orbiters]]
+name = "relay"
+position_km = [0.0, 400.0, 0.0]
+velocity_m_s = [250.0, 0.0, 80.0]
+[[probes]]
+name = "p1"
+lat_deg = 30.0
+lon_deg = -120.0
+[traffic]
+data_rate_kbps = 12.5
+buffer_capacity_kbit = 500
+"""
+
+
+def _load(text=BASE, sets=None, values=None):
+    return load_scenario(io.BytesIO(text), "t.toml", sets, values)
+
+
+def test_units_converted_at_the_edge():
+    sc = _load()
+    assert sc.duration_s == 2.5 * 86400.0
+    assert sc.body.a_m == CATALOGUE["vesta"].a_m  # from the catalogue
+    assert sc.body.density_kg_m3 == 3000.0  # overridden
+    assert sc.orbiters[0].state0 == (0.0, 400e3, 0.0, 250.0, 0.0, 80.0)
+    assert sc.probes[0].lat_rad == pytest.approx(math.radians(30.0))
+    assert sc.traffic.data_rate_bps == 12500.0
+    assert sc.traffic.buffer_capacity_bits == 500e3
+    assert sc.traffic.send_rate_bps is None  # "auto": eq. (7)
+    assert sc.ranging is None  # no [ranging] table: no ranging
+
+
+def test_duration_orbits_is_the_osculating_period():
+    text = BASE.replace(b"duration_days = 2.5", b"duration_orbits = 3").replace(
+        b"position_km = [0.0, 400.0, 0.0]\nvelocity_m_s = [250.0, 0.0, 80.0]",
+        b"state_normalized = [0.0, 1.8, 1.2, 3.5, 0.0, -0.85]",
+    )
+    sc = _load(text)
+    body = sc.body
+    y0 = normalized_to_si([0.0, 1.8, 1.2, 3.5, 0.0, -0.85], body)
+    assert sc.duration_s == pytest.approx(3 * osculating_period_s(y0, body), rel=1e-12)
+
+
+def test_overrides_strings_and_values():
+    sc = _load(sets=["traffic.alpha=0.2", "probes.0.lat_deg=-10"], values={"seed": 9})
+    assert sc.traffic.alpha == 0.2 and sc.seed == 9
+    assert sc.probes[0].lat_rad == pytest.approx(math.radians(-10.0))
+    sc = _load(sets=['traffic.buffer_capacity_kbit="inf"'])
+    assert sc.traffic.buffer_capacity_bits == math.inf
