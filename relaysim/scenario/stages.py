@@ -143,6 +143,7 @@ def stage_network(result) -> None:
         result.notes.append("network skipped: no orbiter trajectory of positive duration")
         return SKIPPED
     from ..network.simulate import NetworkConfig, simulate_network
+    from ..network.topology import earliest_arrival, network_graph
     from ..output.buffer_plot import plot_buffers
     from ..output.network_tables import (
         buffer_timeseries_table,
@@ -184,7 +185,13 @@ def stage_network(result) -> None:
     result.tables["buffers"] = buffers_table(res)
     result.tables["buffer_timeseries"] = buffer_timeseries_table(res)
     if res.relay is not None:
-        result.tables["network"] = network_table(res.relay)
+        net = network_table(res.relay)
+        # the first bit of a transfer starting at t = 0: earliest arrival on the contact graph
+        g = network_graph(windows, owlt, rl.link_rate_bps, duration_s=duration)
+        first = [earliest_arrival(g, a, b, 0.0) for a, b in zip(net.src, net.dst, strict=True)]
+        net["first_delivery_s"] = [t for t, _ in first]
+        net["first_route"] = [" > ".join(path) or "-" for _, path in first]
+        result.tables["network"] = net
     if result.make_plots:
         fig, ax = _figure()
         plot_buffers(

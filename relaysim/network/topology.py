@@ -1,0 +1,92 @@
+"""The network as a networkx graph, and earliest-arrival routes over its contacts.
+
+Nodes: probes (``kind="probe"``), orbiters (``"orbiter"``) and ``"earth"`` (``"sink"``).
+Directed edges carry ``windows`` ((K, 2) [s]: when the link is up), ``rate_bps`` and
+``owlt_s`` (one-way light time). Probe<->orbiter edges exist in both directions with the
+contact windows of that pair; orbiter->earth with the Earth link's availability.
+
+:func:`earliest_arrival` is Dijkstra's algorithm on the time-expanded contact graph (the
+earliest-delivery rule of contact graph routing, for one bit: no volume): from a node
+reached at time t, an edge can be taken at its first up instant >= t and delivers
+``owlt_s`` later. Label-setting is exact because arrival times are non-decreasing along a
+path (FIFO links).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Mapping
+
+import networkx as nx
+import numpy as np
+
+
+def network_graph(
+    windows: Mapping[tuple[str, str], np.ndarray],
+    owlt_s: Mapping[tuple[str, str], float] | None = None,
+    link_rate_bps: float = math.inf,
+    earth_windows: np.ndarray | None = None,
+    earth_rate_bps: float = math.inf,
+    duration_s: float = math.inf,
+) -> nx.MultiDiGraph:
+    """Build the graph from {(orbiter, probe): (K, 2) windows [s]}; ``earth_windows`` None
+    means the orbiter->earth link is always up on [0, duration_s]."""
+    g = nx.MultiDiGraph()
+    g.add_node("earth", kind="sink")
+    owlt_s = owlt_s or {}
+    always = np.array([[0.0, duration_s]])
+    for (orb, probe), w in windows.items():
+        g.add_node(orb, kind="orbiter")
+        g.add_node(probe, kind="probe")
+        w = np.asarray(w, dtype=float).reshape(-1, 2)
+        lt = float(owlt_s.get((orb, probe), 0.0))
+        g.add_edge(probe, orb, windows=w, rate_bps=link_rate_bps, owlt_s=lt)
+        g.add_edge(orb, probe, windows=w, rate_bps=link_rate_bps, owlt_s=lt)
+    for orb in [n for n, k in g.nodes(data="kind") if k == "orbiter"]:
+        ew = always if earth_windows is None else np.asarray(earth_windows, float).reshape(-1, 2)
+        g.add_edge(orb, "earth", windows=ew, rate_bps=earth_rate_bps, owlt_s=0.0)
+    return g
+
+
+def first_up_s(windows: np.ndarray, t_s: float) -> float:
+    """The first instant >= t_s at which one of the windows (K, 2), sorted, is up (inf if
+    none): t_s itself inside a window, else the next window's start."""
+    if len(windows) == 0:
+        return math.inf
+    k = int(np.searchsorted(windows[:, 1], t_s, side="left"))
+    if k >= len(windows):
+        return math.inf
+    return max(float(windows[k, 0]), t_s)
+
+
+def earliest_arrival(
+    g: nx.MultiDiGraph, src: str, dst: str, t0_s: float = 0.0, via: str = "orbiter"
+) -> tuple[float, list[str]]:
+    """Earliest time data present at ``src`` from ``t0_s`` can reach ``dst``, and the node
+    path (inf and [] if never). Intermediate nodes must be of kind ``via`` (a probe does
+    not relay for another probe)."""
+    best = {src: t0_s}
+    prev: dict[str, str] = {}
+    heap = [(t0_s, src)]
+    while heap:
+        t, u = heapq.heappop(heap)
+        if t > best.get(u, math.inf):
+            continue
+        if u == dst:
+            path = [dst]
+            while path[-1] != src:
+                path.append(prev[path[-1]])
+            return t, path[::-1]
+        if u != src and g.nodes[u].get("kind") != via:
+            continue
+        for _, v, data in g.out_edges(u, data=True):
+            dep = first_up_s(data["windows"], t)
+            arr = dep + data["owlt_s"]
+            if arr < best.get(v, math.inf):
+                best[v], prev[v] = arr, u
+                heapq.heappush(heap, (arr, v))
+    return math.inf, []
+
+
+__all__ = ["network_graph", "earliest_arrival", "first_up_s"]
