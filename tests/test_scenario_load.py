@@ -63,3 +63,18 @@ def test_overrides_strings_and_values():
     assert sc.probes[0].lat_rad == pytest.approx(math.radians(-10.0))
     sc = _load(sets=['traffic.buffer_capacity_kbit="inf"'])
     assert sc.traffic.buffer_capacity_bits == math.inf
+
+
+def test_probe_layout_follows_seed003_rule():
+    text = BASE.replace(
+        b'[[probes]]\nname = "p1"\nlat_deg = 30.0\nlon_deg = -120.0\n',
+        b"[probe_layout]\nlatitudes_deg = [-30.0, 0.0, 30.0]\nseed = 4\n",
+    )
+    sc = _load(text)
+    assert [p.name for p in sc.probes] == [f"p{k}" for k in range(1, 7)]
+    lats = [round(math.degrees(p.lat_rad), 9) for p in sc.probes]
+    assert lats == [-30.0, 0.0, 30.0, 0.0, 30.0, -30.0]  # pair k, k+3 split across latitudes
+    for k in range(3):  # longitudes theta and theta + pi
+        d = (sc.probes[k + 3].lon_rad - sc.probes[k].lon_rad) % (2 * math.pi)
+        assert d == pytest.approx(math.pi, abs=1e-12)
+    assert [p.lon_rad for p in _load(text).probes] == [p.lon_rad for p in sc.probes]  # seeded
