@@ -13,28 +13,44 @@ from pathlib import Path
 from .scenario.load import ScenarioError, load_scenario_path
 
 EXIT_BAD_INPUT = 2
+EXIT_WRITE_FAILED = 1
+"""The outputs could not be written after the work (disk full, permissions changed)."""
 
 
-def _load(args) -> object:
+def _overrides(args) -> list[str]:
+    """The ``--set`` strings in order, then ``seed=N`` for ``--seed N``."""
     sets = list(getattr(args, "set", None) or [])
     if getattr(args, "seed", None) is not None:
         sets.append(f"seed={args.seed}")
-    return load_scenario_path(args.scenario, sets)
+    return sets
+
+
+def _load(args) -> object:
+    return load_scenario_path(args.scenario, _overrides(args))
 
 
 def cmd_run(args) -> int:
-    from .scenario.run import EXPORTS, run_scenario, write_result
+    import hashlib
+
+    from .scenario import run as run_mod
+    from .scenario.outdir import check_output_dir, default_out_dir
 
     sc = _load(args)
-    out = Path(args.out) if args.out else Path("reports") / sc.name
+    sets = _overrides(args)
     exports = [e.strip() for item in (args.export or []) for e in item.split(",") if e.strip()]
-    bad = [e for e in exports if e not in EXPORTS]
-    if bad:
-        raise _BadInput(
-            [f"--export: unknown format {b!r}; valid: {', '.join(EXPORTS)}" for b in bad]
-        )
-    result = run_scenario(sc)
-    write_result(result, out, exports)
+    problems = run_mod.export_problems(sc, exports)
+    if problems:
+        raise _BadInput(problems)
+    out = Path(args.out) if args.out else default_out_dir(sc.name, sets, source=sc.source)
+    check_output_dir(out, "--out", replace=True, protect=[args.scenario])
+    provenance = {
+        "overrides": sets,
+        "seed_option": args.seed,
+        "source_sha256": hashlib.sha256(Path(args.scenario).read_bytes()).hexdigest(),
+        "command": ["relaysim", *(sys.argv[1:] if args.argv is None else args.argv)],
+    }
+    result = run_mod.run_scenario(sc, progress=not args.quiet and sys.stderr.isatty())
+    run_mod.write_result(result, out, exports, provenance, option="--out")
     if not args.quiet:
         print(f"wrote {out}/ ({', '.join(sorted(result.tables))})")
         for n in result.notes:
@@ -48,6 +64,10 @@ def cmd_validate(args) -> int:
         f"{args.scenario}: ok ({sc.name}: {len(sc.orbiters)} orbiter(s), "
         f"{len(sc.probes)} probe(s), {sc.duration_s:.6g} s)"
     )
+    if sc.cost is not None:
+        print("estimated cost (limit):")
+        for what, value, limit in sc.cost.rows():
+            print(f"  {what}: {value:.3g} ({limit:.3g})")
     return 0
 
 
@@ -64,42 +84,88 @@ def cmd_info(_args) -> int:
     return 0
 
 
+def _sweep_problems(args, vary: dict | None) -> list[str]:
+    """Problems of the sweep options that need no scenario: --workers, --samples,
+    --scheduler (its syntax; it is reached later, before any point runs), --plot, --out."""
+    from .scenario.headline import HEADLINE_COLUMNS, HEADLINE_TEXT_COLUMNS
+    from .scenario.outdir import OutputDirError, check_output_dir
+    from .scenario.sweep import SweepError, scheduler_address
+
+    problems = []
+    if args.workers is not None and args.workers < 0:
+        problems.append(f"--workers: must be >= 0 (0 runs the points inline), got {args.workers}")
+    if args.samples is not None and args.samples < 1:
+        problems.append(f"--samples: must be >= 1, got {args.samples}")
+    if args.scheduler is not None:
+        try:
+            scheduler_address(args.scheduler)
+        except SweepError as exc:
+            problems += exc.errors
+    if args.plot is not None and vary is not None:
+        numeric = [c for c in HEADLINE_COLUMNS if c not in HEADLINE_TEXT_COLUMNS]
+        if not vary:
+            problems.append(f"--plot {args.plot}: needs a --vary key (the x axis)")
+        elif args.plot not in [*numeric, *vary, "seed"]:
+            problems.append(
+                f"--plot: {args.plot!r} is not a numeric column of this sweep; valid: "
+                + ", ".join([*numeric, *vary, "seed"])
+            )
+    if args.out is not None:
+        try:
+            check_output_dir(args.out, "--out")
+        except OutputDirError as exc:
+            problems += exc.problems
+    return problems
+
+
 def cmd_sweep(args) -> int:
     import functools
 
     from .scenario.headline import point_problems, sweep_point
-    from .scenario.sweep import grid_points, parse_vary, read_sweep_csv, run_sweep
+    from .scenario.outdir import check_output_dir
+    from .scenario.sweep import SweepError, grid_points, parse_vary, read_sweep_csv, run_sweep
+    from .scenario.sweep_journal import sweep_fingerprint
 
+    try:
+        vary, spec_errors = parse_vary(args.vary or []), []
+    except SweepError as exc:
+        vary, spec_errors = None, exc.errors
+    problems = spec_errors + _sweep_problems(args, vary)
+    if vary == {} and args.samples is None:
+        problems.append("sweep: give at least one --vary key.path=v1,v2,... or --samples N")
+    if problems:
+        raise _BadInput(problems)
     sc = _load(args)  # the base scenario must be valid before any point runs
     text = Path(args.scenario).read_bytes()
-    vary = parse_vary(args.vary or [])
-    if not vary and not args.samples:
-        raise _BadInput(["sweep: give at least one --vary key.path=v1,v2,... or --samples N"])
+    sets = list(args.set or [])
     points = grid_points(vary, samples=args.samples, base_seed=args.seed)
     out = Path(args.out) if args.out else Path("reports") / f"{sc.name}-sweep"
-    out.mkdir(parents=True, exist_ok=True)
+    if args.out is None:
+        check_output_dir(out, "--out")
     res = run_sweep(
         points,
-        functools.partial(sweep_point, text, str(args.scenario), list(args.set or [])),
+        functools.partial(sweep_point, text, str(args.scenario), sets),
         out / "sweep.csv",
         workers=args.workers,
         scheduler=args.scheduler,
         resume=args.resume,
         progress=not args.quiet,
-        validate_point=functools.partial(
-            point_problems, text, str(args.scenario), list(args.set or [])
-        ),
+        validate_point=functools.partial(point_problems, text, str(args.scenario), sets),
+        fingerprint=sweep_fingerprint(text, sets, args.seed, args.samples, list(vary)),
     )
     df = read_sweep_csv(res.csv_path)
-    y = args.plot or "visible_fraction_mean"
+    y = args.plot or "orbiter_probe_visible_fraction_mean"
     if vary and y in df.columns:
         from matplotlib.figure import Figure
 
-        from .output.sweep_plot import plot_sweep
+        from .output.sweep_plot import plot_sweep, sweep_curves
 
-        fig = Figure(figsize=(7, 4))
-        plot_sweep(df, next(iter(vary)), y, ax=fig.add_subplot(1, 1, 1))
-        fig.savefig(out / "sweep.png", dpi=110, bbox_inches="tight")
+        if any(len(c) for c in sweep_curves(df, next(iter(vary)), y).values()):
+            fig = Figure(figsize=(7, 4))
+            plot_sweep(df, next(iter(vary)), y, ax=fig.add_subplot(1, 1, 1))
+            fig.savefig(out / "sweep.png", dpi=110, bbox_inches="tight")
+        elif not args.quiet:
+            print(f"note: --plot {y}: no ok row has a number there; no sweep.png", file=sys.stderr)
     if not args.quiet:
         print(
             f"{res.status}: {res.n_ok} ok, {res.n_error} failed, {res.n_skipped} resumed "
@@ -111,8 +177,18 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    from .scenario.outdir import OutputDirError, check_output_dir
     from .scenario.reproduce import reproduce
 
+    problems = []
+    if args.workers is not None and args.workers < 1:
+        problems.append(f"--workers: must be >= 1 (processes), got {args.workers}")
+    try:
+        check_output_dir(args.out, "--out")
+    except OutputDirError as exc:
+        problems += exc.problems
+    if problems:
+        raise _BadInput(problems)
     rep = reproduce(
         Path(args.out),
         Path(args.scenarios) if args.scenarios else None,
@@ -129,7 +205,9 @@ def cmd_reproduce(args) -> int:
 
 def cmd_bench(args) -> int:
     from .scenario.bench import run_benchmarks
+    from .scenario.outdir import check_output_dir
 
+    check_output_dir(args.out, "--out")
     say = (lambda *_: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
     path = run_benchmarks(
         Path(args.out),
@@ -155,7 +233,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="run one scenario and write its tables")
     r.add_argument("scenario", help="scenario TOML file")
-    r.add_argument("--out", help="output directory (default reports/<scenario name>/)")
+    r.add_argument(
+        "--out",
+        help="output directory (default reports/<name>/; with --set or --seed "
+        "reports/<name>-<8 hex of the overrides>/); replaced only if relaysim wrote it",
+    )
     r.add_argument("--seed", type=int, help="override the scenario seed")
     r.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a key")
     r.add_argument(
@@ -164,7 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FORMAT[,FORMAT]",
         help="also write ion (contact plan), oem (CCSDS orbit), tdm (CCSDS ranges)",
     )
-    r.add_argument("--quiet", action="store_true")
+    r.add_argument(
+        "--quiet", action="store_true", help="no progress bar (shown on a terminal) or summary"
+    )
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario file (exit 0, or 2 with the errors)")
@@ -188,17 +272,28 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--seed", type=int, help="base seed (default: the scenario's)")
     w.add_argument("--set", action="append", metavar="KEY.PATH=VALUE")
     w.add_argument("--workers", type=int, help="local processes (default: all cores; 0: inline)")
-    w.add_argument("--scheduler", help="address of a Dask distributed scheduler")
+    w.add_argument(
+        "--scheduler", metavar="ADDRESS", help="Dask scheduler, tcp://host:port (checked first)"
+    )
     w.add_argument("--out", help="output directory (default reports/<name>-sweep/)")
-    w.add_argument("--resume", action="store_true", help="skip the points already in sweep.csv")
-    w.add_argument("--plot", metavar="COLUMN", help="figure to plot against the first key")
+    w.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip the points already in sweep.csv (refused if made with other settings)",
+    )
+    w.add_argument(
+        "--plot",
+        metavar="COLUMN",
+        help="headline figure to plot against the first key "
+        "(default orbiter_probe_visible_fraction_mean)",
+    )
     w.add_argument("--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)
 
     rp = sub.add_parser("reproduce", help="every experiment of the seed papers, beside theirs")
     rp.add_argument("--out", default="reports/paper", help="output directory (reports/paper/)")
     rp.add_argument("--scenarios", help="directory of the seed scenarios (default scenarios/)")
-    rp.add_argument("--workers", type=int, help="processes for the scenarios (default: cores)")
+    rp.add_argument("--workers", type=int, help="processes for the scenarios (>= 1; default cores)")
     rp.add_argument("--quiet", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
 
@@ -222,9 +317,16 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed its usage message
         return int(exc.code or 0) and EXIT_BAD_INPUT
+    args.argv = argv
+    from .scenario.outdir import OutputDirError, OutputWriteError
+
     try:
         return args.func(args)
-    except (ScenarioError, _BadInput) as exc:
+    except OutputWriteError as exc:  # after the work: not bad input, but no traceback
+        for line in exc.problems:
+            print(f"error: {line}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    except (ScenarioError, _BadInput, OutputDirError) as exc:
         for line in exc.problems:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_BAD_INPUT

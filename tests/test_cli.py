@@ -146,7 +146,10 @@ def test_exports_round_trip(tmp_path):
         plan = read_ion_contact_plan(fh)
     contacts = pd.read_csv(out / "contacts.csv")
     long_enough = (np.floor(contacts.end_s) - np.ceil(contacts.start_s)) > 0
-    assert len(plan.contacts) == 2 * long_enough.sum()
+    local = [c for c in plan.contacts if 1 not in (c.from_node, c.to_node)]
+    assert len(local) == 2 * long_enough.sum()
+    to_earth = [c for c in plan.contacts if c.to_node == 1]
+    assert len(to_earth) == 1  # one orbiter, its downlink over the whole trajectory
     seg = read_oem(out / "orbit.oem")[0]
     assert seg.state_m.shape[1] == 6 and len(seg.t_s) > 100
     tracks = read_tdm(out / "ranges.tdm")
@@ -181,7 +184,10 @@ def test_sweep_end_to_end(tmp_path):
     assert list(df["visibility.elevation_mask_deg"]) == [0, 10]
     assert (df.status == "ok").all()
     # a higher mask can only shorten every window
-    assert df.visible_fraction_mean.iloc[1] < df.visible_fraction_mean.iloc[0]
+    assert (
+        df.orbiter_probe_visible_fraction_mean.iloc[1]
+        < df.orbiter_probe_visible_fraction_mean.iloc[0]
+    )
     assert (out / "sweep.png").exists()
 
 

@@ -2,6 +2,7 @@
 
 import io
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,3 +98,59 @@ def test_visibility_timeline_draws_one_bar_per_window():
     buf = io.BytesIO()
     ax.figure.savefig(buf, format="png")
     assert buf.getvalue()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_earth_links_are_orbiter_to_earth_with_a_stated_owlt_placeholder():
+    """Earth is node 1: one orbiter -> Earth contact per orbiter over its trajectory (the
+    model's downlink is always up and has no uplink), one range per orbiter, lower node
+    first, and a comment that says the OWLT is a placeholder."""
+    from relaysim.output.contact_plan import write_ion_earth_links
+
+    nodes = ion_node_numbers(["relay", "relay2"], ["p1", "p2"])
+    spans = {"relay": (0.0, 86400.4), "relay2": (0.0, 3600.0), "gone": (0.0, 0.3)}
+    nodes["gone"] = 12  # an orbiter that impacted at once: no whole second, left out
+    fh = io.StringIO()
+    write_ion_contact_plan(fh, CONTACTS, 1e5, 0.0016, nodes)
+    n = write_ion_earth_links(fh, spans, 1e6 + 7.0, 0.0, nodes)
+    assert n == 2
+    text = fh.getvalue()
+    comment = [line for line in text.splitlines() if line.startswith("# earth")]
+    assert len(comment) == 1 and "PLACEHOLDER" in comment[0] and "no uplink" in comment[0]
+    plan = read_ion_contact_plan(io.StringIO(text))
+    to_earth = [(c.from_node, c.start_s, c.stop_s, c.rate_bytes_s) for c in plan.contacts if
+                c.to_node == 1]  # fmt: skip
+    assert to_earth == [(10, 0, 86400, 125000), (11, 0, 3600, 125000)]  # floor(1000007 / 8)
+    assert not [c for c in plan.contacts if c.from_node == 1]
+    earth_ranges = [(r.from_node, r.to_node, r.stop_s, r.owlt_s) for r in plan.ranges if
+                    1 in (r.from_node, r.to_node)]  # fmt: skip
+    assert earth_ranges == [(1, 10, 86400, 0), (1, 11, 3600, 0)]
+    assert len(plan.contacts) == 4 + 2 and len(plan.ranges) == 2 + 2
+    with pytest.raises(ValueError, match="finite"):
+        write_ion_earth_links(io.StringIO(), spans, math.inf, 0.0, nodes)
+
+
+def test_run_export_plan_has_a_contact_to_earth_from_every_orbiter(tmp_path):
+    """The plan written by ``relaysim run --export ion``: Earth (node 1) is reached."""
+    from types import SimpleNamespace
+
+    from relaysim.scenario.load import load_scenario_path
+    from relaysim.scenario.run import RunResult, write_exports
+
+    root = Path(__file__).resolve().parents[1]
+    sc = load_scenario_path(str(root / "scenarios" / "gaspra-two-relays.toml"))
+    ends = {"relay": 5000.5, "relay2": 7000.0}
+    trajs = {n: SimpleNamespace(name=n, t_end_s=t, duration_s=t) for n, t in ends.items()}
+    windows = {(o, p.name): np.array([[100.0, 900.0]]) for o in ends for p in sc.probes}
+    result = RunResult(sc, trajs, [], windows=windows)
+    write_exports(result, tmp_path, ["ion"])
+    with open(tmp_path / "contact_plan.ion") as fh:
+        plan = read_ion_contact_plan(fh)
+    nodes = ion_node_numbers([o.name for o in sc.orbiters], [p.name for p in sc.probes])
+    to_earth = {c.from_node: c for c in plan.contacts if c.to_node == nodes["earth"]}
+    assert set(to_earth) == {nodes[o] for o in ends}
+    for o, t_end in ends.items():
+        c = to_earth[nodes[o]]
+        assert (c.start_s, c.stop_s) == (0, math.floor(t_end))
+        assert c.rate_bytes_s == math.floor(sc.earth.link_rate_bps / 8)
+    used = {c.from_node for c in plan.contacts} | {c.to_node for c in plan.contacts}
+    assert used == set(nodes.values())  # every numbered node, Earth included, has a contact

@@ -138,6 +138,13 @@ def test_conservation_and_capacity_random_plans(
     for o in {o for o, _ in plan}:
         assert res.timeseries[o][:, 1].max() <= n_queues * 3 * cap * (1 + 1e-12)
     assert res.in_flight_bits >= -1e-6
+    # ages of what each store sent on: within the run, mean <= max (both policies)
+    for n in res.nodes.values():
+        if n.kind != "sink" and not math.isnan(n.mean_delivery_age_s):
+            assert -1e-6 <= n.mean_delivery_age_s <= n.max_delivery_age_s + 1e-6
+            assert n.max_delivery_age_s <= T * (1 + 1e-12)
+        if n.kind != "sink" and n.final_bits > 1e-6:
+            assert 0.0 <= n.final_oldest_age_s <= T * (1 + 1e-12)
 
 
 def test_light_time_in_flight_accounted():

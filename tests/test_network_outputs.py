@@ -40,7 +40,7 @@ def test_eq7_against_seed003_table3():
     # 88.3 kbit/s (the paper prints 90, rounded up); Tempel2 probe 2 p = 0.48868 -> 42.9 (44)
     assert send_rate_eq7_bps(0.23172, 0.1, 20e3) == pytest.approx(88.311e3, abs=1.0)
     assert send_rate_eq7_bps(0.48868, 0.1, 20e3) == pytest.approx(42.927e3, abs=1.0)
-    assert math.isinf(send_rate_eq7_bps(0.0, 0.1, 20e3))
+    assert math.isnan(send_rate_eq7_bps(0.0, 0.1, 20e3))  # undefined, never inf
 
 
 def test_visibility_basis_union_vs_best():
@@ -81,3 +81,16 @@ def test_tables_and_plot(fidelity):
     assert len(ax.lines) == 3 and ax.get_xlabel() == "time [h]"
     x, y = ax.lines[0].get_data()
     assert np.max(y) == pytest.approx(res.nodes["p1"].peak_bits / 1e3)
+
+
+def test_probe_that_never_sees_an_orbiter_gets_no_infinite_rate():
+    """Issue 9: no inf into outputs. p = 0 leaves eq. (7) undefined: NaN, a message, and
+    every bit the probe makes stays on it."""
+    windows = {("o", "p1"): np.empty((0, 2)), ("o", "p2"): np.array([[10.0, 60.0]])}
+    res = simulate_network(NetworkConfig(data_rate_bps=1e3), windows, None, 100.0)
+    rates = {r.probe: r for r in res.rates}
+    assert math.isnan(rates["p1"].send_rate_bps)
+    assert math.isfinite(rates["p2"].send_rate_bps) and rates["p2"].send_rate_bps > 1e3
+    assert "p1 never sees an orbiter" in res.message
+    p1 = res.nodes["p1"]
+    assert p1.final_bits == pytest.approx(1e3 * 100.0) and p1.delivered_bits == 0.0

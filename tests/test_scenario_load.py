@@ -2,6 +2,7 @@
 
 import io
 import math
+from pathlib import Path
 
 import pytest
 
@@ -78,3 +79,23 @@ def test_probe_layout_follows_seed003_rule():
         d = (sc.probes[k + 3].lon_rad - sc.probes[k].lon_rad) % (2 * math.pi)
         assert d == pytest.approx(math.pi, abs=1e-12)
     assert [p.lon_rad for p in _load(text).probes] == [p.lon_rad for p in sc.probes]  # seeded
+
+
+def test_a_byte_order_mark_is_skipped():
+    """Editors on Windows write a UTF-8 BOM; the file is still UTF-8 TOML."""
+    sc = _load(b"\xef\xbb\xbf" + BASE)
+    assert sc.name == "t" and sc.traffic.data_rate_bps == 12500.0
+
+
+def test_ranging_defaults_give_snapshot_fixes():
+    """A [ranging] table on its defaults ranges all probes in view at once (issue 9 item 7),
+    and those ranges make orbiter fixes that pass the sanity gates."""
+    from relaysim.scenario.run import run_scenario
+
+    text = (Path(__file__).parents[1] / "scenarios" / "ranging-orbiter.toml").read_bytes()
+    head, _ = text.split(b"[ranging]")
+    sc = load_scenario(io.BytesIO(head + b"[ranging]\n"), "r.toml", ["duration_orbits=1"])
+    assert sc.ranging.schedule == "simultaneous"
+    fixes = run_scenario(sc, plots=False).tables["fix_summary"]
+    orbiter = fixes[fixes.target == "relay"]
+    assert orbiter.n_ok.sum() > 0

@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import csv
+import hashlib
+import json
 import math
 import os
+import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sweep_workers
 
@@ -92,6 +97,7 @@ def test_parse_vary_values():
         (["traffic.alpha=1,1.0"], "traffic.alpha", "duplicate value"),
         (["traffic..alpha=1"], "traffic..alpha", "malformed"),
         (["body.density_g_cm3=1:2:0"], "body.density_g_cm3", "num >= 1"),
+        (["seed=1,2"], "seed", "--samples"),  # would be a second "seed" column
     ],
 )
 def test_parse_vary_errors_name_the_key(specs, key, words):
@@ -128,7 +134,7 @@ def test_grid_order_and_ids():
     assert point_id({"x": 1, "mode": "a"}, None) == "538e607a5aeb"
     # no --samples: one point per combination, with the given seed (None: scenario's)
     assert [p.seed for p in _points()] == [None] * 10
-    with pytest.raises(SweepSpecError, match="--samples"):
+    with pytest.raises(SweepError, match="^--samples: must be >= 1"):
         grid_points({"x": [1]}, samples=0)
 
 
@@ -312,3 +318,302 @@ def test_sweep_curves_average_over_seeds(reference_csv):
     assert len(ax.lines) >= 2
     with pytest.raises(KeyError, match="nope"):
         sweep_curves(df, "nope", "y")
+
+
+# ------------------------------------------------- headline figures (issue 9, item 5)
+
+ROOT = TESTS_DIR.parent
+GASPRA = ROOT / "scenarios" / "gaspra.toml"
+DATA_RATE_BPS, SEND_RATE_BPS = 20e3, 100e3  # gaspra's data rate; a fixed send rate
+
+
+def _buffer_reference(windows, g_bps, s_bps, cap_bits, t_end_s):
+    """One probe's fluid buffer from its contact windows, by hand: it fills at g outside
+    contacts (drop-tail above cap) and drains at s - g inside them while it holds data.
+    Returns (sent, final, dropped) [bit]."""
+    level = sent = dropped = t = 0.0
+    for a, b in [*np.asarray(windows).reshape(-1, 2), (t_end_s, t_end_s)]:
+        x = level + g_bps * (a - t)
+        dropped += max(0.0, x - cap_bits)
+        level = min(x, cap_bits)
+        drain_s = level / (s_bps - g_bps)
+        if drain_s >= b - a:
+            sent, level = sent + s_bps * (b - a), level - (s_bps - g_bps) * (b - a)
+        else:
+            sent, level = sent + s_bps * drain_s + g_bps * (b - a - drain_s), 0.0
+        t = b
+    return sent, level, dropped
+
+
+def _run(sets):
+    from relaysim.scenario.load import load_scenario_path
+    from relaysim.scenario.run import run_scenario
+
+    return run_scenario(load_scenario_path(str(GASPRA), sets), plots=False)
+
+
+@pytest.mark.parametrize("cap_kbit", ["inf", "1e5"])
+def test_headline_bits_match_a_count_by_hand(cap_kbit):
+    """Everything a probe sends reaches Earth (the orbiter's 1 Mbit/s downlink outruns six
+    100 kbit/s uplinks), so delivered to Earth = sum over probes of the bits sent, counted
+    from the contact windows alone; never the old 3x (probe + orbiter + Earth rows)."""
+    from relaysim.scenario.headline import HEADLINE_COLUMNS, headline
+
+    sets = ["duration_orbits=3", "traffic.send_rate_kbps=100", "relay.matrix=false",
+            f"traffic.buffer_capacity_kbit={cap_kbit}"]  # fmt: skip
+    result = _run(sets)
+    h = headline(result)
+    assert list(h) == list(HEADLINE_COLUMNS)
+    t_end_s = result.scenario.duration_s
+    assert result.trajectories["relay"].t_end_s == t_end_s  # the orbit ran to the end
+    ref = np.zeros(3)
+    for w in result.windows.values():
+        ref += _buffer_reference(w, DATA_RATE_BPS, SEND_RATE_BPS, float(cap_kbit) * 1e3, t_end_s)
+    sent, final, dropped = ref
+    n_probes = len(result.sites)
+    assert h["generated_bits"] == pytest.approx(n_probes * DATA_RATE_BPS * t_end_s, abs=1.0)
+    # in flight: at most every uplink full over its light time (ranges < 100 km)
+    assert 0.0 <= h["in_flight_bits"] <= n_probes * SEND_RATE_BPS * 100e3 / 299792458.0
+    assert h["delivered_to_earth_bits"] + h["in_flight_bits"] == pytest.approx(sent, abs=1.0)
+    assert h["held_bits"] == pytest.approx(final, abs=1.0)
+    assert h["dropped_bits"] == pytest.approx(dropped, abs=1.0)
+    assert (dropped > 1e8) == (cap_kbit != "inf")  # the finite buffer does overflow
+    assert h["delivered_to_earth_bits"] <= h["generated_bits"]
+    assert h["delivered_end_to_end_bits"] == h["delivered_to_earth_bits"]  # all go to Earth
+
+
+def test_headline_balance_closes_with_drops_at_probes_and_orbiter():
+    """Finite probe buffers and a 50 kbit/s Earth link behind a small orbiter store: bits
+    drop at both hops, each once, so generated = delivered + held + in flight + dropped."""
+    from relaysim.scenario.headline import headline
+
+    earth_bps = 50e3
+    sets = ["duration_orbits=3", "relay.matrix=false", "traffic.buffer_capacity_kbit=1e5",
+            "earth.link_rate_kbps=50", "earth.orbiter_buffer_capacity_kbit=1e4"]  # fmt: skip
+    result = _run(sets)
+    h = headline(result)
+    buf = result.tables["buffers"].set_index("node")
+    assert buf.loc["relay", "dropped_bits"] > 1e8 and buf.loc["p1", "dropped_bits"] > 1e8
+    accounted = (
+        h["delivered_end_to_end_bits"] + h["held_bits"] + h["in_flight_bits"] + h["dropped_bits"]
+    )
+    assert accounted == pytest.approx(h["generated_bits"], abs=1.0)
+    assert h["delivered_to_earth_bits"] <= earth_bps * result.scenario.duration_s
+    assert h["orbiters_peak_buffer_max_bits"] == pytest.approx(1e7, rel=1e-9)
+    assert h["probes_peak_buffer_max_bits"] == pytest.approx(1e8, rel=1e-9)
+
+
+# ----------------------------------------- resume refuses other settings (item 5)
+
+SMALL = ["--set", "duration_orbits=1", "--set", "relay.matrix=false"]
+MASKS = ["--vary", "visibility.elevation_mask_deg=0,10"]
+
+
+def _cli(args):
+    from relaysim.cli import main
+
+    return main(["sweep", "--workers", "0", "--quiet", *args])  # a later option wins
+
+
+@pytest.fixture(scope="module")
+def base_sweep(tmp_path_factory):
+    """A finished two-point sweep of a copy of gaspra.toml (so a test may edit it)."""
+    root = tmp_path_factory.mktemp("base")
+    scen = root / "gaspra.toml"
+    shutil.copyfile(GASPRA, scen)
+    assert _cli([str(scen), *MASKS, *SMALL, "--out", str(root / "s")]) == 0
+    return scen, root / "s"
+
+
+def _copy_sweep(base_sweep, tmp_path):
+    scen, out = base_sweep
+    shutil.copyfile(scen, tmp_path / "gaspra.toml")
+    shutil.copytree(out, tmp_path / "s")
+    return tmp_path / "gaspra.toml", tmp_path / "s"
+
+
+def _files(out):
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+
+
+def _error_lines(capsys):
+    err = capsys.readouterr().err
+    assert "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert lines and all(line.startswith("error: ") for line in lines), err
+    return lines
+
+
+def test_the_sidecar_records_the_settings_and_a_matching_resume_goes_on(base_sweep, tmp_path):
+    scen, out = _copy_sweep(base_sweep, tmp_path)
+    side = json.loads((out / "sweep.json").read_text())
+    assert side["fingerprint"] == {
+        "scenario_sha256": hashlib.sha256(scen.read_bytes()).hexdigest(),
+        "sets": ["duration_orbits=1", "relay.matrix=false"],
+        "seed": None,
+        "samples": None,
+        "vary_keys": ["visibility.elevation_mask_deg"],
+    }
+    before = _files(out)
+    assert _cli([str(scen), *MASKS, *SMALL, "--out", str(out), "--resume"]) == 0
+    assert _files(out) == before  # nothing ran again, nothing changed
+    # more values of the same key: the old rows are kept, one new point runs
+    wider = ["--vary", "visibility.elevation_mask_deg=0,10,20"]
+    assert _cli([str(scen), *wider, *SMALL, "--out", str(out), "--resume"]) == 0
+    rows = _rows(out / "sweep.csv")
+    old = before["sweep.csv"].decode().splitlines()
+    assert [r["visibility.elevation_mask_deg"] for r in rows] == ["0", "10", "20"]
+    assert (out / "sweep.csv").read_text().splitlines()[:3] == old
+
+
+@pytest.mark.parametrize(
+    "change, label",
+    [
+        (["--set", "traffic.alpha=0.2"], "--set"),
+        (["--seed", "5"], "--seed"),
+        (["--samples", "2"], "--samples"),
+        (["--vary", "traffic.alpha=0.1"], "--vary keys"),
+        ("scenario", "scenario file"),
+    ],
+)
+def test_resume_with_other_settings_is_refused(base_sweep, tmp_path, capsys, change, label):
+    scen, out = _copy_sweep(base_sweep, tmp_path)
+    before = _files(out)
+    if change == "scenario":  # one byte more: a comment, same physics, another file
+        scen.write_bytes(scen.read_bytes() + b"#\n")
+        change = []
+    rc = _cli([str(scen), *MASKS, *SMALL, *change, "--out", str(out), "--resume"])
+    assert rc == 2
+    lines = _error_lines(capsys)
+    assert len(lines) == 1 and label in lines[0] and "differs" in lines[0], lines
+    assert "sweep.json" in lines[0] and "--out" in lines[0] and "--resume" in lines[0]
+    assert _files(out) == before
+
+
+def test_resume_of_a_journal_without_sidecar_is_refused(base_sweep, tmp_path, capsys):
+    scen, out = _copy_sweep(base_sweep, tmp_path)
+    (out / "sweep.json").unlink()
+    before = _files(out)
+    assert _cli([str(scen), *MASKS, *SMALL, "--out", str(out), "--resume"]) == 2
+    (line,) = _error_lines(capsys)
+    assert "no settings record" in line and "--resume" in line
+    assert _files(out) == before
+
+
+def test_the_sidecar_is_written_before_the_first_row(tmp_path):
+    from relaysim.scenario.sweep_journal import sweep_fingerprint
+
+    out = tmp_path / "sweep.csv"
+    seen = []
+
+    def worker(overrides, seed):
+        seen.append(((tmp_path / "sweep.json").exists(), len(_rows(out))))
+        return sweep_workers.figures(overrides, seed)
+
+    fp = sweep_fingerprint(b"x", ["a=1"], None, None, ["x", "mode"])
+    res = run_sweep(_points(), worker, out, workers=0, progress=False, fingerprint=fp)
+    assert res.n_run == 10 and seen[0] == (True, 0)
+    fp2 = sweep_fingerprint(b"x", ["a=2"], None, None, ["x", "mode"])
+    with pytest.raises(SweepError, match="--set differs"):
+        run_sweep(_points(), worker, out, workers=0, resume=True, progress=False, fingerprint=fp2)
+
+
+# ------------------------------------------------ early, clean errors (item 4)
+
+
+def _free_port():
+    """A loopback port nothing listens on (bound, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    "extra, option",
+    [
+        (["--workers", "-1"], "--workers"),
+        (["--workers", "-7"], "--workers"),
+        (["--samples", "0"], "--samples"),
+        (["--samples", "-2"], "--samples"),
+        (["--plot", "nosuchcol"], "--plot"),
+        (["--plot", "orbiters_status"], "--plot"),  # a text column: nothing to plot
+        (["--scheduler", "tcp://127.0.0.1:{port}"], "--scheduler"),
+        (["--scheduler", "tcp://127.0.0.1:notaport"], "--scheduler"),
+        (["--scheduler", "http://127.0.0.1:8786"], "--scheduler"),
+        (["--out", "{file}"], "--out"),
+        (["--out", "{file}/sub"], "--out"),
+    ],
+)
+def test_bad_sweep_options_exit_2_before_any_point(tmp_path, capsys, extra, option):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("mine\n")
+    extra = [e.format(port=_free_port(), file=a_file) for e in extra]
+    out = tmp_path / "s"
+    args = [str(GASPRA), *MASKS, *SMALL, "--out", str(out), *extra]
+    t0 = time.perf_counter()
+    rc = _cli(args)
+    elapsed_s = time.perf_counter() - t0
+    assert rc == 2
+    lines = _error_lines(capsys)
+    assert lines[0].startswith(f"error: {option}"), lines
+    assert not out.exists() and a_file.read_text() == "mine\n"
+    assert not list(tmp_path.glob("**/sweep.csv"))
+    assert elapsed_s < 20.0  # a refused scheduler is not waited for
+
+
+def test_reproduce_refuses_a_bad_worker_count(tmp_path, capsys):
+    from relaysim.cli import main
+
+    for n in ("-1", "0"):
+        out = tmp_path / f"paper{n}"
+        assert main(["reproduce", "--out", str(out), "--workers", n, "--quiet"]) == 2
+        (line,) = _error_lines(capsys)
+        assert line.startswith("error: --workers: must be >= 1")
+        assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "address, normal",
+    [
+        ("127.0.0.1:8786", "tcp://127.0.0.1:8786"),
+        ("tcp://sched.example:9000", "tcp://sched.example:9000"),
+        ("tls://sched.example", "tls://sched.example:8786"),
+        ("tcp://[::1]:8786", "tcp://[::1]:8786"),
+        ("", None),
+        ("tcp://", None),
+        ("tcp://h:99999", None),
+        ("udp://h:1", None),
+        ("tcp://h:1/path", None),
+    ],
+)
+def test_scheduler_addresses(address, normal):
+    from relaysim.scenario.sweep import scheduler_address
+
+    if normal is None:
+        with pytest.raises(SweepError, match="^--scheduler: cannot parse"):
+            scheduler_address(address)
+    else:
+        assert scheduler_address(address) == normal
+
+
+def test_run_sweep_refuses_a_negative_worker_count(tmp_path):
+    out = tmp_path / "never.csv"
+    with pytest.raises(SweepError, match="--workers"):
+        run_sweep(_points(), sweep_workers.figures, out, workers=-1, progress=False)
+    assert not out.exists()
+
+
+def test_a_port_that_is_not_a_dask_scheduler_is_refused_within_the_timeout(tmp_path):
+    """Something listens but never answers (a stuck or foreign service)."""
+    pytest.importorskip("distributed")
+    out = tmp_path / "never.csv"
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(4)
+        address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
+        t0 = time.perf_counter()
+        with pytest.raises(SweepError, match="^--scheduler .*: no Dask scheduler answered"):
+            run_sweep(_points(), sweep_workers.figures, out, scheduler=address,
+                      connect_timeout_s=1.0, progress=False)  # fmt: skip
+        assert time.perf_counter() - t0 < 10.0
+    assert not out.exists()

@@ -3,13 +3,16 @@
 A :class:`Buffer` is one queue at a node (a probe's store, or an orbiter's queue for one
 destination). It counts bits in (``accepted_bits``: generated at a probe, received at an
 orbiter), out towards the next hop (``sent_bits``) and lost (``dropped_bits``), so that
-``accepted = sent + dropped + level`` holds by construction. Subclasses implement:
+``accepted = sent + dropped + level`` holds by construction. It also tallies the age
+of the bits it sends on (the time each spent in this queue: since generation at a
+probe, since arrival at an orbiter), weighted by bits. Subclasses implement:
 
 - ``_advance_impl(dt_s)``: evolve over dt_s with the rates set at the last event;
 - ``time_to_next_s()``: time to the next internal event (buffer empties or fills, a
   bundle completes), inf if none;
 - ``_settle_impl(t_s)``: at an event time, resolve what is due; return
-  ``(event kinds, departing bundles)``.
+  ``(event kinds, departing bundles)``;
+- ``oldest_held_age_s(t_s)``: time in the queue of the oldest bit held, NaN if empty.
 
 A :class:`Link` is one directed hop (probe->orbiter, orbiter->earth, orbiter->probe) with a
 rate, a one-way light time and an availability; it counts ``departed_bits`` and
@@ -40,6 +43,22 @@ class Buffer:
         self.service_bps = 0.0  # link rate currently offered to this queue
         self.saturated = False  # a saturated source always has data (generates on demand)
         self.t_ref_s = 0.0  # the state is known at this time
+        self.age_bit_s = 0.0  # sum over sent bits of their age [bit s]
+        self.aged_bits = 0.0  # bits in age_bit_s [bit]
+        self.max_age_s = math.nan  # oldest age of a sent bit [s]
+
+    def tally_delivery_age(self, bits: float, mean_age_s: float, max_age_s: float) -> None:
+        """Add ``bits`` sent on with mean age mean_age_s and largest age max_age_s [s]."""
+        if bits > 0:
+            self.age_bit_s += bits * mean_age_s
+            self.aged_bits += bits
+            if math.isnan(self.max_age_s) or max_age_s > self.max_age_s:
+                self.max_age_s = float(max_age_s)
+
+    @property
+    def mean_age_s(self) -> float:
+        """Mean age [s] of the bits sent on (weighted by bits); NaN if none."""
+        return self.age_bit_s / self.aged_bits if self.aged_bits > 0 else math.nan
 
     def advance_to(self, t_s: float) -> None:
         """Evolve the state to t_s >= t_ref_s with the current rates."""
@@ -62,6 +81,9 @@ class Buffer:
         raise NotImplementedError
 
     def time_to_next_s(self) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def oldest_held_age_s(self, t_s: float) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
 

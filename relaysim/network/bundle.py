@@ -4,7 +4,13 @@ A probe creates a bundle of ``bundle_bits`` each time that many bits have been g
 (its creation time is that of its last bit). A queue transmits its head bundle at the
 offered link rate while in contact; a transmission pauses at a contact end and resumes
 at the next one, and a bundle moves on only when its last bit is sent. Drop policies
-act per bundle (``policies.DROP_POLICIES``).
+act per bundle (``policies.DROP_POLICIES``); the head bundle is on the link while its
+queue is served, and is then never evicted (a transmission paused by the end of a
+contact is not on the link: drop-oldest may evict it, and the next head starts whole).
+
+Delivery ages (as in the fluid model): a bundle leaving a queue at t has the age
+t - ``entered_s``, the time it entered that queue (its creation time at a probe, its
+arrival at an orbiter); the tallies weight each bundle by its size.
 """
 
 from __future__ import annotations
@@ -19,12 +25,14 @@ from relaysim.network.policies import DROP_POLICIES, lookup
 
 @dataclass(frozen=True, slots=True)
 class Bundle:
-    """One bundle: source probe, destination node, size [bit], creation time [s]."""
+    """One bundle: source probe, destination node, size [bit], creation time [s], and
+    the time it entered the queue that holds it [s] (NaN: its creation time)."""
 
     src: str
     dst: str
     bits: float
     created_s: float
+    entered_s: float = math.nan
 
 
 class BundleSource:
@@ -49,13 +57,13 @@ class BundleSource:
         tol = 1e-12 * max(1.0, abs(t_s))
         while (t_next := self.next_creation_s()) <= t_s + tol:
             self.count += 1
-            out.append(Bundle(self.src, self.dst, self.bundle_bits, t_next))
+            out.append(Bundle(self.src, self.dst, self.bundle_bits, t_next, t_next))
         return out
 
     def make(self, t_s: float) -> Bundle:
         """A bundle made on demand (saturated source)."""
         self.count += 1
-        return Bundle(self.src, self.dst, self.bundle_bits, t_s)
+        return Bundle(self.src, self.dst, self.bundle_bits, t_s, t_s)
 
 
 class BundleBuffer(Buffer):
@@ -70,27 +78,41 @@ class BundleBuffer(Buffer):
         drop_policy: str = "drop-tail",
     ):
         super().__init__(name, node, dest, capacity_bits)
-        self._drop = lookup(DROP_POLICIES, drop_policy, "drop policy")
+        self._admit = lookup(DROP_POLICIES, drop_policy, "drop policy").admit
         self.queue: deque[Bundle] = deque()
         self.head_remaining_bits = 0.0
 
-    def accept(self, bundle: Bundle) -> list[Bundle]:
-        """Take an arriving bundle under the drop policy; return the bundles lost."""
+    def head_on_link(self) -> bool:
+        """True if the head bundle is being transmitted (the queue is served now)."""
+        return bool(self.queue) and self.service_bps > 0
+
+    def accept(self, bundle: Bundle, t_s: float | None = None) -> list[Bundle]:
+        """Take a bundle arriving at t_s [s] (default: its creation time) under the drop
+        policy; return the bundles lost (evicted ones, or the arrival itself)."""
         self.accepted_bits += bundle.bits
-        ok, lost = self._drop(self.queue, self.level_bits, self.capacity_bits, bundle.bits)
-        lost = list(lost)
-        for b in lost:
-            self.level_bits -= b.bits
-        if lost:
-            self.head_remaining_bits = self.queue[0].bits if self.queue else 0.0
-        if ok:
-            self.queue.append(bundle)
-            self.level_bits += bundle.bits
-            if len(self.queue) == 1:
-                self.head_remaining_bits = bundle.bits
-        else:
-            lost.append(bundle)
-        self.dropped_bits += sum(b.bits for b in lost)
+        t_in = bundle.created_s if t_s is None else t_s
+        if t_in != bundle.entered_s:
+            bundle = Bundle(bundle.src, bundle.dst, bundle.bits, bundle.created_s, t_in)
+        queue = self.queue
+        lost: list[Bundle] = []
+        if self.level_bits + bundle.bits > self.capacity_bits:  # it fits: every policy takes it
+            busy = 1 if self.head_on_link() else 0
+            head = queue[0] if queue else None
+            ok, evicted = self._admit(queue, self.level_bits, self.capacity_bits, bundle.bits, busy)
+            lost = list(evicted)
+            for b in lost:
+                self.level_bits -= b.bits
+            if lost and (not queue or queue[0] is not head):  # a new head starts whole
+                self.head_remaining_bits = queue[0].bits if queue else 0.0
+            if not ok:
+                lost.append(bundle)
+                self.dropped_bits += sum(b.bits for b in lost)
+                return lost
+            self.dropped_bits += sum(b.bits for b in lost)
+        queue.append(bundle)
+        self.level_bits += bundle.bits
+        if len(queue) == 1:
+            self.head_remaining_bits = bundle.bits
         return lost
 
     def _advance_impl(self, dt_s: float) -> None:
@@ -109,11 +131,20 @@ class BundleBuffer(Buffer):
             b = self.queue.popleft()
             self.level_bits -= b.bits
             self.sent_bits += b.bits
+            age_s = t_s - b.entered_s  # tally_delivery_age, inlined (once per bundle)
+            self.age_bit_s += b.bits * age_s
+            self.aged_bits += b.bits
+            if not age_s <= self.max_age_s:  # max_age_s starts NaN
+                self.max_age_s = age_s
             done.append(b)
             self.head_remaining_bits = self.queue[0].bits if self.queue else 0.0
         if done and not self.queue:
             return ["buffer-empty"], done
         return [], done
+
+    def oldest_held_age_s(self, t_s: float) -> float:
+        """Age [s] in this queue of the oldest bundle held at t_s; NaN if empty."""
+        return t_s - self.queue[0].entered_s if self.queue else math.nan
 
 
 class BundleLink(Link):

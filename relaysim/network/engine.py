@@ -87,7 +87,7 @@ class NetworkEngine:
         self.spec = spec
         self.env = env or CountingEnvironment()
         self.bundle = spec.fidelity == "bundle"
-        kw = {"drop_policy": spec.drop_policy} if self.bundle else {}
+        kw = {"drop_policy": spec.drop_policy}
         orbiters = spec.orbiters or tuple(sorted({o for o, _ in spec.windows}))
         self.orbiters = orbiters
         self.probe_buf, self.sources, self.uplinks = {}, {}, {}
@@ -220,7 +220,7 @@ class NetworkEngine:
             rec.record(b.created_s, buf.level_bits)
 
     def _settle_buffer(self, buf, t_s: float) -> None:
-        before = buf.level_bits
+        before, sent_before = buf.level_bits, buf.sent_bits
         kinds, done = buf.settle(t_s)
         self._log(t_s, kinds, buf.name)
         link = (
@@ -230,6 +230,8 @@ class NetworkEngine:
         )
         for b in done:
             link.send(b, t_s)
+        if not self.bundle and buf.sent_bits != sent_before and link is not None:
+            self._cross_at_once(link, buf.dest, buf.sent_bits - sent_before, t_s)
         if self.bundle and buf.level_bits != before:
             self.recorders[buf.node].record(
                 t_s, self._node_level(buf.node) - buf.level_bits + before
@@ -237,6 +239,14 @@ class NetworkEngine:
             self._record(t_s, [buf.node])
         if done and link.owlt_s == 0:
             self._arrive(link, t_s)
+
+    def _cross_at_once(self, link, dest: str, bits: float, t_s: float) -> None:
+        """Fluid: a remainder a buffer snapped out at t_s (at most 1 us of its flow, see
+        fluid._SNAP_S) crosses the link at once, so every bit stays accounted for."""
+        link.departed_bits += bits
+        link.arrived_bits += bits
+        if link.dst in self.orbiters:
+            self.orb_buf[(link.dst, dest)].inject(t_s, bits)
 
     def _arrive(self, link, t_s: float) -> None:
         got = link.settle(t_s)
@@ -247,7 +257,7 @@ class NetworkEngine:
                 q = self.orb_buf[(link.dst, b.dst)]
                 q.advance_to(t_s)
                 before = self._node_level(link.dst)
-                q.accept(b)
+                q.accept(b, t_s)
                 self.recorders[link.dst].record(t_s, before)
                 self._record(t_s, [link.dst])
                 self._settle_buffer(q, t_s)  # a zero-length head completes at once
@@ -337,8 +347,9 @@ class NetworkEngine:
                 self._refill(buf, t_s)
             else:
                 buf.set_rates(self.data_rate[p], rate)
-                for (pp, _o), up in self.uplinks.items():
-                    if pp == p:
+                for o in self.orbiters:
+                    up = self.uplinks.get((p, o))
+                    if up is not None:
                         up.set_departure(buf.out_bps if up is link else 0.0, t_s)
         for (o, d), buf in self.orb_buf.items():
             dl = self.downlinks[(o, d)]

@@ -4,8 +4,11 @@ Between events every rate is constant, so every buffer level is linear in time; 
 only internal events are the instants a buffer empties or fills (and, with light time,
 the instants a rate change reaches the far end of a link). A buffer serves at its link
 rate while it holds data, and passes its inflow through (up to the link rate) while
-empty; when full it loses what it cannot pass (drop-tail and drop-oldest lose the same
-amount in this model).
+empty; when full it loses what it cannot pass. Drop-tail and drop-oldest lose the same
+amount (the level does not depend on which bits leave) but not the same bits: drop-tail
+refuses the arrivals, drop-oldest discards the oldest held, so the bits it sends on
+are younger. Each buffer tracks the ages of the bits it sends exactly from its
+cumulative curves (:mod:`relaysim.network.ages`).
 
 :func:`fluid_peak_closed_form` is the independent reference: the Skorokhod reflection of
 the net input of one probe buffer, computed directly from the windows without SimPy.
@@ -18,8 +21,10 @@ from collections import deque
 
 import numpy as np
 
+from relaysim.network.ages import FifoAges
 from relaysim.network.buffers import Buffer, Link
 from relaysim.network.contacts import contact_time_s, validate_windows
+from relaysim.network.policies import DROP_POLICIES, lookup
 
 _SNAP_S = 1e-6  # a level within (1 us x its net rate) of 0 or capacity is at that bound
 
@@ -27,11 +32,38 @@ _SNAP_S = 1e-6  # a level within (1 us x its net rate) of 0 or capacity is at th
 class FluidBuffer(Buffer):
     """A queue whose level [bit] is piecewise linear in time."""
 
-    def __init__(self, name: str, node: str, dest: str, capacity_bits: float = math.inf):
+    def __init__(
+        self,
+        name: str,
+        node: str,
+        dest: str,
+        capacity_bits: float = math.inf,
+        drop_policy: str = "drop-tail",
+    ):
         super().__init__(name, node, dest, capacity_bits)
+        self._head_drops = lookup(DROP_POLICIES, drop_policy, "drop policy").head_drops
         self.in_bps = 0.0
         self.out_bps = 0.0
         self.drop_bps = 0.0
+        self.ages = FifoAges()
+        self._sent_before = 0.0
+
+    def _indices(self) -> tuple[float, float]:
+        """(arrival index, head index) [bit] of the FIFO under the drop policy."""
+        if self._head_drops:
+            return self.accepted_bits, self.sent_bits + self.dropped_bits
+        return self.accepted_bits - self.dropped_bits, self.sent_bits
+
+    def _track_ages(self, t0_s: float, t1_s: float, before: tuple[float, float]) -> None:
+        """Feed the index motion since ``before`` to the age tracker."""
+        (a0, p0), (a1, p1) = before, self._indices()
+        if a1 < a0:
+            self.ages.truncate(a1)
+        else:
+            self.ages.arrive(t0_s, t1_s, a0, a1)
+        mean_s, max_s = self.ages.depart(t0_s, t1_s, p0, p1)
+        if not math.isnan(mean_s):
+            self.tally_delivery_age(self.sent_bits - self._sent_before, mean_s, max_s)
 
     def set_rates(self, in_bps: float, service_bps: float) -> None:
         """Set the inflow and the offered link rate [bit/s]; derive outflow and loss."""
@@ -49,11 +81,13 @@ class FluidBuffer(Buffer):
         return self.in_bps - self.out_bps - self.drop_bps
 
     def _advance_impl(self, dt_s: float) -> None:
+        before, self._sent_before = self._indices(), self.sent_bits
         a, s, d = self.in_bps * dt_s, self.out_bps * dt_s, self.drop_bps * dt_s
         self.accepted_bits += a
         self.sent_bits += s
         self.dropped_bits += d
         self.level_bits += a - s - d
+        self._track_ages(self.t_ref_s, self.t_ref_s + dt_s, before)
 
     def time_to_next_s(self) -> float:
         net = self.net_bps
@@ -65,6 +99,7 @@ class FluidBuffer(Buffer):
 
     def _settle_impl(self, t_s: float) -> tuple[list[str], list]:
         kinds = []
+        before, self._sent_before = self._indices(), self.sent_bits
         net = self.net_bps
         tol = _SNAP_S * max(abs(net), 1.0)
         if self.level_bits < 0 or (net < 0 and self.level_bits <= tol):
@@ -76,7 +111,27 @@ class FluidBuffer(Buffer):
             self.dropped_bits += self.level_bits - cap
             self.level_bits = cap
             kinds.append("buffer-full")
+        if kinds:
+            self._track_ages(t_s, t_s, before)
         return kinds, []
+
+    def inject(self, t_s: float, bits: float) -> None:
+        """Bits arriving all at once at t_s (a remainder snapped out upstream); a later
+        settle resolves a level pushed past a bound."""
+        before = self._indices()
+        self.accepted_bits += bits
+        self.level_bits += bits
+        (a0, _), (a1, _) = before, self._indices()
+        if a1 < a0:
+            self.ages.truncate(a1)
+        else:
+            self.ages.arrive(t_s, t_s, a0, a1)
+
+    def oldest_held_age_s(self, t_s: float) -> float:
+        """Age [s] in this buffer of the oldest bit held at t_s; NaN if empty."""
+        if not self.level_bits > 0:
+            return math.nan
+        return self.ages.oldest_age_s(t_s, self._indices()[1])
 
 
 class FluidLink(Link):

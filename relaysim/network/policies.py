@@ -1,8 +1,16 @@
 """Named network choices, each a registry keyed by the scenario string.
 
-- ``DROP_POLICIES``: what a full buffer loses ("drop-tail", "drop-oldest"). In the fluid
-  model both lose the same amount (they differ only in which bits); for bundles they
-  differ per bundle.
+- ``DROP_POLICIES``: what a full buffer loses, a :class:`DropPolicy` per name.
+  "drop-tail": the arriving data that does not fit is refused; what is held stays.
+  "drop-oldest": the oldest data held is discarded to make room for the arrival, except
+  the bundle being transmitted (it is on the link; only queued bundles, and a bundle
+  whose transmission a contact end paused, are evictable), so no link time is wasted.
+  An arrival that cannot fit beside the bundle on the link is itself lost (as in
+  drop-tail). In the fluid model both policies lose the same amount
+  (the level does not depend on which bits leave) but deliver different bits: under
+  drop-tail the bit sent at t is the one admitted at A^-1(D(t)), under drop-oldest the
+  one that arrived at A^-1(D(t) + L(t)) (A, D, L: cumulative arrivals, departures,
+  drops), so drop-oldest delivers fresher data (``buffers.csv`` ``*_delivery_age_s``).
 - ``SCHEDULING_POLICIES``: how an orbiter's receiver is shared among the probes in view
   ("independent": one channel per probe, seed 003's assumption; "largest-buffer-first",
   "round-robin": one probe at a time, decided only at the orbiter's contact edges, so
@@ -16,6 +24,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,28 +40,56 @@ def lookup(registry: Mapping[str, object], name: str, what: str):
         raise ValueError(f"unknown {what} {name!r}; valid: {valid}") from None
 
 
-# --- drop policies (bundle fidelity) -------------------------------------------------
+# --- drop policies ------------------------------------------------------------------
 
 
-def _drop_tail(queue: deque, level_bits: float, capacity_bits: float, bits: float):
-    """Arriving bundle lost when it does not fit. Returns (accept, evicted bundles)."""
+def _admit_tail(queue: deque, level_bits: float, capacity_bits: float, bits: float, n_busy: int):
+    """Drop-tail: the arriving bundle is lost when it does not fit."""
     return level_bits + bits <= capacity_bits, []
 
 
-def _drop_oldest(queue: deque, level_bits: float, capacity_bits: float, bits: float):
-    """Oldest bundles pushed out until the arrival fits (an arrival larger than the
-    whole capacity is itself lost). Returns (accept, evicted bundles)."""
-    if bits > capacity_bits:
+def _admit_oldest(queue: deque, level_bits: float, capacity_bits: float, bits: float, n_busy: int):
+    """Drop-oldest: queued bundles are evicted oldest first until the arrival fits; the
+    first ``n_busy`` bundles of the queue (the one on the link) are never evicted. An
+    arrival that cannot fit even with every evictable bundle gone is itself lost, and
+    nothing is evicted for it."""
+    if level_bits + bits <= capacity_bits:
+        return True, []
+    busy = [queue[k] for k in range(min(n_busy, len(queue)))]
+    if sum(b.bits for b in busy) + bits > capacity_bits:
         return False, []
+    for _ in busy:
+        queue.popleft()
     evicted = []
     while queue and level_bits + bits > capacity_bits:
         b = queue.popleft()
         evicted.append(b)
         level_bits -= b.bits
+    queue.extendleft(reversed(busy))
     return True, evicted
 
 
-DROP_POLICIES: dict[str, Callable] = {"drop-tail": _drop_tail, "drop-oldest": _drop_oldest}
+@dataclass(frozen=True)
+class DropPolicy:
+    """What a full buffer loses.
+
+    ``head_drops``: fluid model, True if the lost bits leave from the head of the FIFO
+    (the oldest held), False if they are refused arrivals. ``admit(queue, level_bits,
+    capacity_bits, bits, n_busy) -> (accept, evicted)``: bundle model, the rule for one
+    arriving bundle of ``bits`` [bit] at a queue holding ``level_bits`` of
+    ``capacity_bits``, whose first ``n_busy`` bundles are on the link (not evictable);
+    it pops the evicted bundles from ``queue`` and returns them.
+    """
+
+    name: str
+    head_drops: bool
+    admit: Callable
+
+
+DROP_POLICIES: dict[str, DropPolicy] = {
+    "drop-tail": DropPolicy("drop-tail", False, _admit_tail),
+    "drop-oldest": DropPolicy("drop-oldest", True, _admit_oldest),
+}
 
 
 # --- shared-receiver scheduling ------------------------------------------------------
@@ -115,7 +152,11 @@ VISIBILITY_BASES: dict[str, Callable[[Mapping[str, np.ndarray], float], float]] 
 
 
 def send_rate_eq7_bps(visible_fraction_: float, alpha: float, data_rate_bps: float) -> float:
-    """Seed 003 eq. (7): send_rate = (1/p + alpha) * data_rate [bit/s]; inf when p = 0."""
-    if visible_fraction_ <= 0:
-        return float("inf")
+    """Seed 003 eq. (7): send_rate = (1/p + alpha) * data_rate [bit/s].
+
+    Undefined (NaN, never ``inf``) when p = 0: a probe that never sees an orbiter has no
+    rate that would clear its buffer; the network engine then sets its link to 0 and says so.
+    """
+    if not visible_fraction_ > 0:
+        return float("nan")
     return (1.0 / visible_fraction_ + alpha) * data_rate_bps

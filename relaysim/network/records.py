@@ -76,9 +76,18 @@ def latency_stats(latencies_s: list[float] | np.ndarray) -> LatencyStats:
 class NodeStats:
     """Per node totals [bit]. generated = bits that entered the node's store (made at a
     probe, received at an orbiter, arrived at a sink); delivered = bits it passed on to
-    the next hop (for a sink: bits that reached it). Local balance:
-    generated = delivered + dropped + final. ``latency`` (bundle mode): bundles made at
-    this probe, from creation to arrival at their destination."""
+    the next hop, per hop (for a sink: bits that reached it). Local balance:
+    generated = delivered + dropped + final. in_flight = bits it passed on that are
+    still on its outgoing links at the end (so delivered - in_flight reached the next
+    hop); received_end_to_end = bits that reached this node as their destination
+    (summed over the nodes: the run's end-to-end delivery).
+
+    Ages [s], the same in both fidelities: mean_delivery_age / max_delivery_age, of the
+    bits this node passed on, the time each spent in its store (at a probe: since it was
+    generated; at an orbiter: since it arrived), mean weighted by bits; final_oldest_age,
+    that of the oldest bit held at the end. NaN when undefined (nothing sent, nothing
+    held, a sink). ``latency`` (bundle mode): bundles made at this probe, from creation
+    to arrival at their destination (end to end)."""
 
     node: str
     kind: str  # "probe" | "orbiter" | "sink"
@@ -90,6 +99,11 @@ class NodeStats:
     mean_bits: float
     capacity_bits: float = float("inf")
     latency: LatencyStats | None = None
+    in_flight_bits: float = 0.0
+    received_end_to_end_bits: float = 0.0
+    mean_delivery_age_s: float = float("nan")
+    max_delivery_age_s: float = float("nan")
+    final_oldest_age_s: float = float("nan")
 
 
 @dataclass(frozen=True)

@@ -147,7 +147,10 @@ def simulate_network(
     for r in rates:
         send = r.send_rate_bps
         if not math.isfinite(send):
-            messages.append(f"probe {r.probe} never sees an orbiter: send rate set to 0")
+            messages.append(
+                f"probe {r.probe} never sees an orbiter: eq. (7) has no finite send rate "
+                "(empty in rates.csv), its link rate is 0 and its data stays on the probe"
+            )
             send = 0.0
         dest = (config.destinations or {}).get(r.probe, "earth")
         if dest != "earth" and dest not in probes:
@@ -185,31 +188,50 @@ def simulate_network(
     return _result(eng, config, rates, relay, duration_s, "; ".join(messages))
 
 
+def _ages(bufs, t_s: float) -> dict[str, float]:
+    """Delivery ages [s] of a node's queues together (see NodeStats)."""
+    aged = sum(b.aged_bits for b in bufs)
+    maxes = [b.max_age_s for b in bufs if b.aged_bits > 0]
+    oldest = [a for b in bufs if not math.isnan(a := b.oldest_held_age_s(t_s))]
+    nan = math.nan
+    return {
+        "mean_delivery_age_s": sum(b.age_bit_s for b in bufs) / aged if aged > 0 else nan,
+        "max_delivery_age_s": max(maxes) if maxes else nan,
+        "final_oldest_age_s": max(oldest) if oldest else nan,
+    }
+
+
 def _result(eng: NetworkEngine, cfg, rates, relay, duration_s: float, message: str):
     nodes, series = {}, {}
+    by_dest: dict[str, float] = {}
+    for (_o, d), link in eng.downlinks.items():
+        by_dest[d] = by_dest.get(d, 0.0) + link.arrived_bits
     for q, b in eng.probe_buf.items():
         s = series[q] = eng.recorders[q].array()
         peak, mean = series_peak_mean(s, duration_s)
         lat = latency_stats(eng.latencies_s[q]) if eng.bundle else None
+        ups = [link for (p, _o), link in eng.uplinks.items() if p == q]
         nodes[q] = NodeStats(
             q, "probe", b.accepted_bits, b.sent_bits, b.dropped_bits, b.level_bits, peak, mean,
-            b.capacity_bits, lat,
+            b.capacity_bits, lat, sum(u.in_flight_bits for u in ups), by_dest.get(q, 0.0),
+            **_ages([b], duration_s),
         )  # fmt: skip
     for o in eng.orbiters:
         bufs = [b for (oo, _d), b in eng.orb_buf.items() if oo == o]
+        downs = [link for (oo, _d), link in eng.downlinks.items() if oo == o]
         s = series[o] = eng.recorders[o].array()
         peak, mean = series_peak_mean(s, duration_s)
         nodes[o] = NodeStats(
             o, "orbiter", sum(b.accepted_bits for b in bufs), sum(b.sent_bits for b in bufs),
             sum(b.dropped_bits for b in bufs), sum(b.level_bits for b in bufs), peak, mean,
-            cfg.orbiter_capacity_bits,
+            cfg.orbiter_capacity_bits, None, sum(d.in_flight_bits for d in downs), 0.0,
+            **_ages(bufs, duration_s),
         )  # fmt: skip
-    by_dest: dict[str, float] = {}
-    for (_o, d), link in eng.downlinks.items():
-        by_dest[d] = by_dest.get(d, 0.0) + link.arrived_bits
     if "earth" in by_dest:
         e = by_dest["earth"]
-        nodes["earth"] = NodeStats("earth", "sink", e, e, 0.0, 0.0, 0.0, 0.0)
+        nodes["earth"] = NodeStats(
+            "earth", "sink", e, e, 0.0, 0.0, 0.0, 0.0, received_end_to_end_bits=e
+        )
     bufs = eng._all_buffers()
     links = [*eng.uplinks.values(), *eng.downlinks.values()]
     return NetworkResult(

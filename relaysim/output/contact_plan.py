@@ -21,6 +21,12 @@ Rounding (conservative, never promising more than the geometry gives):
 
 Node numbers (CBHE ipn node numbers): Earth 1, orbiters 10, 11, ..., probes 100, 101, ...
 in the order given (:func:`ion_node_numbers`).
+
+Earth (:func:`write_ion_earth_links`): the network model has one orbiter -> Earth
+downlink, always up, at ``earth.link_rate_kbps``, and no Earth -> orbiter uplink; so each
+orbiter gets one contact to node 1 over its whole trajectory, and no reverse contact.
+Earth's distance is not a scenario quantity (the network model gives that hop no light
+time), so the range to node 1 is a placeholder, stated in a comment line of the plan.
 """
 
 from __future__ import annotations
@@ -132,6 +138,51 @@ def write_ion_contact_plan(
     return n
 
 
+def write_ion_earth_links(
+    fh: TextIO,
+    spans_s: Mapping[str, tuple[float, float]],
+    rate_bps: float,
+    owlt_s: float,
+    node_numbers: Mapping[str, int],
+    earth: str = "earth",
+) -> int:
+    """Write each orbiter's downlink to Earth: one ``a contact`` orbiter -> Earth and one
+    ``a range`` (Earth's node number first) per orbiter, after a comment line that states
+    the OWLT placeholder.
+
+    spans_s: orbiter -> (start_s, end_s) [s after t = 0] when its Earth link is up (the
+    model's link is always up: the orbiter's whole trajectory).
+    rate_bps: downlink rate [bit/s], finite and >= 8. owlt_s: one-way light time to Earth
+    [s], a placeholder (Earth's distance is not a scenario quantity).
+    Rounding as for :func:`write_ion_contact_plan`. Returns the number of contacts written.
+    """
+    if not (math.isfinite(rate_bps) and rate_bps >= 8.0):
+        raise ValueError(f"earth rate {rate_bps} bit/s: must be finite and >= 8 bit/s")
+    if not (math.isfinite(owlt_s) and owlt_s >= 0.0):
+        raise ValueError(f"earth owlt {owlt_s} s: must be finite and >= 0")
+    e = node_numbers[earth]
+    rate_bytes = int(math.floor(rate_bps / 8.0))
+    owlt = int(math.ceil(owlt_s))
+    fh.write(
+        f"# {earth} (node {e}): orbiter -> {earth} downlink, always up, {rate_bytes} B/s; no "
+        f"uplink is modelled. OWLT {owlt} s is a PLACEHOLDER: Earth's distance is not a "
+        "scenario quantity (the network model gives this hop no light time)\n"
+    )
+    n = 0
+    for orb, (t_start, t_end) in spans_s.items():
+        start, stop = math.ceil(t_start), math.floor(t_end)
+        if stop <= start:
+            continue
+        try:
+            o = node_numbers[orb]
+        except KeyError:
+            raise KeyError(f"node_numbers has no number for {orb!r}") from None
+        fh.write(f"a contact +{start} +{stop} {o} {e} {rate_bytes}\n")
+        fh.write(f"a range +{start} +{stop} {min(o, e)} {max(o, e)} {owlt}\n")
+        n += 1
+    return n
+
+
 def _rel_time(token: str, line_no: int) -> int:
     if not token.startswith("+"):
         raise ValueError(f"line {line_no}: only relative times '+ss' are supported, got {token}")
@@ -173,5 +224,6 @@ __all__ = [
     "ContactPlan",
     "ion_node_numbers",
     "write_ion_contact_plan",
+    "write_ion_earth_links",
     "read_ion_contact_plan",
 ]

@@ -1,5 +1,13 @@
-"""DataFrames for the network outputs: rates.csv, buffers.csv, buffer_timeseries.csv,
-network.csv (column names fixed by design.md; units in the names, SI)."""
+"""DataFrames for the network outputs: rates.csv, buffers.csv, bit_balance.csv,
+buffer_timeseries.csv, network.csv (column names fixed by design.md; units in the
+names, SI).
+
+"Delivered" has two scopes. Per hop: ``buffers.csv`` ``delivered_bits`` is what a node
+passed on to its next hop (a probe's: to the orbiter), ``in_flight_bits`` the part of
+it still on that node's outgoing links. End to end: ``buffers.csv``
+``received_end_to_end_bits`` is what reached a node as its destination (Earth, or a
+destination probe), and ``bit_balance.csv`` ``delivered_end_to_end_bits`` their sum.
+"""
 
 from __future__ import annotations
 
@@ -17,6 +25,27 @@ BUFFERS_COLUMNS = [
     "peak_bits",
     "mean_bits",
 ]
+BUFFERS_EXTRA_COLUMNS = [
+    "kind",
+    "in_flight_bits",
+    "received_end_to_end_bits",
+    "mean_delivery_age_s",
+    "max_delivery_age_s",
+    "final_oldest_age_s",
+]
+"""buffers.csv after the fixed columns: the per-hop in-flight bits, the end-to-end
+received bits, and the delivery ages (see :class:`~relaysim.network.records.NodeStats`)."""
+BIT_BALANCE_COLUMNS = [
+    "generated_bits",
+    "delivered_end_to_end_bits",
+    "held_bits",
+    "in_flight_bits",
+    "dropped_bits",
+    "residual_bits",
+]
+"""bit_balance.csv, one row: generated (at the probes) = delivered end to end (at the
+destinations) + held (in every buffer at the end) + in flight (on every link) + dropped
++ residual (rounding, ~0)."""
 LATENCY_COLUMNS = ["latency_n", "latency_mean_s", "latency_p50_s", "latency_p95_s", "latency_max_s"]
 NETWORK_COLUMNS = [
     "src",
@@ -35,19 +64,32 @@ def rates_table(result: NetworkResult) -> pd.DataFrame:
 
 
 def buffers_table(result: NetworkResult) -> pd.DataFrame:
-    """One row per node (probes, orbiters, earth) [bit]; latency columns in bundle mode."""
+    """One row per node (probes, orbiters, earth) [bit], [s]; latency columns (end to
+    end, per source probe) in bundle mode."""
     bundle = result.fidelity == "bundle"
     rows = []
     for s in result.nodes.values():
-        row = {c: getattr(s, c) for c in BUFFERS_COLUMNS}
-        row["kind"] = s.kind
+        row = {c: getattr(s, c) for c in BUFFERS_COLUMNS + BUFFERS_EXTRA_COLUMNS}
         if bundle:
             lat = s.latency
             vals = [lat.n, lat.mean_s, lat.p50_s, lat.p95_s, lat.max_s] if lat else [None] * 5
             row.update(zip(LATENCY_COLUMNS, vals, strict=True))
         rows.append(row)
-    cols = BUFFERS_COLUMNS + ["kind"] + (LATENCY_COLUMNS if bundle else [])
+    cols = BUFFERS_COLUMNS + BUFFERS_EXTRA_COLUMNS + (LATENCY_COLUMNS if bundle else [])
     return pd.DataFrame(rows, columns=cols)
+
+
+def bit_balance_table(result: NetworkResult) -> pd.DataFrame:
+    """bit_balance.csv: the run's bit balance in one row [bit] (BIT_BALANCE_COLUMNS)."""
+    row = [
+        result.generated_bits,
+        result.delivered_bits,
+        result.held_bits,
+        result.in_flight_bits,
+        result.dropped_bits,
+        result.balance_error_bits,
+    ]
+    return pd.DataFrame([row], columns=BIT_BALANCE_COLUMNS)
 
 
 def buffer_timeseries_table(result: NetworkResult) -> pd.DataFrame:

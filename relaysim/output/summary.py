@@ -8,6 +8,9 @@ import pandas as pd
 
 from .tables import markdown
 
+MAX_ROWS = 60
+"""Rows of a table shown in summary.md before it is cut (the CSV always has every row)."""
+
 
 @dataclass
 class Summary:
@@ -20,10 +23,25 @@ class Summary:
         for p in paragraphs:
             self.lines += [p, ""]
 
-    def table(self, heading: str, df: pd.DataFrame, note: str = "", floatfmt: str = ".6g") -> None:
+    def table(
+        self,
+        heading: str,
+        df: pd.DataFrame,
+        note: str = "",
+        floatfmt: str = ".6g",
+        max_rows: int | None = MAX_ROWS,
+    ) -> None:
+        """A Markdown table; beyond ``max_rows`` rows only the first ``max_rows`` are shown,
+        with a line saying how many rows the full table (the CSV of that name) has."""
         self.lines += [f"## {heading}", ""]
         if note:
             self.lines += [note, ""]
+        if max_rows is not None and len(df) > max_rows:
+            self.lines += [
+                f"_The first {max_rows} of {len(df)} rows; all of them are in `{heading}`._",
+                "",
+            ]
+            df = df.head(max_rows)
         self.lines += [markdown(df, floatfmt), ""]
 
     def image(self, caption: str, filename: str) -> None:
@@ -33,4 +51,4 @@ class Summary:
         return "\n".join([f"# {self.title}", ""] + self.lines).rstrip() + "\n"
 
 
-__all__ = ["Summary"]
+__all__ = ["Summary", "MAX_ROWS"]

@@ -23,8 +23,13 @@ def records_frame(records: Iterable, columns: list[str] | None = None) -> pd.Dat
 
 
 def write_csv(df: pd.DataFrame, path: Path) -> Path:
-    """Write ``df`` as CSV (one header row, no index, full float precision)."""
-    df.to_csv(path, index=False, float_format="%.10g")
+    """Write ``df`` as CSV (one header row, no index, full float precision).
+
+    Floats are written by ``repr`` (pandas' default without ``float_format``): the
+    shortest text that reads back to the same double, so ``float()`` (and pandas'
+    ``read_csv``) gives every value back bit for bit.
+    """
+    df.to_csv(path, index=False)
     return path
 
 

@@ -1,4 +1,8 @@
-"""Contact-window timeline: one row per probe, time in hours, one colour per orbiter."""
+"""Contact-window timeline: one row per probe, time in hours, one colour per orbiter.
+
+Above ``max_rows`` probes the rows would be unreadable, so the timeline becomes the
+number of probes in contact with each orbiter against time (a step line per orbiter).
+"""
 
 from __future__ import annotations
 
@@ -8,26 +12,63 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
+MAX_ROWS = 40
+"""Default largest number of probe rows drawn as bars; above it the plot aggregates."""
+
+
+def contacts_in_view(windows: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """How many of the windows' sites are in contact, as a step function of time.
+
+    windows: one (K_m, 2) [start_s, end_s] array per site. Returns (t_s (E,), count (E,)):
+    from t_s[k] to t_s[k+1] there are count[k] sites in contact (count 0 before t_s[0]
+    and after the last edge). Ends are applied before starts at the same instant.
+    """
+    w = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 2) for x in windows] or [[]])
+    w = w.reshape(-1, 2)
+    t = np.concatenate([w[:, 0], w[:, 1]])
+    step = np.concatenate([np.ones(len(w), dtype=np.int64), -np.ones(len(w), dtype=np.int64)])
+    order = np.lexsort((step, t))
+    t, count = t[order], np.cumsum(step[order])
+    last = np.concatenate([t[1:] != t[:-1], [True]]) if t.size else np.zeros(0, dtype=bool)
+    return t[last], count[last]  # one value per distinct edge time
+
 
 def plot_visibility_timeline(
     windows_by_pair: Mapping[tuple[str, str], np.ndarray],
     duration_s: float,
     ax=None,
     row_height: float = 0.8,
+    max_rows: int = MAX_ROWS,
 ):
     """Draw contact windows as bars: probe rows x time [h], one colour per orbiter.
 
     windows_by_pair: (orbiter, probe) -> windows (K, 2) [start_s, end_s]. With several
-    orbiters a row is split into one lane per orbiter. Returns the matplotlib Axes
-    (when ax is None, on a new pyplot-free Figure, which saves through the Agg canvas;
-    nothing is ever shown).
+    orbiters a row is split into one lane per orbiter. With more than ``max_rows``
+    probes, draws instead the number of probes in contact with each orbiter
+    (:func:`contacts_in_view`). Returns the matplotlib Axes (when ax is None, on a new
+    pyplot-free Figure, which saves through the Agg canvas; nothing is ever shown).
     """
-    if ax is None:
-        fig = Figure(figsize=(10, 0.8 + 0.45 * max(len(windows_by_pair), 1)), layout="constrained")
-        ax = fig.subplots()
     orbiters = list(dict.fromkeys(o for o, _ in windows_by_pair))
     probes = list(dict.fromkeys(p for _, p in windows_by_pair))
+    if ax is None:
+        rows = len(probes) if len(probes) <= max_rows else 8
+        fig = Figure(figsize=(10, 0.8 + 0.45 * max(rows, 1)), layout="constrained")
+        ax = fig.subplots()
     colours = mpl.rcParams["axes.prop_cycle"].by_key()["color"]
+    ax.set_xlim(0.0, duration_s / 3600.0)
+    ax.set_xlabel("time [h]")
+    if len(probes) > max_rows:
+        for k, orb in enumerate(orbiters):
+            t, count = contacts_in_view([w for (o, _), w in windows_by_pair.items() if o == orb])
+            t = np.concatenate([[0.0], t, [duration_s]]) / 3600.0
+            count = np.concatenate([[0], count, [count[-1] if count.size else 0]])
+            ax.step(t, count, where="post", color=colours[k % len(colours)], label=orb, lw=1.0)
+        ax.set_ylim(0.0, len(probes))
+        ax.set_ylabel(f"probes in contact (of {len(probes)})")
+        if len(orbiters) > 1:
+            ax.legend(loc="upper right", fontsize="small")
+        ax.set_title("contact windows")
+        return ax
     labelled: set[str] = set()
     lane = row_height / max(len(orbiters), 1)
     for (orb, probe), win in windows_by_pair.items():
@@ -44,8 +85,6 @@ def plot_visibility_timeline(
         labelled.add(orb)
     ax.set_yticks(range(len(probes)), probes)
     ax.set_ylim(-0.5, len(probes) - 0.5)
-    ax.set_xlim(0.0, duration_s / 3600.0)
-    ax.set_xlabel("time [h]")
     ax.set_ylabel("probe")
     if len(orbiters) > 1:
         ax.legend(loc="upper right", fontsize="small")
@@ -53,4 +92,4 @@ def plot_visibility_timeline(
     return ax
 
 
-__all__ = ["plot_visibility_timeline"]
+__all__ = ["plot_visibility_timeline", "contacts_in_view", "MAX_ROWS"]

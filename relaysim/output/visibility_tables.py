@@ -45,39 +45,73 @@ def visibility_frame(rows: list[tuple[str, object, object]]) -> pd.DataFrame:
 
 def contacts_frame(windows: dict[tuple[str, str], np.ndarray]) -> pd.DataFrame:
     """Every window as a row (orbiter, probe, start_s, end_s, duration_s), by start time."""
-    parts = [
-        pd.DataFrame({"orbiter": o, "probe": p, "start_s": w[:, 0], "end_s": w[:, 1]})
-        for (o, p), w in windows.items()
-        if len(w)
-    ]
-    if not parts:
-        return pd.DataFrame(columns=["orbiter", "probe", "start_s", "end_s", "duration_s"])
-    df = pd.concat(parts, ignore_index=True).sort_values(["start_s", "orbiter", "probe"])
-    df["duration_s"] = df.end_s - df.start_s
-    return df.reset_index(drop=True)
+    cols = ["orbiter", "probe", "start_s", "end_s", "duration_s"]
+    keys = [k for k, w in windows.items() if len(w)]
+    if not keys:
+        return pd.DataFrame(columns=cols)
+    w = np.concatenate([np.asarray(windows[k], dtype=float).reshape(-1, 2) for k in keys])
+    n = [len(windows[k]) for k in keys]
+    df = pd.DataFrame(
+        {
+            "orbiter": np.repeat(np.array([o for o, _ in keys], dtype=object), n),
+            "probe": np.repeat(np.array([p for _, p in keys], dtype=object), n),
+            "start_s": w[:, 0],
+            "end_s": w[:, 1],
+            "duration_s": w[:, 1] - w[:, 0],
+        }
+    )
+    return df.sort_values(["start_s", "orbiter", "probe"]).reset_index(drop=True)
 
 
-def sites_frame(sites: list, los: dict[tuple[str, str], bool] | None = None) -> pd.DataFrame:
-    """One row per probe: lat/lon [deg], body-frame position [m], outward normal, and the
-    probes it sees directly (line of sight over the body)."""
-    rows = []
-    for s in sites:
-        seen = [b for (a, b), ok in (los or {}).items() if a == s.name and ok]
-        rows.append(
-            {
-                "probe": s.name,
-                "lat_deg": math.degrees(s.lat_rad),
-                "lon_deg": math.degrees(s.lon_rad),
-                "x_m": s.r_m[0],
-                "y_m": s.r_m[1],
-                "z_m": s.r_m[2],
-                "nx": s.normal[0],
-                "ny": s.normal[1],
-                "nz": s.normal[2],
-                "direct_line_of_sight_to": " ".join(seen) or "-",
-            }
-        )
-    return pd.DataFrame(rows)
+LOS_LIST_MAX = 20
+"""sites.csv names at most this many of the probes a probe sees directly (then "+N more")."""
 
 
-__all__ = ["visibility_frame", "contacts_frame", "sites_frame", "VISIBILITY_COLUMNS"]
+def sites_frame(sites: list, pairs: np.ndarray | None = None) -> pd.DataFrame:
+    """One row per probe: lat/lon [deg], body-frame position [m], outward normal, and
+    the probes it sees directly (line of sight over the body).
+
+    pairs: (K, 2) site indices (i, j) with a clear line of sight
+    (:func:`relaysim.physics.visibility.visible_site_pairs`); None or empty: none.
+    ``n_visible_sites`` counts them per probe; ``direct_line_of_sight_to`` names them
+    ("-" for none), the first :data:`LOS_LIST_MAX` and "+N more" beyond. Time linear in
+    the sites and pairs.
+    """
+    r = np.array([s.r_m for s in sites], dtype=float).reshape(-1, 3)
+    n = np.array([s.normal for s in sites], dtype=float).reshape(-1, 3)
+    names = [s.name for s in sites]
+    pr = np.empty((0, 2)) if pairs is None else np.asarray(pairs).reshape(-1, 2)
+    both = np.concatenate([pr, pr[:, ::-1]]).astype(np.int64)  # each pair from both ends
+    both = both[np.lexsort((both[:, 1], both[:, 0]))]
+    counts = np.bincount(both[:, 0], minlength=len(sites))
+    ends = np.cumsum(counts)
+    seen = ["-"] * len(sites)
+    for i in np.flatnonzero(counts):
+        group = both[ends[i] - counts[i] : ends[i], 1]
+        text = " ".join(names[k] for k in group[:LOS_LIST_MAX])
+        extra = len(group) - LOS_LIST_MAX
+        seen[i] = text + (f" +{extra} more" if extra > 0 else "")
+    return pd.DataFrame(
+        {
+            "probe": names,
+            "lat_deg": np.degrees([s.lat_rad for s in sites]),
+            "lon_deg": np.degrees([s.lon_rad for s in sites]),
+            "x_m": r[:, 0],
+            "y_m": r[:, 1],
+            "z_m": r[:, 2],
+            "nx": n[:, 0],
+            "ny": n[:, 1],
+            "nz": n[:, 2],
+            "n_visible_sites": counts,
+            "direct_line_of_sight_to": seen,
+        }
+    )
+
+
+__all__ = [
+    "visibility_frame",
+    "contacts_frame",
+    "sites_frame",
+    "VISIBILITY_COLUMNS",
+    "LOS_LIST_MAX",
+]

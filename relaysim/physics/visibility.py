@@ -8,6 +8,8 @@ All positions are body-frame (rotating) vectors in metres.
 - :func:`segment_clear`: the general occlusion test (the open segment p -> q misses the
   ellipsoid interior), used to validate the elevation test, for probe-to-probe line of
   sight, and for non-convex shapes later.
+- :func:`visible_site_pairs`: every pair of sites with a clear line of sight, in time
+  linear in the number of sites on the convex ellipsoid (what ``sites.csv`` reports).
 """
 
 from __future__ import annotations
@@ -84,6 +86,58 @@ def segment_clear(
     return ~blocked
 
 
+def on_surface(body: Ellipsoid, r_m: np.ndarray, surface_tol_m: float = 1e-3) -> np.ndarray:
+    """True where body-frame points r_m (N, 3) [m] lie within surface_tol_m of the surface
+    (the band that :func:`segment_clear` snaps onto it). Returns bool (N,)."""
+    f = np.sum((np.asarray(r_m, dtype=float).reshape(-1, 3) / body.semi_axes_m) ** 2, axis=1)
+    return np.abs(f - 1.0) <= 2.0 * surface_tol_m / body.a_m
+
+
+def visible_site_pairs(
+    body: Ellipsoid,
+    r_sites_m: np.ndarray,
+    surface_tol_m: float = 1e-3,
+    chunk_pairs: int = 1_000_000,
+) -> np.ndarray:
+    """Index pairs (K, 2), i < j, of the sites r_sites_m (M, 3) [m] with a clear line of
+    sight between them (:func:`segment_clear`), sorted by (i, j).
+
+    Cost O(M log M) plus the output when every site is on the surface: the
+    chord between two surface points f(P) = f(Q) = 0 has min f = -|Q - P|^2 / 4 < 0 at
+    its midpoint, so on the convex ellipsoid only sites at the same scaled position see
+    each other, and those are found by grouping equal rows. Otherwise (a site above or
+    below the surface) every pair is tested by :func:`segment_clear`, ``chunk_pairs`` at
+    a time (quadratic time, memory bounded).
+    """
+    r = np.asarray(r_sites_m, dtype=float).reshape(-1, 3)
+    m = len(r)
+    if m < 2:
+        return np.empty((0, 2), dtype=np.int64)
+    if np.all(on_surface(body, r, surface_tol_m)):
+        # rows as segment_clear scales them (+ 0.0 turns -0.0 into 0.0)
+        _, inverse, counts = np.unique(
+            r / body.semi_axes_m + 0.0, axis=0, return_inverse=True, return_counts=True
+        )
+        order = np.argsort(inverse.reshape(-1), kind="stable")
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        pairs = []
+        for g in np.flatnonzero(counts > 1):  # only groups of coincident sites
+            members = order[starts[g] : starts[g] + counts[g]]
+            i, j = np.triu_indices(len(members), k=1)
+            pairs.append(np.column_stack([members[i], members[j]]))
+        out = np.concatenate(pairs) if pairs else np.empty((0, 2), dtype=np.int64)
+    else:
+        i_all, j_all = np.triu_indices(m, k=1)
+        keep = []
+        for k0 in range(0, i_all.size, chunk_pairs):
+            i, j = i_all[k0 : k0 + chunk_pairs], j_all[k0 : k0 + chunk_pairs]
+            clear = segment_clear(body, r[i], r[j], surface_tol_m)
+            keep.append(np.column_stack([i[clear], j[clear]]))
+        out = np.concatenate(keep)
+    out = out.astype(np.int64).reshape(-1, 2)
+    return out[np.lexsort((out[:, 1], out[:, 0]))]
+
+
 def sites_see_each_other(body: Ellipsoid, site_a: Site, site_b: Site) -> bool:
     """Direct probe-to-probe line of sight over the body (no mask, no terrain).
 
@@ -93,4 +147,11 @@ def sites_see_each_other(body: Ellipsoid, site_a: Site, site_b: Site) -> bool:
     return bool(segment_clear(body, site_a.r_m, site_b.r_m))
 
 
-__all__ = ["elevation_rad", "elevation_many_rad", "segment_clear", "sites_see_each_other"]
+__all__ = [
+    "elevation_rad",
+    "elevation_many_rad",
+    "segment_clear",
+    "sites_see_each_other",
+    "on_surface",
+    "visible_site_pairs",
+]

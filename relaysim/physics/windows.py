@@ -165,18 +165,25 @@ def _golden_max(f, a, b, tol_s):
     return t, f(t)
 
 
+GRID_CHUNK_ELEMENTS = 4_000_000
+"""Sites x bracketing samples evaluated at once by :func:`find_windows_many` (memory)."""
+
+
 def find_windows_many(
     traj,
     sites: Sequence[Site],
     mask_rad: float = 0.0,
     step_s: float | None = None,
     tol_s: float = 1e-4,
+    chunk_elements: int = GRID_CHUNK_ELEMENTS,
 ) -> list[np.ndarray]:
     """Contact windows of every site with one orbiter trajectory.
 
     Returns one array (K, 2) of [start_s, end_s] per site (sorted, disjoint), where
     elevation - mask_rad > 0. A window open at traj.t0_s starts there; one open at
-    traj.t_end_s ends there. Edges are accurate to tol_s [s].
+    traj.t_end_s ends there. Edges are accurate to tol_s [s]. The orbiter is evaluated
+    once on the bracketing grid; sites are processed in chunks of at most
+    ``chunk_elements`` (sites x samples), so memory stays bounded for many sites.
     """
     if not tol_s > 0.0:
         raise ValueError(f"tol_s must be > 0, got {tol_s}")
@@ -191,9 +198,21 @@ def find_windows_many(
     if not t1 > t0:
         return [np.empty((0, 2)) for _ in range(n_sites)]
     t = bracket_grid_s(traj, step_s)
-    n = t.size - 1
+    r_grid = pos_fn(t)
+    per_chunk = max(int(chunk_elements) // t.size, 1)
+    out = []
+    for k in range(0, n_sites, per_chunk):
+        c = slice(k, k + per_chunk)
+        out += _windows_chunk(pos_fn, t, r_grid, r_sites[c], normals[c], mask_rad, tol_s, (t0, t1))
+    return out
+
+
+def _windows_chunk(pos_fn, t, r_grid, r_sites, normals, mask_rad, tol_s, t_span_s):
+    """:func:`find_windows_many` for sites r_sites, normals (M, 3) on the grid t (N+1,)
+    [s] over t_span_s = (t0_s, t_end_s), with orbiter positions r_grid (N+1, 3) [m]."""
+    n_sites, n = len(r_sites), t.size - 1
     sin_mask = math.sin(mask_rad)
-    g_grid = _h_grid(pos_fn(t), r_sites, normals, sin_mask)  # (M, N+1), sign of el - mask
+    g_grid = _h_grid(r_grid, r_sites, normals, sin_mask)  # (M, N+1), sign of el - mask
     pos = g_grid > 0.0
 
     # 1. sign changes between samples
@@ -208,6 +227,7 @@ def find_windows_many(
     trough = (d_left <= 0.0) & (d_right >= 0.0) & pos
     peak[:, 1:-1] &= d_left[:, 1:-1] > 0.0
     trough[:, 1:-1] &= d_left[:, 1:-1] < 0.0
+    del g_grid, dg, d_left, d_right
     cm, cj = np.nonzero(peak | trough)
     if cm.size:
         sign = np.where(pos[cm, cj], -1.0, 1.0)  # maximise sign * g
@@ -233,15 +253,17 @@ def find_windows_many(
         rising,
         tol_s,
     )
+    # 4. per site (grouped by one sort): starts and ends, with the grid's open ends
+    order = np.lexsort((roots, site_of))
+    bounds = np.searchsorted(site_of[order], np.arange(n_sites + 1))
     out = []
     for m in range(n_sites):
-        sel = site_of == m
-        starts = np.sort(roots[sel & rising])
-        ends = np.sort(roots[sel & ~rising])
+        sel = order[bounds[m] : bounds[m + 1]]
+        starts, ends = roots[sel[rising[sel]]], roots[sel[~rising[sel]]]
         if pos[m, 0]:
-            starts = np.concatenate([[t0], starts])
+            starts = np.concatenate([[t_span_s[0]], starts])
         if pos[m, -1]:
-            ends = np.concatenate([ends, [t1]])
+            ends = np.concatenate([ends, [t_span_s[1]]])
         out.append(_pair_edges(starts, ends))
     return out
 
@@ -347,62 +369,125 @@ def _window_samples(windows: np.ndarray, n: int = 64):
     return t, w
 
 
-def _refine_extremum(f, t: np.ndarray, values: np.ndarray, sign: float) -> float:
-    """The extremum (sign +1: max, -1: min) of f over the sampled grids t (K, n+1),
-    refined by golden section between the neighbours of the best sample."""
-    k, i = np.unravel_index(np.argmax(sign * values), values.shape)
-    a = t[k, max(i - 1, 0)]
-    b = t[k, min(i + 1, t.shape[1] - 1)]
-    _, best = _golden_max(lambda x: sign * f(x), np.array([a]), np.array([b]), 1e-3)
-    return float(max(sign * values[k, i], best[0]) * sign)
+def _refine_extremum(f, t, values, group, n_groups: int, sign: float) -> np.ndarray:
+    """Per group, the extremum (sign +1: max, -1: min) of f over its windows' sample grids.
+
+    t, values: (K, n+1) sample times [s] and values; group (K,) the group of each window;
+    f(t (G,), groups (G,)) -> (G,). The best sample of each group is refined by one
+    vectorised golden-section search between its neighbours (to 1 ms). Returns (n_groups,),
+    nan for a group without windows.
+    """
+    out = np.full(n_groups, np.nan)
+    if not len(t):
+        return out
+    i_best = np.argmax(sign * values, axis=1)  # best sample of each window
+    v_best = sign * values[np.arange(len(t)), i_best]
+    order = np.lexsort((-v_best, group))  # by group, best window first
+    first = order[np.concatenate([[True], np.diff(group[order]) != 0])]
+    k, i, g = first, i_best[first], group[first]
+    a = t[k, np.maximum(i - 1, 0)]
+    b = t[k, np.minimum(i + 1, t.shape[1] - 1)]
+    _, best = _golden_max(lambda x: sign * f(x, g), a, b, 1e-3)
+    out[g] = np.maximum(v_best[k], best) * sign
+    return out
 
 
 def window_stats(
     traj, site: Site, windows: np.ndarray, duration_s: float, body: Ellipsoid | None = None
 ) -> WindowStats:
-    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s].
+    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s];
+    see :func:`window_stats_many`."""
+    return window_stats_many(traj, [site], [windows], duration_s, body)[0]
 
-    max_gap_s includes the time before the first and after the last window. Range,
-    altitude and radius while visible are sampled at 65 points per window and
-    time-weighted by the trapezoid rule (the means); the minimum and maximum range are
-    refined by golden section around the best sample (to 1 ms), altitude extremes are
-    the sampled ones.
+
+def window_stats_many(
+    traj,
+    sites: Sequence[Site],
+    windows: Sequence[np.ndarray],
+    duration_s: float,
+    body: Ellipsoid | None = None,
+    chunk_windows: int = 20_000,
+) -> list[WindowStats]:
+    """Statistics of each site's ``windows`` (K_m, 2) [s] over [t0_s, t0_s + duration_s].
+
+    One :class:`WindowStats` per site, vectorised over sites (one trajectory evaluation
+    for the samples and one golden-section search per extremum for every group of sites
+    holding about ``chunk_windows`` windows, which bounds the memory). max_gap_s
+    includes the time before the first and after the last window. Range, altitude and
+    radius while visible are sampled at 65 points per window and time-weighted by the
+    trapezoid rule (the means); the minimum and maximum range are refined by golden
+    section around the best sample (to 1 ms), altitude extremes are the sampled ones.
     """
-    w = np.asarray(windows, dtype=float).reshape(-1, 2)
-    t0 = float(traj.t0_s)
+    w_all = [np.asarray(w, dtype=float).reshape(-1, 2) for w in windows]
+    if len(w_all) != len(sites):
+        raise ValueError(f"windows must hold one array per site: {len(w_all)} != {len(sites)}")
+    out, k0, held = [], 0, 0
+    for k, w in enumerate(w_all):
+        held += len(w)
+        if held >= chunk_windows or k == len(w_all) - 1:
+            out += _stats_chunk(traj, sites[k0 : k + 1], w_all[k0 : k + 1], duration_s, body)
+            k0, held = k + 1, 0
+    return out
+
+
+def _stats_chunk(traj, sites, w_all, duration_s, body) -> list[WindowStats]:
+    """:func:`window_stats_many` for one group of sites (windows w_all, one per site)."""
+    m = len(sites)
+    counts = np.array([len(w) for w in w_all], dtype=np.int64)
+    w = np.concatenate(w_all) if m else np.empty((0, 2))
+    group = np.repeat(np.arange(m), counts)
+    r_sites = site_arrays(sites)[0]
+    t0, nan = float(traj.t0_s), float("nan")
+    none = WindowStats(0.0, 0, nan, nan, float(duration_s), *[nan] * 7)
+    if not len(w):
+        return [none] * m
     lengths = w[:, 1] - w[:, 0]
-    total = float(np.sum(lengths))
-    edges = np.concatenate([[t0], w.ravel(), [t0 + duration_s]])
-    max_gap = float(np.max(edges[1::2] - edges[0::2]))  # [t0, s0], [e0, s1], ..., [e, end]
-    nan = float("nan")
-    if w.shape[0] == 0:
-        return WindowStats(0.0, 0, nan, nan, float(duration_s), nan, nan, nan, nan, nan, nan, nan)
+    total = np.bincount(group, lengths, minlength=m)
     tt, wt = _window_samples(w)
     pos = position_evaluator(traj)
     r = pos(tt.ravel())
-    rng = np.linalg.norm(r - site.r_m, axis=1).reshape(tt.shape)
+    rng = np.linalg.norm(r - np.repeat(r_sites[group], tt.shape[1], axis=0), axis=1)
+    rng = rng.reshape(tt.shape)
     rad = np.linalg.norm(r, axis=1).reshape(tt.shape)
     alt = (
         body.altitude_approx_m(r).reshape(tt.shape) if body is not None else np.full(tt.shape, nan)
     )
 
-    def range_at(x):
-        return np.linalg.norm(pos(x) - site.r_m, axis=1)
+    def range_at(x, g):
+        return np.linalg.norm(pos(x) - r_sites[g], axis=1)
 
-    return WindowStats(
-        visible_fraction=total / float(duration_s),
-        n_windows=int(w.shape[0]),
-        mean_window_s=float(np.mean(lengths)),
-        max_window_s=float(np.max(lengths)),
-        max_gap_s=max_gap,
-        mean_range_visible_m=float(np.sum(rng * wt) / total),
-        min_range_visible_m=_refine_extremum(range_at, tt, rng, -1.0),
-        max_range_visible_m=_refine_extremum(range_at, tt, rng, +1.0),
-        mean_altitude_visible_m=float(np.sum(alt * wt) / total),
-        min_altitude_visible_m=float(np.min(alt)),
-        max_altitude_visible_m=float(np.max(alt)),
-        mean_radius_visible_m=float(np.sum(rad * wt) / total),
-    )
+    r_min = _refine_extremum(range_at, tt, rng, group, m, -1.0)
+    r_max = _refine_extremum(range_at, tt, rng, group, m, +1.0)
+
+    def per_site(values):  # time-weighted mean over each site's windows
+        return np.bincount(group, np.sum(values * wt, axis=1), minlength=m)
+
+    s_rng, s_alt, s_rad = per_site(rng), per_site(alt), per_site(rad)
+    ends = np.cumsum(counts)
+    out = []
+    for k in range(m):
+        if counts[k] == 0:
+            out.append(none)
+            continue
+        sl = slice(ends[k] - counts[k], ends[k])
+        edges = np.concatenate([[t0], w[sl].ravel(), [t0 + duration_s]])
+        out.append(
+            WindowStats(
+                visible_fraction=float(total[k]) / float(duration_s),
+                n_windows=int(counts[k]),
+                mean_window_s=float(np.mean(lengths[sl])),
+                max_window_s=float(np.max(lengths[sl])),
+                max_gap_s=float(np.max(edges[1::2] - edges[0::2])),  # [t0, s0], ..., [e, end]
+                mean_range_visible_m=float(s_rng[k] / total[k]),
+                min_range_visible_m=float(r_min[k]),
+                max_range_visible_m=float(r_max[k]),
+                mean_altitude_visible_m=float(s_alt[k] / total[k]),
+                min_altitude_visible_m=float(np.min(alt[sl])),
+                max_altitude_visible_m=float(np.max(alt[sl])),
+                mean_radius_visible_m=float(s_rad[k] / total[k]),
+            )
+        )
+    return out
 
 
 def benchmark_windows(
@@ -450,6 +535,7 @@ __all__ = [
     "sample_windows_many",
     "WindowStats",
     "window_stats",
+    "window_stats_many",
     "benchmark_windows",
     "default_step_s",
     "bracket_grid_s",

@@ -1,5 +1,14 @@
 """Headline figures of a run (one flat dict), the unit of a sweep row.
 
+Every figure is declared in :data:`HEADLINE_FIGURES` with what it aggregates, and its
+name says so: ``<set>_<quantity>_<min|mean|max>_<unit>``, where the set is
+``orbiters``, ``probes``, ``orbiter_probe`` (every orbiter x probe pair of
+visibility.csv), ``probe_pairs`` (every ordered probe pair of network.csv) or
+``orbiter_fixes``; a figure without a set prefix is a total of the whole run. The bit
+totals come from the network's own balance (generated = delivered end to end + held +
+in flight + dropped, as in bit_balance.csv), not from sums over the rows of buffers.csv,
+whose probe, orbiter and Earth rows count the same bits once per hop.
+
 ``sweep_point`` is the picklable worker :func:`relaysim.scenario.sweep.run_sweep` calls:
 it loads the scenario text with the point's overrides, runs it and returns the figures.
 """
@@ -12,6 +21,39 @@ import math
 from .load import load_scenario
 from .run import RunResult, run_scenario
 
+HEADLINE_FIGURES: dict[str, str] = {
+    "orbiters_status": "every orbiter's status, ';'-joined in scenario order",
+    "orbiters_end_min_s": "earliest end of an orbiter's trajectory [s]",
+    "orbiters_altitude_min_m": "lowest altitude of any orbiter over the run [m]",
+    "orbiters_jacobi_rel_drift_max": "largest relative Jacobi-integral drift of an orbiter",
+    "orbiter_probe_visible_fraction_min": "smallest visible fraction of an orbiter-probe pair",
+    "orbiter_probe_visible_fraction_mean": "mean visible fraction over orbiter-probe pairs",
+    "orbiter_probe_visible_fraction_max": "largest visible fraction of an orbiter-probe pair",
+    "orbiter_probe_max_gap_max_s": "longest gap between contacts of an orbiter-probe pair [s]",
+    "probes_send_rate_max_bps": "highest probe send rate [bit/s]",
+    "probes_peak_buffer_max_bits": "highest peak of a probe buffer [bit]",
+    "orbiters_peak_buffer_max_bits": "highest peak of an orbiter store [bit]",
+    "generated_bits": "bits generated at all probes [bit]",
+    "delivered_to_earth_bits": "bits that reached Earth, end to end [bit]",
+    "delivered_end_to_end_bits": "bits that reached their destination (Earth or a probe) [bit]",
+    "held_bits": "bits left in every buffer (probes and orbiters) at the end [bit]",
+    "in_flight_bits": "bits on links (within light time) at the end [bit]",
+    "dropped_bits": "bits lost by full buffers, all buffers (a bit drops at most once) [bit]",
+    "probe_pairs_effective_rate_min_bps": "lowest effective rate of a probe pair [bit/s]",
+    "probe_pairs_effective_rate_mean_bps": "mean effective rate over probe pairs [bit/s]",
+    "probe_pairs_effective_rate_max_bps": "highest effective rate of a probe pair [bit/s]",
+    "orbiter_fixes_n": "orbiter position fixes, all orbiters and methods",
+    "orbiter_fixes_n_ok": "orbiter fixes with status ok",
+    "orbiter_fixes_rms_error_m": "RMS error of the ok orbiter fixes [m]",
+    "orbiter_fixes_rms_crlb_m": "RMS Cramer-Rao bound of the ok orbiter fixes [m]",
+}
+"""Every headline figure (a sweep CSV column) and what it aggregates. NaN where the
+stage that makes it did not run (no network, no relay matrix, no ranging)."""
+
+HEADLINE_COLUMNS = tuple(HEADLINE_FIGURES)
+HEADLINE_TEXT_COLUMNS = ("orbiters_status",)
+"""The headline figures that are not numbers (not plottable)."""
+
 
 def _stat(df, col, how):
     if df is None or df.empty or col not in df:
@@ -19,39 +61,63 @@ def _stat(df, col, how):
     return float(getattr(df[col], how)())
 
 
-def headline(result: RunResult) -> dict[str, float | str]:
-    """Flat figures: orbit status/end, visible fractions, peak buffers, effective rates,
-    fix errors. NaN where a stage did not run."""
-    t = result.tables
-    orbit = t.get("orbit")
-    out: dict[str, float | str] = {
-        "orbit_status": ";".join(orbit["status"]) if orbit is not None else "",
-        "end_s": _stat(orbit, "end_s", "min"),
-        "min_altitude_m": _stat(orbit, "min_altitude_m", "min"),
-        "jacobi_rel_drift": _stat(orbit, "jacobi_rel_drift", "max"),
+def _network_figures(result: RunResult) -> dict[str, float]:
+    """Peaks and the bit balance from the in-memory NetworkResult (NaN without one)."""
+    net = result.network
+    nan = math.nan
+    if net is None:
+        keys = [k for k in HEADLINE_COLUMNS if k.endswith("_bits")]
+        return dict.fromkeys(keys, nan)
+    peaks = {"probe": [], "orbiter": []}
+    for s in net.nodes.values():
+        peaks.setdefault(s.kind, []).append(s.peak_bits)
+    return {
+        "probes_peak_buffer_max_bits": max(peaks["probe"], default=nan),
+        "orbiters_peak_buffer_max_bits": max(peaks["orbiter"], default=nan),
+        "generated_bits": net.generated_bits,
+        "delivered_to_earth_bits": net.delivered_by_dest.get("earth", 0.0),
+        "delivered_end_to_end_bits": net.delivered_bits,
+        "held_bits": net.held_bits,
+        "in_flight_bits": net.in_flight_bits,
+        "dropped_bits": net.dropped_bits,
     }
-    vis = t.get("visibility")
-    out["visible_fraction_min"] = _stat(vis, "visible_fraction", "min")
-    out["visible_fraction_mean"] = _stat(vis, "visible_fraction", "mean")
-    out["visible_fraction_max"] = _stat(vis, "visible_fraction", "max")
-    out["max_gap_s"] = _stat(vis, "max_gap_s", "max")
-    rates = t.get("rates")
-    out["send_rate_max_bps"] = _stat(rates, "send_rate_bps", "max")
-    buf = t.get("buffers")
-    if buf is not None and not buf.empty:
-        probes = buf[buf["node"].isin([s.name for s in result.sites])]
-        out["peak_buffer_max_bits"] = _stat(probes, "peak_bits", "max")
-        out["dropped_bits"] = _stat(buf, "dropped_bits", "sum")
-        out["delivered_bits"] = _stat(buf, "delivered_bits", "sum")
-    net = t.get("network")
-    out["effective_rate_min_bps"] = _stat(net, "effective_rate_bps", "min")
-    out["effective_rate_mean_bps"] = _stat(net, "effective_rate_bps", "mean")
-    fixes = t.get("fix_summary")
-    if fixes is not None and not fixes.empty:
-        orb = fixes[fixes["target"].isin(list(result.trajectories))]
-        out["orbiter_fix_rms_error_m"] = _stat(orb, "rms_error_m", "mean")
-        out["orbiter_fix_rms_crlb_m"] = _stat(orb, "rms_crlb_m", "mean")
-    return out
+
+
+def _fix_figures(result: RunResult) -> dict[str, float]:
+    fixes = result.tables.get("fixes")
+    if fixes is None:
+        return dict.fromkeys(
+            [k for k in HEADLINE_COLUMNS if k.startswith("orbiter_fixes_")], math.nan
+        )
+    orb = fixes[fixes["target"].isin(list(result.trajectories))]
+    ok = orb[orb["status"] == "ok"] if "status" in orb else orb.iloc[:0]
+    rms = (lambda c: math.sqrt(float((ok[c] ** 2).mean()))) if len(ok) else (lambda c: math.nan)
+    return {
+        "orbiter_fixes_n": len(orb),
+        "orbiter_fixes_n_ok": len(ok),
+        "orbiter_fixes_rms_error_m": rms("error_m"),
+        "orbiter_fixes_rms_crlb_m": rms("crlb_m"),
+    }
+
+
+def headline(result: RunResult) -> dict[str, float | str]:
+    """The figures of :data:`HEADLINE_FIGURES`, in that order, for one run."""
+    t = result.tables
+    orbit, vis, rates, net = t.get("orbit"), t.get("visibility"), t.get("rates"), t.get("network")
+    out: dict[str, float | str] = {
+        "orbiters_status": ";".join(orbit["status"]) if orbit is not None else "",
+        "orbiters_end_min_s": _stat(orbit, "end_s", "min"),
+        "orbiters_altitude_min_m": _stat(orbit, "min_altitude_m", "min"),
+        "orbiters_jacobi_rel_drift_max": _stat(orbit, "jacobi_rel_drift", "max"),
+        "probes_send_rate_max_bps": _stat(rates, "send_rate_bps", "max"),
+    }
+    for how in ("min", "mean", "max"):
+        out[f"orbiter_probe_visible_fraction_{how}"] = _stat(vis, "visible_fraction", how)
+        out[f"probe_pairs_effective_rate_{how}_bps"] = _stat(net, "effective_rate_bps", how)
+    out["orbiter_probe_max_gap_max_s"] = _stat(vis, "max_gap_s", "max")
+    out.update(_network_figures(result))
+    out.update(_fix_figures(result))
+    return {k: out[k] for k in HEADLINE_COLUMNS}
 
 
 def sweep_point(
@@ -83,4 +149,11 @@ def point_problems(
     return []
 
 
-__all__ = ["headline", "sweep_point", "point_problems"]
+__all__ = [
+    "HEADLINE_COLUMNS",
+    "HEADLINE_FIGURES",
+    "HEADLINE_TEXT_COLUMNS",
+    "headline",
+    "point_problems",
+    "sweep_point",
+]

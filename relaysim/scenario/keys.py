@@ -7,7 +7,10 @@ One source of truth: the loader validates against it, and the test suite checks 
 from __future__ import annotations
 
 import math
+import unicodedata
 from dataclasses import dataclass
+
+from ..physics.body import CATALOGUE
 
 REQUIRED = object()
 """Sentinel default: the key must be given."""
@@ -17,32 +20,79 @@ REQUIRED = object()
 class Key:
     """One scenario key. ``kind``: float, int, str, bool, or floatN (a list of N floats).
 
-    ``check``: positive | nonneg | fraction | lat | lon | mask | None.
+    ``bounds``: the plausible range ``(lo, hi)`` of a number (of each element of a floatN),
+    inclusive unless ``open_lo`` / ``open_hi``; every number key has one, chosen far wider
+    than any mission needs and narrow enough that the arithmetic stays finite.
+    ``special``: values accepted outside ``bounds`` (0 meaning "automatic").
+    ``why``: why the bounds lie where they do, where it is not obvious (in the message).
     ``allow_inf``: the string "inf" (or a TOML inf) is accepted for a float.
     ``choices``: the valid strings for a str key (or, with ``auto_ok``, a float or "auto").
+    ``rule``: for a str key, the rule of :data:`NAME_RULES` its value obeys.
     """
 
     kind: str
     default: object = REQUIRED
     doc: str = ""
-    check: str | None = None
+    bounds: tuple[float, float] | None = None
     allow_inf: bool = False
     choices: tuple[str, ...] | None = None
     auto_ok: bool = False
+    open_lo: bool = False
+    open_hi: bool = False
+    special: tuple[float, ...] = ()
+    why: str = ""
+    rule: str | None = None
 
+    def range_text(self) -> str:
+        """The accepted values as text: ``[0.01, 30]``, ``0 or [0.001, 1e+07]``, ..."""
+        if self.rule is not None:
+            return NAME_RULES[self.rule][1]
+        if self.bounds is None:
+            return ""
+        lo, hi = self.bounds
+        text = f"{'(' if self.open_lo else '['}{lo:g}, {hi:g}{')' if self.open_hi else ']'}"
+        extra = [f"{v:g}" for v in self.special] + (['"inf"'] if self.allow_inf else [])
+        extra += ['"auto"'] if self.auto_ok else []
+        return " or ".join(extra + [text])
+
+    def check(self, value: float) -> str | None:
+        """Why the number ``value`` is out of range, or None when it is accepted."""
+        if self.bounds is None or value in self.special or (self.allow_inf and value == INF):
+            return None
+        lo, hi = self.bounds
+        below = value <= lo if self.open_lo else value < lo
+        above = value >= hi if self.open_hi else value > hi
+        if not (below or above):
+            return None
+        why = f" ({self.why})" if self.why else ""
+        return f"must be in {self.range_text()}{why}, got {value!r}"
+
+
+SEED_MAX = 2**63 - 1
+"""Largest seed (TOML integers are signed 64-bit)."""
+
+DURATION_MAX_S = 3.2e9
+"""Longest run [s], about 100 years; a longer mission is not a proximity-operations run."""
 
 TOP = {
-    "name": Key("str", None, "scenario name; output goes to reports/<name>/ (default: file stem)"),
-    "description": Key("str", "", "free text, copied into summary.md"),
-    "seed": Key("int", 0, "seed of every random draw (probe layout, noise)", "nonneg"),
+    "name": Key(
+        "str",
+        None,
+        "scenario name; output goes to reports/<name>/ (default: file stem)",
+        rule="scenario",
+    ),
+    "description": Key("str", "", "free text, copied into summary.md", rule="text"),
+    "seed": Key("int", 0, "seed of every random draw (probe layout, noise)", (0, SEED_MAX)),
     "duration_orbits": Key(
         "float",
         None,
         "run length in osculating two-body periods of the first orbiter's initial state",
-        "positive",
+        (1e-3, 1e6),
     ),
-    "duration_days": Key("float", None, "run length in days", "positive"),
-    "duration_s": Key("float", None, "run length in seconds", "positive"),
+    "duration_days": Key("float", None, "run length in days", (1e-5, DURATION_MAX_S / 86400.0)),
+    "duration_s": Key(
+        "float", None, "run length in seconds (at most about 100 years)", (1.0, DURATION_MAX_S)
+    ),
 }
 DURATION_KEYS = ("duration_orbits", "duration_days", "duration_s")
 
@@ -50,67 +100,110 @@ BODY = {
     "catalogue": Key(
         "str",
         None,
-        "start from a catalogue body (vesta, eros, gaspra, tempel2, ida, nereus); other keys override it",
+        "start from a catalogue body; the other keys override it",
+        choices=tuple(CATALOGUE),
     ),
-    "semi_axes_km": Key("float3", REQUIRED, "ellipsoid semi-axes a >= b >= c [km]", "positive"),
-    "density_g_cm3": Key("float", REQUIRED, "bulk density [g/cm^3]", "positive"),
+    "semi_axes_km": Key(
+        "float3",
+        REQUIRED,
+        "ellipsoid semi-axes a >= b >= c [km], c >= a/100; from a 1 m boulder to 10,000 km "
+        "(Ceres is 480 km)",
+        (1e-3, 1e4),
+    ),
+    "density_g_cm3": Key(
+        "float",
+        REQUIRED,
+        "bulk density [g/cm^3]; comets are ~0.5, the densest metal 22.6",
+        (0.01, 30.0),
+    ),
     "spin_period_h": Key(
-        "float", REQUIRED, "spin period about +z (largest moment of inertia) [h]", "positive"
+        "float",
+        REQUIRED,
+        "spin period about +z (largest moment of inertia) [h]; the fastest known rotators "
+        "spin in under a minute, the slowest in months",
+        (0.005, 1e5),
     ),
     "gravity": Key("str", "c20c22", "gravity model", choices=("point", "c20c22", "ellipsoid")),
 }
 
 ORBITER = {
-    "name": Key("str", REQUIRED, "orbiter name (unique)"),
+    "name": Key("str", REQUIRED, "orbiter name (unique among all nodes)", rule="node"),
     "state_normalized": Key(
         "float6",
         None,
         "rotating-frame [x, y, z, vx, vy, vz] in units of a and a*omega (seed 003 Table 1)",
+        (-1e4, 1e4),
+        why="the escape sphere is at most 1e4 a",
     ),
-    "position_km": Key("float3", None, "rotating-frame position [km] (with velocity_m_s)"),
-    "velocity_m_s": Key("float3", None, "rotating-frame velocity [m/s] (with position_km)"),
+    "position_km": Key(
+        "float3", None, "rotating-frame position [km] (with velocity_m_s)", (-1e8, 1e8)
+    ),
+    "velocity_m_s": Key(
+        "float3",
+        None,
+        "rotating-frame velocity [m/s] (with position_km); 100 km/s is beyond any flyby",
+        (-1e5, 1e5),
+    ),
 }
 
 PROBE = {
-    "name": Key("str", REQUIRED, "probe name (unique)"),
-    "lat_deg": Key("float", REQUIRED, "planetocentric latitude [deg], -90..90", "lat"),
-    "lon_deg": Key("float", REQUIRED, "planetocentric longitude [deg], -360..360", "lon"),
+    "name": Key("str", REQUIRED, "probe name (unique among all nodes)", rule="node"),
+    "lat_deg": Key("float", REQUIRED, "planetocentric latitude [deg]", (-90.0, 90.0)),
+    "lon_deg": Key("float", REQUIRED, "planetocentric longitude [deg]", (-360.0, 360.0)),
 }
 
 PROBE_LAYOUT = {
     "latitudes_deg": Key(
-        "float3", REQUIRED, "the three latitudes of seed 003's placement rule [deg]", "lat"
+        "float3", REQUIRED, "the three latitudes of seed 003's placement rule [deg]", (-90.0, 90.0)
     ),
-    "seed": Key("int", None, "seed of the longitude draw (default: the scenario seed)", "nonneg"),
-    "name_prefix": Key("str", "p", "probes are named <prefix>1, <prefix>2, ..."),
+    "seed": Key(
+        "int", None, "seed of the longitude draw (default: the scenario seed)", (0, SEED_MAX)
+    ),
+    "name_prefix": Key(
+        "str", "p", "probes are named <prefix>1, <prefix>2, ... (node names)", rule="prefix"
+    ),
 }
 
 VISIBILITY = {
     "elevation_mask_deg": Key(
-        "float", 0.0, "minimum elevation above the local tangent plane [deg], 0..90", "mask"
+        "float",
+        0.0,
+        "minimum elevation above the local tangent plane [deg]",
+        (0.0, 90.0),
+        open_hi=True,
     ),
 }
 
 TRAFFIC = {
-    "data_rate_kbps": Key("float", 20.0, "probe data generation rate [kbit/s]", "nonneg"),
+    "data_rate_kbps": Key(
+        "float", 20.0, "probe data generation rate [kbit/s] (up to 1 Gbit/s)", (0.0, 1e6)
+    ),
     "alpha": Key(
-        "float", 0.1, "margin of seed 003 eq. (7): send = (1/p + alpha) data rate", "nonneg"
+        "float",
+        0.1,
+        "margin of seed 003 eq. (7): send = (1/p + alpha) data rate",
+        (0.0, 1e3),
     ),
     "send_rate_kbps": Key(
         "float",
         "auto",
         'probe-to-orbiter link rate [kbit/s], or "auto" for eq. (7)',
-        "positive",
+        (1e-3, 1e7),
         auto_ok=True,
     ),
     "buffer_capacity_kbit": Key(
-        "float", "inf", 'probe buffer capacity [kbit], or "inf"', "positive", allow_inf=True
+        "float", "inf", 'probe buffer capacity [kbit], or "inf"', (1e-3, 1e15), allow_inf=True
     ),
     "drop_policy": Key(
-        "str", "drop-tail", "what a full buffer loses", choices=("drop-tail", "drop-oldest")
+        "str",
+        "drop-tail",
+        "what a full buffer loses: drop-tail the arrivals, drop-oldest the oldest queued data",
+        choices=("drop-tail", "drop-oldest"),
     ),
     "fidelity": Key("str", "fluid", "network model", choices=("fluid", "bundle")),
-    "bundle_kbit": Key("float", 1.0, "bundle size in bundle fidelity [kbit]", "positive"),
+    "bundle_kbit": Key(
+        "float", 1.0, "bundle size in bundle fidelity [kbit] (1 bit to 1 Gbit)", (1e-3, 1e6)
+    ),
 }
 
 RELAY = {
@@ -118,7 +211,7 @@ RELAY = {
         "float",
         100.0,
         "probe<->orbiter rate for the probe-to-probe relay matrix (seed 003 sec. 4) [kbit/s]",
-        "positive",
+        (1e-3, 1e7),
     ),
     "matrix": Key("bool", True, "compute the effective rate of every ordered probe pair"),
     "scheduling": Key(
@@ -130,27 +223,32 @@ RELAY = {
 }
 
 EARTH = {
-    "link_rate_kbps": Key("float", 1000.0, "orbiter-to-Earth downlink rate [kbit/s]", "positive"),
+    "link_rate_kbps": Key("float", 1000.0, "orbiter-to-Earth downlink rate [kbit/s]", (1e-3, 1e7)),
     "orbiter_buffer_capacity_kbit": Key(
-        "float", "inf", 'orbiter store capacity [kbit], or "inf"', "positive", allow_inf=True
+        "float",
+        "inf",
+        'orbiter store capacity [kbit], or "inf"',
+        (1e-3, 1e15),
+        allow_inf=True,
     ),
 }
 
 RANGING = {
-    "interval_s": Key("float", 60.0, "time between ranging exchanges [s]", "positive"),
-    "processing_delay_ms": Key("float", 0.0, "probe transponder delay d [ms]", "nonneg"),
-    "processing_jitter_ms": Key("float", 0.0, "1-sigma Gaussian jitter of d [ms]", "nonneg"),
+    "interval_s": Key("float", 60.0, "time between ranging exchanges [s]", (0.1, 1e7)),
+    "processing_delay_ms": Key("float", 0.0, "probe transponder delay d [ms]", (0.0, 1e4)),
+    "processing_jitter_ms": Key("float", 0.0, "1-sigma Gaussian jitter of d [ms]", (0.0, 1e3)),
     "range_sigma_m": Key(
         "float",
         0.316,
         "1-sigma range noise [m] (seed 000's 'variance 0.1 m' is sigma^2 = 0.1 m^2)",
-        "positive",
+        (1e-6, 1e5),
     ),
     "schedule": Key(
         "str",
-        "round-robin",
-        "which probes an exchange interrogates",
-        choices=("round-robin", "simultaneous"),
+        "simultaneous",
+        "which probes an exchange interrogates: all in view (snapshot orbiter fixes), or one "
+        "per exchange in turn (round-robin ranges of different epochs give no snapshot fix)",
+        choices=("simultaneous", "round-robin"),
     ),
     "time_tag": Key(
         "str",
@@ -161,15 +259,21 @@ RANGING = {
     "fix_method": Key(
         "str", "gauss-newton", "orbiter fix estimator", choices=("lls", "gauss-newton")
     ),
-    "gn_iterations": Key("int", 0, "Gauss-Newton iterations (0: to convergence)", "nonneg"),
-    "min_anchors": Key("int", 3, "probes needed for an orbiter fix", "positive"),
+    "gn_iterations": Key("int", 0, "Gauss-Newton iterations (0: to convergence)", (0, 1000)),
+    "min_anchors": Key(
+        "int",
+        3,
+        "probes needed for an orbiter fix (at most the number of probes)",
+        (3, 1000),
+        why="a 3-D fix needs at least 3 anchors",
+    ),
     "fix_window_s": Key(
-        "float", 0.0, "ranges within this span form one fix (0: one interval)", "nonneg"
+        "float", 0.0, "ranges within this span form one fix [s] (0: one interval)", (0.0, 1e7)
     ),
     "orbiter_fixes": Key("bool", True, "fix the orbiter from the probes' ranges"),
     "probe_fixes": Key("bool", True, "fix each probe from the ranges of each pass (known orbit)"),
     "probe_fix_downsample": Key(
-        "int", 1, "use every k-th range of a pass for probe fixes", "positive"
+        "int", 1, "use every k-th range of a pass for probe fixes", (1, 10000)
     ),
 }
 
@@ -180,10 +284,28 @@ PROPAGATION = {
         "integrator: Fortran DOP853 + quintic Hermite, or solve_ivp DOP853 + its dense output",
         choices=("dop853", "dop853-dense"),
     ),
-    "rtol": Key("float", 1e-11, "integrator relative tolerance", "positive"),
-    "escape_radius_a": Key("float", 200.0, "escape sphere radius in units of a", "positive"),
+    "rtol": Key(
+        "float",
+        1e-11,
+        "integrator relative tolerance; at 1e-6 the Jacobi integral drifts by 3e-4 in 20 "
+        "orbits (6100 % at 10), below 1e-13 is double-precision round-off",
+        (1e-13, 1e-6),
+    ),
+    "escape_radius_a": Key(
+        "float",
+        200.0,
+        "escape sphere radius in units of a; it must enclose the body (> 1), and 1e4 a is "
+        "beyond the Hill sphere of any small body",
+        (1.0, 1e4),
+        open_lo=True,
+        why="the escape sphere must enclose the body",
+    ),
     "sample_step_s": Key(
-        "float", 0.0, "step of the statistics sampling [s] (0: period/2000)", "nonneg"
+        "float",
+        0.0,
+        "step of the statistics sampling [s] (0: period/2000)",
+        (1e-3, 1e7),
+        special=(0.0,),
     ),
 }
 
@@ -218,7 +340,98 @@ def all_key_paths() -> list[str]:
 
 INF = math.inf
 
-__all__ = ["Key", "REQUIRED", "TOP", "TABLES", "ARRAYS", "DURATION_KEYS", "all_key_paths"]
+SCENARIO_NAME_MAX = 100
+"""Longest scenario name [characters] (a directory name, with room for ``-sweep``)."""
+NODE_NAME_MAX = 64
+"""Longest node name [characters]; a probe-layout prefix leaves room for the number."""
+TEXT_MAX = 10000
+"""Longest free text (``description``) [characters]."""
+NODE_SEPARATORS = '>|,"/\\'
+"""Characters our outputs use around node names: routes ``a > b``, Markdown table cells,
+comma and space separated lists, paths."""
+
+
+def _control_char(text: str) -> str | None:
+    for ch in text:
+        if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp"):
+            return f"contains the control character U+{ord(ch):04X}"
+    return None
+
+
+def scenario_name_problem(name: str) -> str | None:
+    """Why ``name`` is not a scenario name (one directory component), or None.
+
+    A name is non-empty, at most :data:`SCENARIO_NAME_MAX` characters, not ``.`` or ``..``,
+    without a path separator, a leading dot, control characters or outer white space.
+    """
+    if not name:
+        return "is empty"
+    if len(name) > SCENARIO_NAME_MAX:
+        return f"is {len(name)} characters long (at most {SCENARIO_NAME_MAX})"
+    if "/" in name or "\\" in name:
+        return "contains a path separator ('/' or '\\'): a name is one directory, not a path"
+    if name in (".", ".."):
+        return f"{name!r} is a directory reference, not a name"
+    if name.startswith("."):
+        return "starts with a dot (a hidden directory)"
+    if name.strip() != name:
+        return "has leading or trailing white space"
+    return _control_char(name)
+
+
+def node_name_problem(name: str, prefix: bool = False) -> str | None:
+    """Why ``name`` is not a node (probe or orbiter) name, or None.
+
+    A node name is one word of at most :data:`NODE_NAME_MAX` characters, without white
+    space, control characters or any of :data:`NODE_SEPARATORS`, and not ``earth`` (any
+    case: the Earth node). ``prefix``: check a probe-layout prefix (may be empty, shorter).
+    """
+    limit = NODE_NAME_MAX - 8 if prefix else NODE_NAME_MAX
+    if not name and not prefix:
+        return "is empty"
+    if len(name) > limit:
+        return f"is {len(name)} characters long (at most {limit})"
+    if any(ch.isspace() for ch in name):
+        return "contains white space (node names are single words, listed space-separated)"
+    bad = [ch for ch in NODE_SEPARATORS if ch in name]
+    if bad:
+        return f"contains {bad[0]!r}, which the outputs use between node names (routes 'a > b')"
+    if not prefix and name.lower() == "earth":
+        return "is reserved for the Earth node"
+    return _control_char(name)
+
+
+def text_problem(text: str) -> str | None:
+    """Why ``text`` is not acceptable free text (too long), or None."""
+    return f"is {len(text)} characters long (at most {TEXT_MAX})" if len(text) > TEXT_MAX else None
+
+
+NAME_RULES = {
+    "scenario": (
+        scenario_name_problem,
+        f"a name: 1-{SCENARIO_NAME_MAX} chars, no / \\\\, not . or .., no leading dot",
+    ),
+    "node": (
+        lambda s: node_name_problem(s),
+        f'one word, 1-{NODE_NAME_MAX} chars, none of > \\| , " / \\\\, not earth',
+    ),
+    "prefix": (lambda s: node_name_problem(s, prefix=True), "as a node name, may be empty"),
+    "text": (text_problem, f"at most {TEXT_MAX} chars"),
+}
+"""Rules for str keys (``Key.rule``): rule -> (problem function, text for the key table)."""
+
+__all__ = [
+    "Key",
+    "REQUIRED",
+    "TOP",
+    "TABLES",
+    "ARRAYS",
+    "DURATION_KEYS",
+    "NAME_RULES",
+    "all_key_paths",
+    "node_name_problem",
+    "scenario_name_problem",
+]
 
 
 def _default_text(key: Key) -> str:
@@ -235,12 +448,18 @@ def _default_text(key: Key) -> str:
 
 def keys_markdown() -> str:
     """A Markdown table of every key (for scenarios/README.md: ``relaysim keys``)."""
-    rows = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+    rows = [
+        "| key | type | default | accepted | meaning |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     sections = [("", TOP)] + [(f"{t}.", s) for t, s in TABLES.items()]
     sections += [(f"{t}[].", s) for t, s in ARRAYS.items()]
     for prefix, spec in sections:
         for name, key in spec.items():
             kind = key.kind if not key.choices else " \\| ".join(key.choices)
             doc = key.doc.replace("|", "\\|")
-            rows.append(f"| `{prefix}{name}` | {kind} | {_default_text(key)} | {doc} |")
+            accepted = key.range_text() if key.rule else key.range_text().replace("|", "\\|")
+            rows.append(
+                f"| `{prefix}{name}` | {kind} | {_default_text(key)} | {accepted} | {doc} |"
+            )
     return "\n".join(rows) + "\n"

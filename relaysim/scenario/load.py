@@ -2,11 +2,14 @@
 
 Every problem is collected (not just the first) as ``"<file>: <key.path>: <message>"``;
 :class:`ScenarioError` carries them all. Units are converted here and nowhere else.
+Validation ends with the cost estimate (:mod:`relaysim.scenario.cost`): a scenario that
+could not run in minutes and a few GB is refused here, before any work.
 """
 
 from __future__ import annotations
 
-import difflib
+import codecs
+import dataclasses
 import math
 import tomllib
 from collections.abc import Mapping
@@ -16,7 +19,16 @@ import numpy as np
 
 from ..physics.body import CATALOGUE, Ellipsoid
 from ..physics.propagate import normalized_to_si, osculating_period_s
-from .keys import ARRAYS, DURATION_KEYS, REQUIRED, TABLES, TOP, Key, all_key_paths
+from .cost import cost_problems, estimate_cost
+from .keys import (
+    ARRAYS,
+    DURATION_KEYS,
+    DURATION_MAX_S,
+    TABLES,
+    TOP,
+    node_name_problem,
+    scenario_name_problem,
+)
 from .model import (
     EarthSpec,
     OrbiterSpec,
@@ -28,6 +40,10 @@ from .model import (
     TrafficSpec,
 )
 from .overrides import apply_overrides, set_path
+from .values import Problems, show, table
+
+FLATTEST_C_OVER_A = 0.01
+"""Smallest c/a of a body (a thinner ellipsoid is a plate, not a small body)."""
 
 
 class ScenarioError(Exception):
@@ -38,115 +54,35 @@ class ScenarioError(Exception):
         super().__init__("\n".join(self.problems))
 
 
-class _Problems(list):
-    def __init__(self, source: str):
-        super().__init__()
-        self.source = source
+def _parse(data: bytes | str, source: str) -> dict:
+    """The TOML document in ``data``; undecodable, empty or malformed input -> ScenarioError.
 
-    def add(self, key: str, message: str) -> None:
-        self.append(f"{self.source}: {key}: {message}")
-
-
-def _did_you_mean(key: str, table: str | None, valid: list[str]) -> str:
-    near = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
-    if near:
-        return f" (did you mean {near[0]!r}?)"
-    leaf = key.split(".")[-1]
-    elsewhere = [p for p in all_key_paths() if p.split(".")[-1] == leaf]
-    if elsewhere:
-        return f" (did you mean {elsewhere[0]!r}?)"
-    return ""
-
-
-def _convert(path: str, key: Key, value: Any, problems: _Problems) -> Any:
-    kind = key.kind
-    if kind == "str":
-        if not isinstance(value, str):
-            problems.add(path, f"expected a string, got {value!r}")
-            return None
-        if key.choices and value not in key.choices:
-            problems.add(path, f"unknown value {value!r}; valid: {', '.join(key.choices)}")
-            return None
-        return value
-    if kind == "bool":
-        if not isinstance(value, bool):
-            problems.add(path, f"expected true or false, got {value!r}")
-            return None
-        return value
-    if kind == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            problems.add(path, f"expected an integer, got {value!r}")
-            return None
-        return _check(path, key, value, problems)
-    if kind.startswith("float") and kind != "float":
-        n = int(kind[5:])
-        if not isinstance(value, list) or len(value) != n:
-            problems.add(path, f"expected a list of {n} numbers, got {value!r}")
-            return None
-        out = [_scalar(f"{path}[{i}]", key, v, problems) for i, v in enumerate(value)]
-        return None if any(v is None for v in out) else out
-    return _scalar(path, key, value, problems)
-
-
-def _scalar(path: str, key: Key, value: Any, problems: _Problems) -> Any:
-    if key.auto_ok and value == "auto":
-        return "auto"
-    if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
-        value = math.inf
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        hint = ' or "auto"' if key.auto_ok else (' or "inf"' if key.allow_inf else "")
-        problems.add(path, f"expected a number{hint}, got {value!r}")
-        return None
-    value = float(value)
-    if math.isnan(value) or (math.isinf(value) and not key.allow_inf):
-        problems.add(path, f"expected a finite number, got {value!r}")
-        return None
-    return _check(path, key, value, problems)
-
-
-_CHECKS = {
-    "positive": (lambda v: v > 0, "must be > 0"),
-    "nonneg": (lambda v: v >= 0, "must be >= 0"),
-    "fraction": (lambda v: 0 <= v <= 1, "must be in [0, 1]"),
-    "lat": (lambda v: -90 <= v <= 90, "latitude must be in [-90, 90] deg"),
-    "lon": (lambda v: -360 <= v <= 360, "longitude must be in [-360, 360] deg"),
-    "mask": (lambda v: 0 <= v < 90, "elevation mask must be in [0, 90) deg"),
-}
-
-
-def _check(path: str, key: Key, value: Any, problems: _Problems) -> Any:
-    if key.check is None:
-        return value
-    ok, msg = _CHECKS[key.check]
-    if not ok(value):
-        problems.add(path, f"{msg}, got {value!r}")
-        return None
-    return value
-
-
-def _table(
-    raw: Any, spec: dict[str, Key], where: str, problems: _Problems, required: bool = True
-) -> dict[str, Any]:
-    """Validate one table; returns key -> converted value (defaults filled, None if bad)."""
-    prefix = f"{where}." if where else ""
-    if not isinstance(raw, dict):
-        problems.add(where, f"expected a table, got {raw!r}")
-        raw = {}
-    out: dict[str, Any] = {}
-    for k in raw:
-        if k not in spec and not (where == "" and (k in TABLES or k in ARRAYS)):
-            valid = list(spec) + (list(TABLES) + list(ARRAYS) if where == "" else [])
-            problems.add(prefix + k, "unknown key" + _did_you_mean(k, where, valid))
-    for k, key in spec.items():
-        if k in raw:
-            out[k] = _convert(prefix + k, key, raw[k], problems)
-        elif key.default is REQUIRED:
-            if required:
-                problems.add(prefix + k, "missing required key")
-            out[k] = None
-        else:
-            out[k] = key.default if key.default != "inf" else math.inf
-    return out
+    A leading UTF-8 byte-order mark is skipped (editors write one; TOML is UTF-8 anyway).
+    """
+    if isinstance(data, bytes):
+        skip = len(codecs.BOM_UTF8) if data.startswith(codecs.BOM_UTF8) else 0
+        try:
+            text = data[skip:].decode("utf-8")
+        except UnicodeDecodeError as exc:
+            at = exc.start + skip
+            raise ScenarioError(
+                [f"{source}: not UTF-8 (byte 0x{data[at]:02x} at offset {at}); save it as UTF-8"]
+            ) from None
+    else:
+        text = data.removeprefix("\ufeff")
+    if not text.strip():
+        raise ScenarioError([f"{source}: the file is empty (a scenario needs [body], ...)"])
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError([f"{source}: not valid TOML: {exc}"]) from None
+    except RecursionError:
+        raise ScenarioError([f"{source}: not valid TOML: nested too deeply"]) from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ScenarioError([f"{source}: not valid TOML: {exc}"]) from None
+    if not raw:
+        raise ScenarioError([f"{source}: the file has no keys (a scenario needs [body], ...)"])
+    return raw
 
 
 def load_scenario(
@@ -159,21 +95,22 @@ def load_scenario(
 
     ``sets`` are ``key.path=value`` strings (``--set``); ``values`` maps key paths to
     already-parsed values (sweep points). Both are applied before validation.
+    The result carries its :class:`~relaysim.scenario.cost.CostEstimate` (``cost``).
     """
-    problems = _Problems(source)
+    problems = Problems(source)
+    raw = _parse(fh.read(), source)
     try:
-        raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError([f"{source}: not valid TOML: {exc}"]) from None
-    for path, msg in apply_overrides(raw, sets or []):
-        problems.add(path, msg)
-    for path, value in (values or {}).items():
-        err = set_path(raw, path, value)
-        if err:
-            problems.add(path, err)
-    if problems:
-        raise ScenarioError(problems)
-    scenario = _build(raw, source, problems)
+        for path, msg in apply_overrides(raw, sets or []):
+            problems.add(path, msg)
+        for path, value in (values or {}).items():
+            err = set_path(raw, path, value)
+            if err:
+                problems.add(path, err)
+        if problems:
+            raise ScenarioError(problems)
+        scenario = _build(raw, source, problems)
+    except RecursionError:  # a hostile override nested beyond Python's stack
+        raise ScenarioError([f"{source}: a value is nested too deeply"]) from None
     if problems:
         raise ScenarioError(problems)
     return scenario
@@ -188,20 +125,54 @@ def load_scenario_path(path: str, sets: list[str] | None = None) -> Scenario:
         raise ScenarioError([f"{path}: cannot read the scenario file: {exc.strerror}"]) from None
 
 
-def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
-    top = _table(raw, TOP, "", problems)
+def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
+    top = table(raw, TOP, "", problems)
     tables = {}
     for name, spec in TABLES.items():
         if name == "body":
             continue
-        tables[name] = _table(raw.get(name, {}), spec, name, problems, required=name in raw)
+        tables[name] = table(raw.get(name, {}), spec, name, problems, required=name in raw)
     body, gravity = _body(raw.get("body"), problems)
     prop = tables["propagation"]
-    orbiters = _orbiters(raw.get("orbiters"), body, prop["escape_radius_a"], problems)
-    probes, layout = _probes(
-        raw, tables["probe_layout"] if "probe_layout" in raw else None, top["seed"], body, problems
-    )
+    nodes: list[tuple[str, str]] = []  # (key path, name) of every node named in the file
+    orbiters = _orbiters(raw.get("orbiters"), body, prop["escape_radius_a"], problems, nodes)
+    layout = tables["probe_layout"] if "probe_layout" in raw else None
+    probes = _probes(raw, layout, top["seed"], body, problems, nodes)
+    _unique_nodes(nodes, problems)
+    name = _scenario_name(top["name"], "name" in raw, source, problems)
+    duration_key, duration_s, period_s = _duration(raw, top, body, orbiters, problems)
+    rg = tables["ranging"]
+    if "ranging" in raw and rg["orbiter_fixes"] and (rg["min_anchors"] or 0) > len(probes):
+        problems.add(
+            "ranging.min_anchors",
+            f"an orbiter fix needs {rg['min_anchors']} anchors but the scenario has "
+            f"{len(probes)} probe(s); lower it or set ranging.orbiter_fixes = false",
+        )
+    if problems:
+        return None
+    duration = (duration_key, float(duration_s), float(top[duration_key]), period_s)
+    sc = _assemble(raw, top, tables, (source, name), duration, body, gravity, orbiters, probes)
+    est = estimate_cost(sc)
+    for key, message in cost_problems(sc, est):
+        problems.add(key, message)
+    return None if problems else dataclasses.replace(sc, cost=est)
 
+
+def _scenario_name(given: str | None, in_file: bool, source: str, problems: Problems) -> str:
+    """The scenario name: as given (already checked), or the file stem if it is a name."""
+    if in_file:
+        return given or ""
+    stem = _stem(source)
+    why = scenario_name_problem(stem)
+    if why:
+        problems.add(
+            "name", f"the default name from the file name, {show(stem)}, {why}; set name = ..."
+        )
+    return stem
+
+
+def _duration(raw, top, body, orbiters, problems) -> tuple[str, float | None, float | None]:
+    """(duration key, duration [s], first orbiter's osculating period [s] or None)."""
     given = [k for k in DURATION_KEYS if k in raw]
     duration_s = period_s = None
     if len(given) != 1:
@@ -210,43 +181,50 @@ def _build(raw: dict, source: str, problems: _Problems) -> Scenario | None:
             "give exactly one of duration_orbits, duration_days, "
             f"duration_s (got {', '.join(given) or 'none'})",
         )
+        return "duration_orbits", None, None
     if body is not None and orbiters:
         try:
             period_s = osculating_period_s(orbiters[0].state0_array, body)
-        except ValueError as exc:
+        except (ValueError, OverflowError) as exc:
             if given == ["duration_orbits"]:
                 problems.add("duration_orbits", str(exc))
-    if len(given) == 1 and top[given[0]] is not None:
-        value = top[given[0]]
-        if given[0] == "duration_orbits":
-            duration_s = value * period_s if period_s else None
-        else:
-            duration_s = value * (86400.0 if given[0] == "duration_days" else 1.0)
-    if problems:
-        return None
+    value = top[given[0]]
+    if value is None:
+        return given[0], None, period_s
+    if given[0] == "duration_orbits":
+        duration_s = value * period_s if period_s else None
+        if duration_s is not None and not duration_s <= DURATION_MAX_S:
+            problems.add(
+                "duration_orbits",
+                f"{value:g} orbits of {period_s:.4g} s are {duration_s:.4g} s, beyond the "
+                f"longest run of {DURATION_MAX_S:.3g} s (about 100 years)",
+            )
+    else:
+        duration_s = value * (86400.0 if given[0] == "duration_days" else 1.0)
+    return given[0], duration_s, period_s
 
+
+def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, probes):
+    """The Scenario from validated, converted values; ``duration`` is (key, duration [s],
+    the value given, the first orbiter's period [s] or None)."""
     tr, rl, ea = tables["traffic"], tables["relay"], tables["earth"]
-    rg = tables["ranging"]
-    if "ranging" in raw and rg["min_anchors"] < 3:
-        problems.add(
-            "ranging.min_anchors", f"a 3-D fix needs at least 3 anchors, got {rg['min_anchors']}"
-        )
-        return None
+    rg, prop = tables["ranging"], tables["propagation"]
     send = tr["send_rate_kbps"]
+    duration_key, duration_s, duration_value, period_s = duration
     return Scenario(
-        name=top["name"] or _stem(source),
-        source=source,
+        name=source_name[1],
+        source=source_name[0],
         description=top["description"],
         seed=top["seed"],
-        duration_s=float(duration_s),
-        duration_key=given[0],
-        duration_value=float(top[given[0]]),
+        duration_s=duration_s,
+        duration_key=duration_key,
+        duration_value=duration_value,
         period_s=period_s,
         body=body,
         gravity=gravity,
         orbiters=tuple(orbiters),
         probes=tuple(probes),
-        probe_layout=layout,
+        probe_layout=tables["probe_layout"] if "probe_layout" in raw else None,
         elevation_mask_rad=math.radians(tables["visibility"]["elevation_mask_deg"]),
         traffic=TrafficSpec(
             data_rate_bps=tr["data_rate_kbps"] * 1e3,
@@ -288,28 +266,20 @@ def _stem(source: str) -> str:
     return base[:-5] if base.endswith(".toml") else base
 
 
-def _body(raw: Any, problems: _Problems) -> tuple[Ellipsoid | None, str]:
+def _body(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str]:
     """The body (None if invalid) and the gravity model name."""
     if raw is None:
         problems.add("body", "missing required table [body]")
         return None, "c20c22"
     if not isinstance(raw, dict):
-        problems.add("body", f"expected a table, got {raw!r}")
+        problems.add("body", f"expected a table, got {show(raw)}")
         return None, "c20c22"
     spec = TABLES["body"]
-    cat_name = raw.get("catalogue")
-    base = None
-    if cat_name is not None:
-        if cat_name not in CATALOGUE:
-            problems.add(
-                "body.catalogue", f"unknown body {cat_name!r}; valid: {', '.join(CATALOGUE)}"
-            )
-            return None, "c20c22"
-        base = CATALOGUE[cat_name]
-    vals = _table(raw, spec, "body", problems, required=base is None)
+    vals = table(raw, spec, "body", problems, required="catalogue" not in raw)
     gravity = vals["gravity"] or "c20c22"
     if any(vals[k] is None and k in raw for k in spec):
         return None, gravity
+    base = CATALOGUE.get(vals["catalogue"]) if vals["catalogue"] else None
     if base is None and any(
         vals[k] is None for k in ("semi_axes_km", "density_g_cm3", "spin_period_h")
     ):
@@ -322,37 +292,44 @@ def _body(raw: Any, problems: _Problems) -> tuple[Ellipsoid | None, str]:
             f"semi-axes must be ordered a >= b >= c (spin about the shortest), got {axes}",
         )
         return None, gravity
+    if c < FLATTEST_C_OVER_A * a:
+        problems.add(
+            "body.semi_axes_km",
+            f"c/a = {c / a:.3g} is flatter than {FLATTEST_C_OVER_A:g} (a plate, not a body)",
+        )
+        return None, gravity
     rho = vals["density_g_cm3"] * 1e3 if vals["density_g_cm3"] else base.density_kg_m3
     per = vals["spin_period_h"] * 3600.0 if vals["spin_period_h"] else base.spin_period_s
     return Ellipsoid(
-        cat_name or "body", float(a), float(b), float(c), float(rho), float(per)
+        vals["catalogue"] or "body", float(a), float(b), float(c), float(rho), float(per)
     ), gravity
 
 
 def _orbiters(
-    raw: Any, body: Ellipsoid | None, escape_a: float | None, problems: _Problems
+    raw: Any, body: Ellipsoid | None, escape_a: float | None, problems: Problems, nodes: list
 ) -> list[OrbiterSpec]:
+    """Valid orbiters; every valid name goes to ``nodes`` as (key path, name)."""
     if raw is None:
         problems.add("orbiters", "missing required array [[orbiters]]")
         return []
     if not isinstance(raw, list) or not raw:
         problems.add("orbiters", "expected one or more [[orbiters]] tables")
         return []
-    out, seen = [], set()
+    out = []
     for i, item in enumerate(raw):
         where = f"orbiters.{i}"
-        vals = _table(item, ARRAYS["orbiters"], where, problems)
-        name = vals["name"]
-        if name in seen:
-            problems.add(f"{where}.name", f"duplicate orbiter name {name!r}")
-        seen.add(name)
-        has_n = isinstance(item, dict) and "state_normalized" in item
-        has_pv = isinstance(item, dict) and ("position_km" in item or "velocity_m_s" in item)
+        vals = table(item, ARRAYS["orbiters"], where, problems)
+        if vals["name"] is not None:
+            nodes.append((f"{where}.name", vals["name"]))
+        if not isinstance(item, dict):
+            continue
+        has_n = "state_normalized" in item
+        has_pv = "position_km" in item or "velocity_m_s" in item
         if has_n == has_pv:
             problems.add(where, "give either state_normalized or position_km + velocity_m_s")
             continue
         if has_pv and (vals["position_km"] is None or vals["velocity_m_s"] is None):
-            if isinstance(item, dict) and ("position_km" not in item or "velocity_m_s" not in item):
+            if "position_km" not in item or "velocity_m_s" not in item:
                 problems.add(where, "position_km and velocity_m_s go together")
             continue
         if body is None or (has_n and vals["state_normalized"] is None):
@@ -372,41 +349,63 @@ def _orbiters(
         if escape_a and np.linalg.norm(state[:3]) >= escape_a * body.a_m:
             problems.add(key, f"initial position is outside the escape sphere ({escape_a} a)")
             continue
-        out.append(OrbiterSpec(name, tuple(float(v) for v in state)))
+        if vals["name"] is not None:
+            out.append(OrbiterSpec(vals["name"], tuple(float(v) for v in state)))
     return out
 
 
 def _probes(
-    raw: dict, layout: dict | None, seed: int | None, body: Ellipsoid | None, problems: _Problems
-) -> tuple[list[ProbeSpec], dict | None]:
+    raw: dict,
+    layout: dict | None,
+    seed: int | None,
+    body: Ellipsoid | None,
+    problems: Problems,
+    nodes: list,
+) -> list[ProbeSpec]:
+    """Explicit and laid-out probes; every name goes to ``nodes`` as (key path, name)."""
     out: list[ProbeSpec] = []
     items = raw.get("probes", [])
     if not isinstance(items, list):
         problems.add("probes", "expected [[probes]] tables")
         items = []
     for i, item in enumerate(items):
-        vals = _table(item, ARRAYS["probes"], f"probes.{i}", problems)
+        vals = table(item, ARRAYS["probes"], f"probes.{i}", problems)
+        if vals["name"] is not None:
+            nodes.append((f"probes.{i}.name", vals["name"]))
         if None not in (vals["name"], vals["lat_deg"], vals["lon_deg"]):
             out.append(
                 ProbeSpec(
                     vals["name"], math.radians(vals["lat_deg"]), math.radians(vals["lon_deg"])
                 )
             )
-    if layout is not None and layout["latitudes_deg"] is not None and body is not None:
+    if not items and layout is None:
+        problems.add("probes", "no probes: give [[probes]] tables or a [probe_layout] table")
+    if layout is None or None in (layout["latitudes_deg"], layout["name_prefix"]):
+        return out
+    names = [f"{layout['name_prefix']}{k + 1}" for k in range(6)]
+    nodes += [("probe_layout.name_prefix", n) for n in names]
+    bad = [(n, node_name_problem(n)) for n in names if node_name_problem(n)]
+    if bad:
+        problems.add("probe_layout.name_prefix", f"makes the probe name {bad[0][0]!r}: {bad[0][1]}")
+    elif body is not None:
         from ..physics.surface import paper_layout
 
         lseed = layout["seed"] if layout["seed"] is not None else (seed or 0)
-        names = [f"{layout['name_prefix']}{k + 1}" for k in range(6)]
         sites = paper_layout(
             body, np.radians(layout["latitudes_deg"]), np.random.default_rng(lseed), names
         )
         out += [ProbeSpec(s.name, float(s.lat_rad), float(s.lon_rad)) for s in sites]
-    if not items and layout is None:
-        problems.add("probes", "no probes: give [[probes]] tables or a [probe_layout] table")
-    names = [p.name for p in out]
-    for n in {n for n in names if names.count(n) > 1}:
-        problems.add("probes", f"duplicate probe name {n!r}")
-    return out, layout
+    return out
+
+
+def _unique_nodes(nodes: list[tuple[str, str]], problems: Problems) -> None:
+    """Every probe and orbiter name once (rows of the outputs are keyed by node name)."""
+    first: dict[str, str] = {}
+    for path, name in nodes:
+        if name in first:
+            problems.add(path, f"duplicate node name {name!r} (also {first[name]})")
+        else:
+            first[name] = path
 
 
 __all__ = ["ScenarioError", "load_scenario", "load_scenario_path"]

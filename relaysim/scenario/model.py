@@ -7,10 +7,14 @@ checked and converted (km -> m, h -> s, kbit/s -> bit/s, deg -> rad).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..physics.body import Ellipsoid
+
+if TYPE_CHECKING:
+    from .cost import CostEstimate
 
 
 @dataclass(frozen=True)
@@ -103,6 +107,8 @@ class Scenario:
     ranging: RangingSpec | None
     propagation: PropagationSpec
     plots: bool
+    cost: CostEstimate | None = None
+    """What the run will cost (:func:`relaysim.scenario.cost.estimate_cost`), set by the loader."""
 
 
 __all__ = [

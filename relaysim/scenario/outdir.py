@@ -3,12 +3,42 @@
 Every command that writes (``run``, ``sweep``, ``reproduce``, ``bench``) calls
 :func:`check_output_dir` before it computes anything, so that a bad ``--out`` is an
 input error (exit 2) and not a traceback after the whole simulation.
+
+A run's directory is replaced, never deleted first (:func:`install`): the new result is
+written into a staging directory ``.<name>.partial-<pid>-<rand>`` beside it, the old
+directory is renamed aside to ``.<name>.old-<pid>-<rand>``, the new one renamed in, and
+only then the old one removed. A kill at any point leaves the old or the new complete
+result; :func:`clean_stale` (run at the start of every write into the same parent)
+removes the staging directories of dead processes and puts an aside directory back when
+its output is missing. An existing directory is replaced only if it is a relaysim
+output: a ``run.json`` written by relaysim and nothing beyond the files it lists.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
+import re
+import secrets
+import shutil
+import tempfile
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+
+MARKER = "relaysim_output"
+"""The ``run.json`` key that says relaysim wrote the directory (value: manifest version)."""
+
+LEGACY_KEYS = frozenset({"scenario", "source", "files"})
+"""The keys of a ``run.json`` written by relaysim before the marker existed."""
+
+PSEUDO_FILESYSTEMS = frozenset(
+    {"proc", "sysfs", "devtmpfs", "devpts", "cgroup", "cgroup2", "debugfs", "tracefs",
+     "securityfs", "configfs", "pstore", "bpf", "mqueue", "fusectl", "hugetlbfs"}
+)  # fmt: skip
+"""Filesystem types that hold no files of ours (``/proc``, ``/sys``, ``/dev``)."""
+
+_STALE = re.compile(r"^\.(?P<name>.+)\.(?P<kind>partial|old)-(?P<pid>\d+)-[0-9a-z_]+$")
 
 
 class OutputDirError(Exception):
@@ -19,28 +49,268 @@ class OutputDirError(Exception):
         self.problems = list(problems)
         super().__init__("\n".join(self.problems))
 
+    def __reduce__(self):  # picklable from worker processes (reproduce)
+        return (type(self), (self.problems,))
 
-def check_output_dir(path: str | os.PathLike, option: str = "--out") -> Path:
-    """Check that ``path`` can be created or replaced as an output directory.
 
-    Raises :class:`OutputDirError` naming ``option`` when ``path`` (or one of its
-    parents) is a file, or the nearest existing ancestor is not writable. Returns the
-    path. Nothing is created.
+class OutputWriteError(OutputDirError):
+    """Writing failed after the work (disk full, permissions changed): the staging
+    directory is removed and the previous output, if any, is untouched."""
+
+
+def default_out_dir(
+    name: str, overrides: Sequence[str] = (), base: str = "reports", source: str | None = None
+) -> Path:
+    """``base/<name>/``, or ``base/<name>-<8 hex>/`` when there are overrides.
+
+    ``overrides`` are the ``key.path=value`` strings of ``--set`` (and ``seed=N`` of
+    ``--seed``), in order; the suffix is the start of the sha256 of them, so a run with
+    overrides never replaces the plain run's directory. ``name`` must be one safe path
+    component (no separator, no ``..``, no leading dot), else :class:`OutputDirError`
+    (naming the scenario file ``source`` when given).
+    """
+    if not name or "/" in name or "\\" in name or name.startswith(".") or "\0" in name:
+        where = f"{source}: " if source else ""
+        raise OutputDirError(
+            [f"{where}name: {name!r} is not a plain name (no '/', '\\', '..' or leading "
+             "'.'): it names the output directory; rename it or give --out"]
+        )  # fmt: skip
+    if not overrides:
+        return Path(base) / name
+    digest = hashlib.sha256("\n".join(overrides).encode()).hexdigest()[:8]
+    return Path(base) / f"{name}-{digest}"
+
+
+def check_output_dir(
+    path: str | os.PathLike,
+    option: str = "--out",
+    *,
+    replace: bool = False,
+    protect: Iterable[str | os.PathLike] = (),
+) -> Path:
+    """Check that ``path`` can be created (or written into) as an output directory.
+
+    Raises :class:`OutputDirError` naming ``option`` when ``path`` or one of its parents
+    is a file, or a probe directory cannot be created and removed in the nearest existing
+    ancestor (unwritable, read-only, ``/proc``, ``/sys``), or that ancestor is on a
+    pseudo-filesystem. With ``replace`` (a run's directory, replaced as a whole) also when
+    ``path`` is ``/``, the home or the current directory, a symbolic link, an ancestor of
+    a ``protect`` path (the scenario file), or an existing directory that is not a
+    relaysim output (:func:`replace_problems`). Returns ``path``; nothing is left behind.
     """
     out = Path(path)
+    label = f"{option}: {out}"
+    if out.is_symlink() and replace:
+        raise OutputDirError([f"{label}: is a symbolic link; give the directory it points to"])
     if out.exists() and not out.is_dir():
-        raise OutputDirError([f"{option}: {out} exists and is not a directory"])
-    anc = out
-    while not anc.exists():
-        if anc.parent == anc:
-            break
+        raise OutputDirError([f"{label}: exists and is not a directory"])
+    anc = Path(os.path.abspath(out))
+    while not anc.exists() and anc.parent != anc:
         anc = anc.parent
-    if anc.exists() and not anc.is_dir():
-        raise OutputDirError([f"{option}: {out}: {anc} is a file, not a directory"])
-    probe = anc if anc.exists() else Path(".")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputDirError([f"{option}: {out}: {probe} is not writable"])
+    if not anc.is_dir():
+        raise OutputDirError([f"{label}: {anc} is a file, not a directory"])
+    if replace:
+        _refuse_special(out, label, protect)
+        if out.exists():
+            problems = replace_problems(out)
+            if problems:
+                raise OutputDirError([f"{label}: {p}" for p in problems])
+        anc = Path(os.path.abspath(out)).parent
+        while not anc.exists() and anc.parent != anc:
+            anc = anc.parent
+    fs = filesystem_type(anc)
+    if fs in PSEUDO_FILESYSTEMS:
+        raise OutputDirError([f"{label}: {anc} is on a {fs} pseudo-filesystem, not a disk"])
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".relaysim-probe-", dir=anc))
+    except OSError as exc:
+        raise OutputDirError(
+            [f"{label}: cannot create a directory in {anc}: {_why(exc)}"]
+        ) from None
     return out
 
 
-__all__ = ["OutputDirError", "check_output_dir"]
+def _refuse_special(out: Path, label: str, protect: Iterable) -> None:
+    real = Path(os.path.realpath(out))
+    special = {Path(os.path.realpath(os.getcwd())): "the current directory"}
+    try:
+        special[Path(os.path.realpath(Path.home()))] = "the home directory"
+    except RuntimeError:  # no home directory known
+        pass
+    if real == Path(real.anchor):
+        special[real] = "the root directory"
+    if real in special:
+        raise OutputDirError([f"{label}: is {special[real]}; relaysim replaces its output dir"])
+    for p in protect:
+        if real in Path(os.path.realpath(p)).parents:
+            raise OutputDirError([f"{label}: contains {p}; relaysim replaces its output dir"])
+
+
+def filesystem_type(path: str | os.PathLike) -> str | None:
+    """Type of the filesystem that holds ``path`` (Linux ``/proc/self/mounts``), or None."""
+    real = os.path.realpath(path)
+    try:
+        with open("/proc/self/mounts") as fh:
+            mounts = [line.split()[1:3] for line in fh if len(line.split()) > 2]
+    except OSError:
+        return None
+    best, fs = "", None
+    for mnt, kind in mounts:
+        mnt = mnt.replace("\\040", " ")
+        inside = real == mnt or real.startswith(mnt.rstrip("/") + "/")
+        if inside and len(mnt) >= len(best):
+            best, fs = mnt, kind
+    return fs
+
+
+def read_manifest(out: Path) -> dict | None:
+    """The ``run.json`` of ``out`` if relaysim wrote it (marker or legacy keys), else None."""
+    try:
+        data = json.loads((out / "run.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("files"), list):
+        return None
+    if data.get(MARKER) != 1 and set(data) != LEGACY_KEYS:
+        return None
+    return data
+
+
+def replace_problems(out: Path) -> list[str]:
+    """Why the existing directory ``out`` may not be replaced ([] if it may).
+
+    It may when it is empty, or holds a relaysim ``run.json`` and no entry beyond the
+    regular files that manifest lists (anything else is a user's file: never deleted).
+    """
+    try:
+        entries = sorted(os.listdir(out))
+    except OSError as exc:
+        return [f"cannot list it: {_why(exc)}"]
+    if not entries:
+        return []
+    manifest = read_manifest(out)
+    if manifest is None:
+        why = "its run.json was not written by relaysim" if "run.json" in entries else "no run.json"
+        return [f"exists and is not a relaysim output ({why}); not replacing it"]
+    listed = {str(f) for f in manifest["files"]} | {"run.json"}
+    foreign = []
+    for e in entries:
+        p = out / e
+        if e not in listed or p.is_symlink() or not p.is_file():
+            foreign.append(e + ("/" if p.is_dir() and not p.is_symlink() else ""))
+    if foreign:
+        shown = ", ".join(foreign[:10]) + (
+            f" and {len(foreign) - 10} more" if len(foreign) > 10 else ""
+        )
+        return [f"holds files relaysim did not write ({shown}); not replacing it"]
+    return []
+
+
+def new_staging(out: Path) -> Path:
+    """A fresh staging directory ``.<name>.partial-<pid>-<rand>`` beside ``out`` (mode
+    0777 less the umask, as a plain ``mkdir``: the result keeps the usual permissions)."""
+    while True:
+        stage = out.parent / f".{out.name}.partial-{os.getpid()}-{secrets.token_hex(4)}"
+        try:
+            stage.mkdir()
+            return stage
+        except FileExistsError:
+            continue
+
+
+def install(stage: Path, out: Path, option: str = "out_dir") -> None:
+    """Rename the complete directory ``stage`` to ``out``, replacing a relaysim output.
+
+    Order: old -> ``.<name>.old-<pid>-<rand>``, stage -> out, remove the old; if the
+    second rename fails the old one is renamed back. Raises :class:`OutputDirError` if
+    ``out`` is not replaceable (checked again here, after the work).
+    """
+    if not os.path.lexists(out):
+        os.replace(stage, out)
+        return
+    if out.is_symlink() or not out.is_dir():
+        raise OutputDirError([f"{option}: {out}: exists and is not a directory"])
+    problems = replace_problems(out)
+    if problems:
+        raise OutputDirError([f"{option}: {out}: {p}" for p in problems])
+    aside = out.parent / f".{out.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
+    os.replace(out, aside)
+    try:
+        os.replace(stage, out)
+    except BaseException:
+        try:
+            os.replace(aside, out)
+        except OSError:  # left for clean_stale of the next write
+            pass
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (signal 0); unknown counts as alive."""
+    if pid <= 0:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+def clean_stale(parent: Path) -> list[str]:
+    """Remove what killed writers left in ``parent``; returns what was done.
+
+    Only directories named ``.<name>.partial-<pid>-<rand>`` or ``.<name>.old-<pid>-<rand>``
+    whose process is dead: a staging directory is removed; an aside directory is renamed
+    back to ``<name>`` when that is missing, else removed (both only if it is a relaysim
+    output). Errors are ignored: cleaning is best effort.
+    """
+    done = []
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return done
+    for entry in entries:
+        m = _STALE.match(entry.name)
+        if not m or not entry.is_dir(follow_symlinks=False):
+            continue
+        pid = int(m["pid"])
+        if pid == os.getpid() or pid_alive(pid):
+            continue
+        path = Path(entry.path)
+        try:
+            if m["kind"] == "partial":
+                shutil.rmtree(path)
+                done.append(f"removed {path}")
+            elif replace_problems(path) == []:
+                target = parent / m["name"]
+                if not os.path.lexists(target):
+                    os.replace(path, target)
+                    done.append(f"restored {target} from {path}")
+                else:
+                    shutil.rmtree(path)
+                    done.append(f"removed {path}")
+        except OSError:
+            continue
+    return done
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+__all__ = [
+    "OutputDirError",
+    "OutputWriteError",
+    "check_output_dir",
+    "default_out_dir",
+    "replace_problems",
+    "read_manifest",
+    "new_staging",
+    "install",
+    "clean_stale",
+    "filesystem_type",
+    "MARKER",
+]

@@ -2,17 +2,21 @@
 
 The physics and network layers do the work; this module only sequences them and hands
 the records to ``output`` for tables. Files are written into a staging directory that is
-renamed into place at the end, so a directory with ``summary.md`` is a complete run.
+renamed into place at the end (:mod:`relaysim.scenario.outdir`), so a directory with a
+``run.json`` is a complete run, and ``run.json`` says how it was made (provenance).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
 import os
 import shutil
-import tempfile
+import sys
 import time
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 
 import pandas as pd
@@ -24,6 +28,7 @@ from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import PropagationSettings, propagate
 from ..physics.trajectory import Trajectory
 from .model import Scenario
+from .outdir import OutputWriteError, check_output_dir, clean_stale, install, new_staging
 from .stages import SKIPPED, STAGES
 
 
@@ -45,8 +50,13 @@ class RunResult:
     make_plots: bool = True
 
 
-def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
-    """Propagate every orbiter for the scenario's duration; statistics of each."""
+def propagate_all(
+    scenario: Scenario, on_orbiter=None
+) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
+    """Propagate every orbiter for the scenario's duration; statistics of each.
+
+    ``on_orbiter(name)`` is called before each orbiter is propagated (progress).
+    """
     body = scenario.body
     grav = gravity_model(scenario.gravity, body)
     settings = PropagationSettings(
@@ -56,6 +66,8 @@ def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[Orbit
     )
     trajs, stats = {}, []
     for orb in scenario.orbiters:
+        if on_orbiter is not None:
+            on_orbiter(orb.name)
         tr = propagate(orb.name, body, grav, orb.state0_array, scenario.duration_s, settings)
         trajs[orb.name] = tr
         period = scenario.period_s or scenario.duration_s
@@ -63,24 +75,44 @@ def propagate_all(scenario: Scenario) -> tuple[dict[str, Trajectory], list[Orbit
     return trajs, stats
 
 
-def run_scenario(scenario: Scenario, plots: bool | None = None) -> RunResult:
+def run_scenario(
+    scenario: Scenario, plots: bool | None = None, progress: bool = False
+) -> RunResult:
     """Run every stage the scenario asks for; returns the in-memory result.
 
     ``plots`` overrides the scenario's ``output.plots`` (sweeps run without figures).
+    ``progress``: a tqdm bar on stderr, one step per orbiter propagated and per stage.
     """
-    t0 = time.perf_counter()
-    trajs, stats = propagate_all(scenario)
-    result = RunResult(scenario, trajs, stats)
-    result.make_plots = scenario.plots if plots is None else plots
-    result.timings_s["propagation"] = time.perf_counter() - t0
-    result.tables["orbit"] = orbit_frame(stats)
-    for tr in trajs.values():
-        if tr.status != "ok":
-            result.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
-    for stage in STAGES:
-        t1 = time.perf_counter()
-        if stage(result) is not SKIPPED:
-            result.timings_s[stage.__name__.removeprefix("stage_")] = time.perf_counter() - t1
+    from tqdm import tqdm
+
+    n_steps = len(scenario.orbiters) + len(STAGES)
+    bar = tqdm(total=n_steps, unit="step", file=sys.stderr, disable=not progress, leave=False)
+    begun = False
+
+    def start(label: str) -> None:  # the previous step is done, ``label`` begins
+        nonlocal begun
+        if begun:
+            bar.update(1)
+        begun = True
+        bar.set_description_str(f"{scenario.name}: {label}")
+
+    with bar:
+        t0 = time.perf_counter()
+        trajs, stats = propagate_all(scenario, on_orbiter=lambda n: start(f"propagate {n}"))
+        result = RunResult(scenario, trajs, stats)
+        result.make_plots = scenario.plots if plots is None else plots
+        result.timings_s["propagation"] = time.perf_counter() - t0
+        result.tables["orbit"] = orbit_frame(stats)
+        for tr in trajs.values():
+            if tr.status != "ok":
+                result.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
+        for stage in STAGES:
+            name = stage.__name__.removeprefix("stage_")
+            start(name)
+            t1 = time.perf_counter()
+            if stage(result) is not SKIPPED:
+                result.timings_s[name] = time.perf_counter() - t1
+        bar.update(bar.total - bar.n)
     return result
 
 
@@ -88,10 +120,35 @@ EXPORTS = ("ion", "oem", "tdm")
 """``relaysim run --export`` formats: ION contact plan, CCSDS OEM (orbits), CCSDS TDM (ranges)."""
 
 
+def export_problems(sc: Scenario, exports: list[str]) -> list[str]:
+    """Why the requested exports cannot be written for ``sc`` (checked before the work)."""
+    problems = [
+        f"--export: unknown format {e!r}; valid: {', '.join(EXPORTS)}"
+        for e in exports
+        if e not in EXPORTS
+    ]
+    if "ion" in exports:
+        for key, rate in (
+            ("relay.link_rate_kbps", sc.relay.link_rate_bps),
+            ("earth.link_rate_kbps", sc.earth.link_rate_bps),
+        ):
+            if not (math.isfinite(rate) and rate >= 8.0):
+                problems.append(
+                    f"{sc.source}: {key}: --export ion needs a finite rate of at least "
+                    f"0.008 kbit/s (ION counts whole bytes/s), got {rate / 1e3:g}"
+                )
+    return problems
+
+
 def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]:
     """Write the requested exports into directory ``out``; returns notes on what was skipped."""
+    from ..network.simulate import NetworkConfig
     from ..output.ccsds import write_oem, write_tdm
-    from ..output.contact_plan import ion_node_numbers, write_ion_contact_plan
+    from ..output.contact_plan import (
+        ion_node_numbers,
+        write_ion_contact_plan,
+        write_ion_earth_links,
+    )
     from ..physics.constants import C_M_S
 
     notes = []
@@ -107,8 +164,14 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
             for row in vis.itertuples():
                 owlt[(row.orbiter, row.probe)] = float(row.max_range_visible_m) / C_M_S
         nodes = ion_node_numbers([o.name for o in sc.orbiters], [p.name for p in sc.probes])
+        # the network model's orbiter -> Earth link: always up over each trajectory, with
+        # the light time the simulation gives it (0 s: Earth's distance is not an input)
+        spans = {n: (0.0, float(t.t_end_s)) for n, t in result.trajectories.items()}
         with open(out / "contact_plan.ion", "w") as fh:
             write_ion_contact_plan(fh, contacts, sc.relay.link_rate_bps, owlt or 0.0, nodes)
+            write_ion_earth_links(
+                fh, spans, sc.earth.link_rate_bps, NetworkConfig.earth_owlt_s, nodes
+            )
     if "oem" in exports:
         trajs = [t for t in result.trajectories.values() if t.duration_s > 0]
         if trajs:
@@ -124,39 +187,94 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
     return notes
 
 
-def write_result(result: RunResult, out_dir: Path, exports: list[str] | None = None) -> Path:
-    """Write every table as CSV, the figures as PNG, the exports and summary.md, atomically
-    into out_dir."""
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
+def write_result(
+    result: RunResult,
+    out_dir: Path,
+    exports: list[str] | None = None,
+    provenance: dict | None = None,
+    option: str = "out_dir",
+) -> Path:
+    """Write every table as CSV, the figures as PNG, the exports, summary.md and run.json
+    into a staging directory, then put it in place of ``out_dir`` atomically.
+
+    An existing ``out_dir`` is replaced only if relaysim wrote it (see
+    :mod:`relaysim.scenario.outdir`); otherwise :class:`OutputDirError` and nothing is
+    touched. ``provenance``: extra ``run.json`` fields (``overrides``, ``command``, ...).
+    A write failure (disk full, permissions) raises :class:`OutputWriteError` naming
+    ``option``; the staging directory is removed and the previous output is untouched.
+    """
+    out = Path(os.path.abspath(out_dir))
+    check_output_dir(out, option, replace=True, protect=_protected(result.scenario.source))
+    stage = None
     try:
-        for name, df in result.tables.items():
-            write_csv(df, stage / f"{name}.csv")
-        for name, fig in result.figures.items():
-            fig.savefig(stage / f"{name}.png", dpi=110, bbox_inches="tight")
-        result.notes += write_exports(result, stage, exports or [])
-        (stage / "summary.md").write_text(render_summary(result))
-        manifest = {
-            "scenario": result.scenario.name,
-            "source": result.scenario.source,
-            "files": sorted(p.name for p in stage.iterdir()),
-        }
-        (stage / "run.json").write_text(json.dumps(manifest, indent=1) + "\n")
-        if out_dir.exists():
-            if not (out_dir / "run.json").exists() and any(out_dir.iterdir()):
-                raise FileExistsError(
-                    f"{out_dir} exists and is not a relaysim output directory; not replacing it"
-                )
-            shutil.rmtree(out_dir)
-        os.replace(stage, out_dir)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        clean_stale(out.parent)
+        stage = new_staging(out)
+        _write_files(result, stage, exports or [], dict(provenance or {}))
+        install(stage, out, option)
+    except OSError as exc:
+        name = getattr(exc, "filename", None)
+        what = f" {Path(os.fsdecode(name)).name}" if isinstance(name, (str, bytes)) else ""
+        raise OutputWriteError(
+            [f"{option}: {out}: cannot write{what}: {exc.strerror or exc}; "
+             "nothing was replaced (a previous output there is untouched)"]
+        ) from None  # fmt: skip
     finally:
-        if stage.exists():
+        if stage is not None and stage.exists():
             shutil.rmtree(stage, ignore_errors=True)
-    return out_dir
+    return Path(out_dir)
 
 
-def render_summary(result: RunResult) -> str:
+def _protected(source: str) -> list[str]:
+    return [source] if source and os.path.exists(source) else []
+
+
+def _write_files(result: RunResult, stage: Path, exports: list[str], prov: dict) -> None:
+    for name, df in result.tables.items():
+        write_csv(df, stage / f"{name}.csv")
+    for name, fig in result.figures.items():
+        fig.savefig(stage / f"{name}.png", dpi=110, bbox_inches="tight")
+    result.notes += write_exports(result, stage, exports)
+    (stage / "summary.md").write_text(render_summary(result, prov.get("overrides", ())))
+    manifest = provenance_record(result.scenario, prov)
+    manifest["files"] = sorted(p.name for p in stage.iterdir())
+    (stage / "run.json").write_text(json.dumps(manifest, indent=1) + "\n")
+
+
+def _version() -> str:
+    import importlib.metadata as md
+
+    try:
+        return md.version("relaysim")
+    except md.PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "0+unknown"
+
+
+def provenance_record(sc: Scenario, prov: dict) -> dict:
+    """The ``run.json`` fields before ``files``: the relaysim marker, version, scenario
+    file and its sha256, overrides, seed used, command line, UTC time; ``prov`` wins."""
+    from .outdir import MARKER
+
+    sha = None
+    if sc.source and os.path.isfile(sc.source):
+        sha = hashlib.sha256(Path(sc.source).read_bytes()).hexdigest()
+    record = {
+        MARKER: 1,
+        "relaysim_version": _version(),
+        "scenario": sc.name,
+        "source": sc.source,
+        "source_sha256": sha,
+        "overrides": [],
+        "seed": sc.seed,
+        "command": None,
+        "utc": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    record.update(prov)
+    return record
+
+
+def render_summary(result: RunResult, overrides=()) -> str:
+    """summary.md: the scenario, the overrides applied, notes, tables, figures, timings."""
     sc = result.scenario
     s = Summary(f"relaysim run: {sc.name}")
     b = sc.body
@@ -169,6 +287,10 @@ def render_summary(result: RunResult) -> str:
         f"mu = {b.mu_m3_s2:.6g} m^3/s^2; duration {sc.duration_value:g} "
         f"{sc.duration_key.removeprefix('duration_')} = {sc.duration_s:.6g} s.",
     )
+    if overrides:
+        s.text("Overrides applied: " + ", ".join(f"`{o}`" for o in overrides) + ".")
+    else:
+        s.text("Overrides applied: none (the scenario file as written).")
     for n in result.notes:
         s.text(f"**Note:** {n}")
     for name, df in result.tables.items():

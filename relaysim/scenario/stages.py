@@ -6,22 +6,20 @@ of the lower layers and stores tables (DataFrames) and figures on it.
 
 from __future__ import annotations
 
-import itertools
-
-from ..output.visibility_plot import plot_visibility_timeline
+from ..output.visibility_plot import MAX_ROWS, plot_visibility_timeline
 from ..output.visibility_tables import contacts_frame, sites_frame, visibility_frame
-from ..physics.surface import site_from_latlon
-from ..physics.visibility import sites_see_each_other
-from ..physics.windows import find_windows_many, window_stats
+from ..physics.surface import site_arrays, site_from_latlon
+from ..physics.visibility import visible_site_pairs
+from ..physics.windows import find_windows_many, window_stats_many
 
 SKIPPED = object()
 """What a stage returns when the scenario does not ask for it (no timing is recorded)."""
 
 
-def _figure():
+def _figure(height_in: float = 4.0):
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10, 4))
+    fig = Figure(figsize=(10, height_in))
     return fig, fig.add_subplot(1, 1, 1)
 
 
@@ -37,19 +35,18 @@ def stage_visibility(result) -> None:
                 windows[(name, s.name)] = _empty()
             continue
         found = find_windows_many(traj, sites, sc.elevation_mask_rad)
-        for s, w in zip(sites, found, strict=True):
+        stats = window_stats_many(traj, sites, found, traj.duration_s, sc.body)
+        for s, w, st in zip(sites, found, stats, strict=True):
             windows[(name, s.name)] = w
-            rows.append((name, s, window_stats(traj, s, w, traj.duration_s, sc.body)))
+            rows.append((name, s, st))
     result.windows = windows
-    los = {
-        (a.name, b.name): sites_see_each_other(sc.body, a, b)
-        for a, b in itertools.permutations(sites, 2)
-    }
-    result.tables["sites"] = sites_frame(sites, los)
+    pairs = visible_site_pairs(sc.body, site_arrays(sites)[0])  # no N x N table
+    result.tables["sites"] = sites_frame(sites, pairs)
     result.tables["visibility"] = visibility_frame(rows)
     result.tables["contacts"] = contacts_frame(windows)
     if result.make_plots:
-        fig, ax = _figure()
+        n_rows = len(sites) if len(sites) <= MAX_ROWS else 0  # above MAX_ROWS: aggregated
+        fig, ax = _figure(min(max(4.0, 0.8 + 0.25 * n_rows), 12.0))
         plot_visibility_timeline(
             windows, max(t.t_end_s for t in result.trajectories.values()), ax=ax
         )
@@ -71,7 +68,7 @@ def stage_ranging(result) -> None:
         return SKIPPED
     import numpy as np
 
-    from ..network.ranging import RangingConfig, simulate_ranging
+    from ..network.ranging import RangingConfig, ranging_notes, simulate_ranging
     from ..output.ranging_tables import fixes_frame, ranges_frame
 
     cfg = RangingConfig(
@@ -103,6 +100,8 @@ def stage_ranging(result) -> None:
         np.random.default_rng(sc.seed),
     )
     result.ranging = res
+    speed = [st.mean_speed_rotating_m_s for st in result.orbit_stats if st.orbiter in trajs]
+    result.notes += ranging_notes(cfg, res, len(result.sites), max(speed, default=None))
     result.tables["ranges"] = ranges_frame(res)
     result.tables["fixes"] = fixes_frame(res)
     result.tables["fix_summary"] = fix_summary(result.tables["fixes"])
@@ -146,6 +145,7 @@ def stage_network(result) -> None:
     from ..network.topology import earliest_arrival, network_graph
     from ..output.buffer_plot import plot_buffers
     from ..output.network_tables import (
+        bit_balance_table,
         buffer_timeseries_table,
         buffers_table,
         network_table,
@@ -183,6 +183,7 @@ def stage_network(result) -> None:
         result.notes.append(f"network: {res.message}")
     result.tables["rates"] = rates_table(res)
     result.tables["buffers"] = buffers_table(res)
+    result.tables["bit_balance"] = bit_balance_table(res)
     result.tables["buffer_timeseries"] = buffer_timeseries_table(res)
     if res.relay is not None:
         net = network_table(res.relay)

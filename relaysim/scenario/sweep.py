@@ -11,37 +11,42 @@ picklable ``worker(overrides, seed) -> dict`` of headline figures, and one CSV.
 - ``run_sweep(points, worker, csv)`` runs them on a local process pool, in this process
   (``workers=0``) or on a Dask cluster (``scheduler=address``). Every finished point is
   appended to the CSV at once (flush + fsync), so a killed sweep loses only the points
-  in flight; ``resume=True`` skips the ids already there. At the end the CSV is rewritten
-  in grid order, so a resumed sweep and an uninterrupted one give the same file.
-
-CSV columns: point_id, status ("ok" | "error"), error, seed, one column per varied key,
-then the union of the worker's figures (in the worker's order when it returns a fixed
-schema; otherwise by first appearance in grid order).
+  in flight; ``resume=True`` skips the ids already there (and, given a fingerprint of
+  the settings, refuses a journal made with others). At the end the CSV is rewritten in
+  grid order, so a resumed sweep and an uninterrupted one give the same file. The files
+  are :mod:`relaysim.scenario.sweep_journal`'s.
 """
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
-import csv
-import hashlib
-import io
 import itertools
-import json
-import math
 import os
 import pickle
 import re
-import tempfile
+import socket
 import time
 from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 
 from relaysim.scenario.overrides import parse_value
+from relaysim.scenario.sweep_journal import (
+    FIXED_COLUMNS,
+    CsvJournal,
+    format_value,
+    journal_row,
+    point_id,
+    read_finished,
+    resume_problems,
+    write_sidecar,
+)
 
-FIXED_COLUMNS = ("point_id", "status", "error", "seed")
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*(\.([A-Za-z_][A-Za-z0-9_-]*|\d+))*$")
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _LINSPACE_RE = re.compile(rf"^\s*({_NUM})\s*:\s*({_NUM})\s*:\s*(\d+)\s*$")
@@ -120,29 +125,12 @@ def _split_top_level(text: str) -> list[str]:
     return items
 
 
-def format_value(value: object) -> str:
-    """A value as written in the CSV (and hashed into point ids): TOML-like, floats in
-    shortest round-trip form, NaN/inf as nan/inf, None as ''."""
-    if value is None:
-        return ""
-    if isinstance(value, bool | np.bool_):
-        return "true" if value else "false"
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    if isinstance(value, float | np.floating):
-        v = float(value)
-        return "nan" if math.isnan(v) else repr(v)
-    if isinstance(value, list | tuple | np.ndarray):
-        return "[" + ", ".join(format_value(v) for v in value) + "]"
-    return str(value)
-
-
 def parse_vary(specs: list[str]) -> dict[str, list[object]]:
     """Parse ``key.path=v1,v2,...`` specs into {key path: [values]} (spec order kept).
 
     An item ``start:stop:num`` expands to ``numpy.linspace(start, stop, num)`` floats.
     Raises :class:`SweepSpecError` naming the key for: no '=', a malformed key path, an
-    empty value list or item, num < 1, a duplicate value, a key given twice.
+    empty value list or item, num < 1, a duplicate value, a key given twice, ``seed``.
     """
     vary: dict[str, list[object]] = {}
     for spec in specs:
@@ -154,6 +142,8 @@ def parse_vary(specs: list[str]) -> dict[str, list[object]]:
             raise SweepSpecError(key or spec, "malformed key path (want e.g. traffic.alpha)")
         if key in vary:
             raise SweepSpecError(key, "key given twice; put all its values in one --vary")
+        if key in FIXED_COLUMNS:
+            raise SweepSpecError(key, "is a column of every sweep; for seeds give --samples N")
         if not text.strip():
             raise SweepSpecError(key, "empty value list")
         values: list[object] = []
@@ -180,18 +170,6 @@ def parse_vary(specs: list[str]) -> dict[str, list[object]]:
     return vary
 
 
-def point_id(overrides: Mapping[str, object], seed: int | None) -> str:
-    """Stable 12-hex id: SHA-1 of the sorted, formatted overrides and the seed."""
-    canon = json.dumps(
-        {
-            "o": sorted((k, type(v).__name__, format_value(v)) for k, v in overrides.items()),
-            "s": seed,
-        },
-        sort_keys=True,
-    )
-    return hashlib.sha1(canon.encode()).hexdigest()[:12]
-
-
 def grid_points(
     vary: Mapping[str, list[object]], samples: int | None = None, base_seed: int | None = None
 ) -> list[SweepPoint]:
@@ -199,7 +177,7 @@ def grid_points(
     seeds ``base_seed + k`` (k = 0..samples-1, innermost; base_seed None -> 0). Without
     ``samples`` every point has seed ``base_seed`` (None: the scenario's own seed)."""
     if samples is not None and samples < 1:
-        raise SweepSpecError("--samples", f"must be >= 1, got {samples}")
+        raise SweepError([f"--samples: must be >= 1, got {samples}"])
     keys = list(vary)
     if samples is None:
         seeds: list[int | None] = [base_seed]
@@ -255,114 +233,6 @@ def _one_line(text: str) -> str:
     return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
-def _row(point: SweepPoint, status: str, figures: dict[str, str], error: str) -> dict:
-    row = {
-        "point_id": point.point_id,
-        "status": status,
-        "error": error,
-        "seed": format_value(point.seed),
-    }
-    row.update({k: format_value(v) for k, v in point.overrides.items()})
-    row.update(figures)
-    return row
-
-
-class _CsvJournal:
-    """The sweep CSV: one header row, rows appended with flush + fsync; rewritten
-    atomically (temp file + os.replace) when a row brings new columns, and at the end."""
-
-    def __init__(self, path: Path, base_columns: list[str], rows: list[dict[str, str]]):
-        self.path = path
-        self.base = base_columns
-        self.rows = rows
-        self.columns = self._columns(rows)
-        self._file = None
-        self.rewrite()
-
-    def _columns(self, rows: list[dict[str, str]]) -> list[str]:
-        extra: dict[str, None] = {}
-        for r in rows:
-            for k, v in r.items():
-                if k not in self.base and v != "":
-                    extra.setdefault(k, None)
-        return self.base + list(extra)
-
-    def _text(self, rows: list[dict[str, str]], header: bool) -> str:
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, self.columns, restval="", extrasaction="raise", lineterminator="\n")
-        if header:
-            w.writeheader()
-        w.writerows(rows)
-        return buf.getvalue()
-
-    def rewrite(self) -> None:
-        self.close()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.")
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
-            f.write(self._text(self.rows, header=True))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
-        self._file = open(self.path, "a", newline="", encoding="utf-8")
-
-    def append(self, row: dict[str, str]) -> None:
-        self.rows.append(row)
-        if any(k not in self.columns and v != "" for k, v in row.items()):
-            self.columns = self._columns(self.rows)
-            self.rewrite()
-            return
-        self._file.write(self._text([{k: v for k, v in row.items() if k in self.columns}], False))
-        self._file.flush()
-        os.fsync(self._file.fileno())
-
-    def finish(self, order: dict[str, int]) -> None:
-        self.rows.sort(key=lambda r: order[r["point_id"]])
-        self.columns = self._columns(self.rows)
-        self.rewrite()
-        self.close()
-
-    def close(self) -> None:
-        if self._file is not None:
-            self._file.close()
-            self._file = None
-
-
-def _read_finished(path: Path, points: list[SweepPoint], retry_errors: bool):
-    """Rows of an existing sweep CSV to keep on resume (a torn last line is dropped)."""
-    if not path.exists():
-        return []
-    text = path.read_text(encoding="utf-8")
-    if text and not text.endswith("\n"):
-        text = text[: text.rfind("\n") + 1]  # killed mid-row: drop the partial line
-    reader = csv.DictReader(io.StringIO(text))
-    if reader.fieldnames is None:
-        return []
-    missing = [c for c in FIXED_COLUMNS if c not in reader.fieldnames]
-    if missing:
-        raise SweepError([f"{path}: cannot resume, not a sweep CSV (no column {missing[0]})"])
-    known = {p.point_id for p in points}
-    rows, foreign = {}, []
-    for r in reader:
-        if None in r or any(v is None for v in r.values()):
-            continue  # wrong field count: a damaged row, run the point again
-        if r["point_id"] not in known:
-            foreign.append(r["point_id"])
-        elif r["status"] == "ok" or (r["status"] == "error" and not retry_errors):
-            rows[r["point_id"]] = {k: v for k, v in r.items() if v != ""} | {
-                c: r[c] for c in FIXED_COLUMNS
-            }
-    if foreign:
-        raise SweepError(
-            [
-                f"{path}: cannot resume, {len(foreign)} rows (e.g. point "
-                f"{foreign[0]}) are not points of this sweep; different --vary "
-                f"or --samples? Use another output file or drop --resume"
-            ]
-        )
-    return list(rows.values())
-
-
 def run_sweep(
     points: list[SweepPoint],
     worker: Worker,
@@ -373,46 +243,60 @@ def run_sweep(
     progress: bool = True,
     validate_point: Callable[[dict[str, object]], list[str]] | None = None,
     retry_errors: bool = False,
+    fingerprint: Mapping[str, object] | None = None,
+    connect_timeout_s: float = 5.0,
 ) -> SweepResult:
     """Run every point with ``worker(overrides, seed) -> {figure: value}`` and write the CSV.
 
     ``worker`` must be picklable (a top-level function or a functools.partial of one).
-    Executor: a ProcessPoolExecutor with ``workers`` (None -> os.cpu_count()) processes;
-    ``workers=0`` runs in this process; ``scheduler`` (an address such as
-    "tcp://127.0.0.1:8786", or a distributed.Client) runs on that Dask cluster instead.
-    ``validate_point`` (overrides -> error strings) is called for every point first; any
-    error raises :class:`SweepError` before work starts or the CSV is touched. A worker
-    exception is recorded as status "error" with its message and the sweep goes on.
-    ``resume`` keeps the rows already in the CSV (ok, and error unless ``retry_errors``).
+    Executor: a ProcessPoolExecutor with ``workers`` (None -> os.cpu_count(), >= 0)
+    processes; ``workers=0`` runs in this process; ``scheduler`` (an address such as
+    "tcp://127.0.0.1:8786", or a distributed.Client) runs on that Dask cluster instead;
+    an address is connected to (``connect_timeout_s`` [s]) before any work.
+    ``validate_point`` (overrides -> error strings) is called for every point first.
+    ``fingerprint`` (see :func:`~relaysim.scenario.sweep_journal.sweep_fingerprint`), when
+    given, is written to the sidecar ``<csv>.json`` before the first row, and on
+    ``resume`` must equal the sidecar's. Every such problem raises :class:`SweepError`
+    before work starts or any file is touched. A worker exception is recorded as status
+    "error" with its message and the sweep goes on. ``resume`` keeps the rows already in
+    the CSV (ok, and error unless ``retry_errors``).
     """
     t_start = time.perf_counter()
     path = Path(out_csv_path)
-    ids = [p.point_id for p in points]
-    if len(set(ids)) != len(ids):
-        raise SweepError(["sweep points have duplicate ids (the same overrides twice)"])
+    _check_arguments(points, workers)
     if validate_point is not None:
         errors = validate_points(points, validate_point)
         if errors:
             raise SweepError(errors)
-    kept = _read_finished(path, points, retry_errors) if resume else []
+    kept = _resume_rows(path, points, retry_errors, fingerprint) if resume else []
     varied = list(dict.fromkeys(k for p in points for k in p.overrides))
     done = {r["point_id"] for r in kept}
     todo = [p for p in points if p.point_id not in done]
-    if todo and scheduler is None and workers != 0:
+    client = scheduler
+    if isinstance(scheduler, str):
+        address = scheduler_address(scheduler)
+        client = connect_scheduler(address, connect_timeout_s) if todo else None
+    elif todo and scheduler is None and workers != 0:
         _check_picklable(worker)
-    journal = _CsvJournal(path, list(FIXED_COLUMNS) + varied, kept)
-    bar = _progress_bar(len(points), len(done), progress)
     status = "ok"
     try:
-        with contextlib.closing(_execute(todo, worker, workers, scheduler)) as finished:
-            for point, (st, figures, err) in finished:
-                journal.append(_row(point, st, figures, err))
-                bar.update(1)
-    except KeyboardInterrupt:
-        status = "interrupted"
+        if fingerprint is not None:
+            write_sidecar(path, fingerprint)
+        journal = CsvJournal(path, list(FIXED_COLUMNS) + varied, kept)
+        bar = _progress_bar(len(points), len(done), progress)
+        try:
+            with contextlib.closing(_execute(todo, worker, workers, client)) as finished:
+                for point, (st, figures, err) in finished:
+                    journal.append(journal_row(point, st, figures, err))
+                    bar.update(1)
+        except KeyboardInterrupt:
+            status = "interrupted"
+        finally:
+            bar.close()
+            journal.finish({p.point_id: p.index for p in points})
     finally:
-        bar.close()
-        journal.finish({p.point_id: p.index for p in points})
+        if client is not None and client is not scheduler:
+            client.close()
     failures = [(r["point_id"], r["error"]) for r in journal.rows if r["status"] == "error"]
     n_ok = sum(r["status"] == "ok" for r in journal.rows)
     if status == "ok" and failures:
@@ -421,18 +305,86 @@ def run_sweep(
         f"{n_ok}/{len(points)} points ok, {len(failures)} failed, {len(done)} resumed from {path}"
     )
     return SweepResult(
-        status,
-        message,
-        path,
-        len(points),
-        n_ok,
-        len(failures),
-        len(done),
-        len(journal.rows) - len(done),
-        time.perf_counter() - t_start,
-        list(journal.columns),
+        status, message, path, len(points), n_ok, len(failures), len(done),
+        len(journal.rows) - len(done), time.perf_counter() - t_start, list(journal.columns),
         failures,
-    )
+    )  # fmt: skip
+
+
+def _check_arguments(points: list[SweepPoint], workers: int | None) -> None:
+    ids = [p.point_id for p in points]
+    if len(set(ids)) != len(ids):
+        raise SweepError(["sweep points have duplicate ids (the same overrides twice)"])
+    if workers is not None and not (isinstance(workers, int) and workers >= 0):
+        raise SweepError(
+            [f"--workers: must be an integer >= 0 (0 runs the points inline), got {workers}"]
+        )
+
+
+def _resume_rows(path: Path, points, retry_errors: bool, fingerprint) -> list[dict[str, str]]:
+    """The rows of the journal to keep; SweepError if it was made with other settings."""
+    problems = resume_problems(path, fingerprint) if fingerprint is not None else []
+    if problems:
+        raise SweepError(problems)
+    rows, problems = read_finished(path, {p.point_id for p in points}, retry_errors)
+    if problems:
+        raise SweepError(problems)
+    return rows
+
+
+def scheduler_address(address: str) -> str:
+    """Normalise a Dask scheduler address (``host:port``, ``tcp://host:port``, ``tls://``;
+    no port: 8786) to ``scheme://host:port``; SweepError if it cannot be parsed."""
+    text = str(address).strip()
+    url = urlsplit(text if "://" in text else f"tcp://{text}")
+    try:
+        port = url.port or 8786
+    except ValueError:  # not a number, or out of range
+        port = None
+    bad = url.scheme not in ("tcp", "tls") or not url.hostname or port is None
+    if bad or url.path not in ("", "/") or url.query or url.fragment or url.username:
+        raise SweepError(
+            [f"--scheduler: cannot parse {address!r} as a Dask scheduler address "
+             f"(want tcp://host:port)"]
+        )  # fmt: skip
+    host = f"[{url.hostname}]" if ":" in url.hostname else url.hostname
+    return f"{url.scheme}://{host}:{port}"
+
+
+def connect_scheduler(address: str, timeout_s: float = 5.0):
+    """A ``distributed.Client`` of the scheduler at ``address`` (as normalised by
+    :func:`scheduler_address`), or SweepError naming ``--scheduler`` if nothing answers
+    within ``timeout_s`` [s] (a TCP connect first, so a closed port fails at once)."""
+    url = urlsplit(address)
+    try:
+        with socket.create_connection((url.hostname, url.port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise SweepError(
+            [f"--scheduler {address}: cannot connect within {timeout_s:g} s ({reason})"]
+        ) from None
+    try:
+        from distributed import Client
+        from distributed.comm import connect
+    except ImportError:
+        raise SweepError(
+            ["--scheduler: needs the 'distributed' package (pip install distributed)"]
+        ) from None
+
+    async def handshake():  # bounded: a Client on a silent peer can hang for minutes
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        await comm.close()
+
+    try:
+        with ThreadPoolExecutor(1) as one:  # its own event loop, even inside a running one
+            one.submit(asyncio.run, handshake()).result()
+        return Client(address, timeout=timeout_s)
+    except Exception as exc:  # whatever the peer did, it is not a usable scheduler
+        raise SweepError(
+            [f"--scheduler {address}: no Dask scheduler answered within {timeout_s:g} s "
+             f"({type(exc).__name__}: {_one_line(exc)})"]
+        ) from None  # fmt: skip
 
 
 def _check_picklable(worker: Worker) -> None:
@@ -478,19 +430,13 @@ def _execute_pool(todo, worker, n_workers: int):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _execute_dask(todo, worker, scheduler):
-    from distributed import Client, as_completed
+def _execute_dask(todo, worker, client):
+    """On a connected ``distributed.Client`` (closed by the caller)."""
+    from distributed import as_completed
 
-    client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
-    try:
-        futures = {
-            client.submit(_run_point, worker, p.overrides, p.seed, pure=False): p for p in todo
-        }
-        for fut in as_completed(list(futures)):
-            yield futures[fut], _future_outcome(fut)
-    finally:
-        if client is not scheduler:
-            client.close()
+    futures = {client.submit(_run_point, worker, p.overrides, p.seed, pure=False): p for p in todo}
+    for fut in as_completed(list(futures)):
+        yield futures[fut], _future_outcome(fut)
 
 
 def _future_outcome(fut):
@@ -513,11 +459,13 @@ __all__ = [
     "SweepPoint",
     "SweepResult",
     "SweepSpecError",
+    "connect_scheduler",
     "format_value",
     "grid_points",
     "parse_vary",
     "point_id",
     "read_sweep_csv",
     "run_sweep",
+    "scheduler_address",
     "validate_points",
 ]

@@ -1,0 +1,284 @@
+"""The sweep's files: the CSV journal of finished points and its settings sidecar.
+
+``sweep.csv`` gets one row per finished point, appended with flush + fsync, so a killed
+sweep loses only the points in flight. ``sweep.json`` beside it records the settings the
+rows were computed with (a :func:`sweep_fingerprint`), written atomically before the
+first row; ``--resume`` compares it with the settings of the new command and refuses a
+journal made with other settings, or one without a sidecar (an older relaysim).
+
+CSV columns: point_id, status ("ok" | "error"), error, seed, one column per varied key,
+then the union of the worker's figures (in the worker's order when it returns a fixed
+schema; otherwise by first appearance in grid order). Values are written by
+:func:`format_value`; a row's point id (:func:`point_id`) hashes its overrides and seed.
+
+The functions here return problems (one message per problem) rather than raise, so that
+:mod:`relaysim.scenario.sweep` turns them into one ``SweepError``.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+
+FIXED_COLUMNS = ("point_id", "status", "error", "seed")
+"""The first columns of every sweep CSV, before the varied keys and the figures."""
+
+SIDECAR_FORMAT = "relaysim-sweep/1"
+
+FINGERPRINT_LABELS = {
+    "scenario_sha256": "the scenario file's content (sha256)",
+    "sets": "--set",
+    "seed": "--seed",
+    "samples": "--samples",
+    "vary_keys": "the --vary keys",
+}
+"""What each fingerprint field is, as the user typed it (for the mismatch message)."""
+
+
+def format_value(value: object) -> str:
+    """A value as written in the CSV (and hashed into point ids): TOML-like, floats in
+    shortest round-trip form, NaN/inf as nan/inf, None as ''."""
+    if value is None:
+        return ""
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return "nan" if math.isnan(v) else repr(v)
+    if isinstance(value, list | tuple | np.ndarray):
+        return "[" + ", ".join(format_value(v) for v in value) + "]"
+    return str(value)
+
+
+def point_id(overrides: Mapping[str, object], seed: int | None) -> str:
+    """Stable 12-hex id: SHA-1 of the sorted, formatted overrides and the seed."""
+    canon = json.dumps(
+        {
+            "o": sorted((k, type(v).__name__, format_value(v)) for k, v in overrides.items()),
+            "s": seed,
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha1(canon.encode()).hexdigest()[:12]
+
+
+def journal_row(point, status: str, figures: Mapping[str, str], error: str) -> dict[str, str]:
+    """One CSV row of a finished ``point`` (a SweepPoint): the fixed columns, its
+    overrides formatted, then its figures (already formatted)."""
+    row = {"point_id": point.point_id, "status": status, "error": error}
+    row["seed"] = format_value(point.seed)
+    row.update({k: format_value(v) for k, v in point.overrides.items()})
+    row.update(figures)
+    return row
+
+
+def sweep_fingerprint(
+    scenario_bytes: bytes,
+    sets: Iterable[str],
+    seed: int | None,
+    samples: int | None,
+    vary_keys: Iterable[str],
+) -> dict[str, object]:
+    """The settings a sweep's rows depend on, beyond each point's own overrides.
+
+    The scenario file's bytes (as a sha256 hex digest), the ``--set`` strings in order,
+    the base ``--seed`` and ``--samples`` (None when not given) and the varied keys in
+    order. The varied values are not in it: each row's point id already encodes them, and
+    a resume may add values to a key (a larger grid).
+    """
+    return {
+        "scenario_sha256": hashlib.sha256(scenario_bytes).hexdigest(),
+        "sets": list(sets),
+        "seed": seed,
+        "samples": samples,
+        "vary_keys": list(vary_keys),
+    }
+
+
+def sidecar_path(csv_path: str | os.PathLike) -> Path:
+    """The settings sidecar of a sweep CSV: ``sweep.csv`` -> ``sweep.json``."""
+    return Path(csv_path).with_suffix(".json")
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temp file in the same directory + os.replace."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_sidecar(csv_path: str | os.PathLike, fingerprint: Mapping[str, object]) -> Path:
+    """Write the sidecar of ``csv_path`` atomically; returns its path."""
+    path = sidecar_path(csv_path)
+    doc = {"format": SIDECAR_FORMAT, "csv": Path(csv_path).name, "fingerprint": fingerprint}
+    _atomic_write(path, json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    return path
+
+
+def _show(value: object) -> str:
+    if isinstance(value, str) and len(value) == 64:
+        return value[:12] + "..."  # a digest: enough to tell two apart
+    return "none" if value is None else json.dumps(value)
+
+
+def resume_problems(csv_path: str | os.PathLike, fingerprint: Mapping[str, object]) -> list[str]:
+    """Why the journal at ``csv_path`` cannot be resumed with ``fingerprint`` (empty: it can).
+
+    No CSV: nothing to resume, no problem. A CSV without a readable sidecar, or a sidecar
+    whose fingerprint differs: one message per differing field, naming it and both values.
+    """
+    csv_path = Path(csv_path)
+    side = sidecar_path(csv_path)
+    advice = "use another --out, or drop --resume to start over"
+    if not csv_path.exists():
+        return []
+    try:
+        doc = json.loads(side.read_text(encoding="utf-8"))
+        old = doc["fingerprint"]
+        if doc.get("format") != SIDECAR_FORMAT or not isinstance(old, dict):
+            raise ValueError(f"not a {SIDECAR_FORMAT} file")
+    except FileNotFoundError:
+        return [
+            f"{side}: --resume: {csv_path.name} has no settings record {side.name} (made "
+            f"by an older relaysim?), so its rows cannot be checked against this "
+            f"command's settings; {advice}"
+        ]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return [f"{side}: --resume: cannot read the settings record ({exc}); {advice}"]
+    new = json.loads(json.dumps(dict(fingerprint)))  # tuples -> lists, as stored
+    problems = []
+    for key in dict.fromkeys([*new, *old]):
+        if old.get(key) != new.get(key):
+            label = FINGERPRINT_LABELS.get(key, key)
+            problems.append(
+                f"{side}: --resume: {label} differs from the journal's (journal: "
+                f"{_show(old.get(key))}, now: {_show(new.get(key))}); {advice}"
+            )
+    return problems
+
+
+class CsvJournal:
+    """The sweep CSV: one header row, rows appended with flush + fsync; rewritten
+    atomically (temp file + os.replace) when a row brings new columns, and at the end."""
+
+    def __init__(self, path: Path, base_columns: list[str], rows: list[dict[str, str]]):
+        self.path = path
+        self.base = base_columns
+        self.rows = rows
+        self.columns = self._columns(rows)
+        self._file = None
+        self.rewrite()
+
+    def _columns(self, rows: list[dict[str, str]]) -> list[str]:
+        extra: dict[str, None] = {}
+        for r in rows:
+            for k, v in r.items():
+                if k not in self.base and v != "":
+                    extra.setdefault(k, None)
+        return self.base + list(extra)
+
+    def _text(self, rows: list[dict[str, str]], header: bool) -> str:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, self.columns, restval="", extrasaction="raise", lineterminator="\n")
+        if header:
+            w.writeheader()
+        w.writerows(rows)
+        return buf.getvalue()
+
+    def rewrite(self) -> None:
+        self.close()
+        _atomic_write(self.path, self._text(self.rows, header=True))
+        self._file = open(self.path, "a", newline="", encoding="utf-8")
+
+    def append(self, row: dict[str, str]) -> None:
+        self.rows.append(row)
+        if any(k not in self.columns and v != "" for k, v in row.items()):
+            self.columns = self._columns(self.rows)
+            self.rewrite()
+            return
+        self._file.write(self._text([{k: v for k, v in row.items() if k in self.columns}], False))
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def finish(self, order: dict[str, int]) -> None:
+        self.rows.sort(key=lambda r: order[r["point_id"]])
+        self.columns = self._columns(self.rows)
+        self.rewrite()
+        self.close()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def read_finished(
+    path: Path, known_ids: set[str], retry_errors: bool
+) -> tuple[list[dict[str, str]], list[str]]:
+    """(rows to keep, problems) of an existing sweep CSV on resume.
+
+    A torn last line (a kill mid-row) and rows with the wrong field count are dropped, so
+    their points run again. Rows of points not in ``known_ids`` are a problem (another
+    grid); so is a file without the fixed columns.
+    """
+    if not path.exists():
+        return [], []
+    text = path.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]  # killed mid-row: drop the partial line
+    reader = csv.DictReader(io.StringIO(text))
+    if reader.fieldnames is None:
+        return [], []
+    missing = [c for c in FIXED_COLUMNS if c not in reader.fieldnames]
+    if missing:
+        return [], [f"{path}: cannot resume, not a sweep CSV (no column {missing[0]})"]
+    rows, foreign = {}, []
+    for r in reader:
+        if None in r or any(v is None for v in r.values()):
+            continue  # wrong field count: a damaged row, run the point again
+        if r["point_id"] not in known_ids:
+            foreign.append(r["point_id"])
+        elif r["status"] == "ok" or (r["status"] == "error" and not retry_errors):
+            rows[r["point_id"]] = {k: v for k, v in r.items() if v != ""} | {
+                c: r[c] for c in FIXED_COLUMNS
+            }
+    if foreign:
+        return [], [
+            f"{path}: cannot resume, {len(foreign)} rows (e.g. point "
+            f"{foreign[0]}) are not points of this sweep; different --vary "
+            f"or --samples? Use another output file or drop --resume"
+        ]
+    return list(rows.values()), []
+
+
+__all__ = [
+    "FIXED_COLUMNS",
+    "CsvJournal",
+    "format_value",
+    "journal_row",
+    "point_id",
+    "read_finished",
+    "resume_problems",
+    "sidecar_path",
+    "sweep_fingerprint",
+    "write_sidecar",
+]

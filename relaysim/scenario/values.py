@@ -1,0 +1,135 @@
+"""Check and convert the raw values of one scenario table against the key schema.
+
+:func:`table` turns a raw TOML mapping into key -> converted value (defaults filled in,
+None where a value is bad) and records one message per problem in a :class:`Problems`
+list, each naming its key path. Used by :mod:`relaysim.scenario.load`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import reprlib
+from typing import Any
+
+from .keys import ARRAYS, NAME_RULES, REQUIRED, TABLES, Key, all_key_paths
+
+_REPR = reprlib.Repr()  # keyword arguments need Python 3.12
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxlong = 2, 4, 4, 30
+_REPR.maxstring = _REPR.maxother = 40
+
+
+def show(value: Any) -> str:
+    """A short repr of a user's value (bounded in length and depth)."""
+    return _REPR.repr(value)
+
+
+class Problems(list):
+    """Problems of one source, each ``"<source>: <key.path>: <message>"``."""
+
+    def __init__(self, source: str):
+        super().__init__()
+        self.source = source
+
+    def add(self, key: str, message: str) -> None:
+        self.append(f"{self.source}: {key}: {message}")
+
+
+def _did_you_mean(key: str, where: str | None, valid: list[str]) -> str:
+    near = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
+    if near:
+        return f" (did you mean {near[0]!r}?)"
+    leaf = key.split(".")[-1]
+    elsewhere = [p for p in all_key_paths() if p.split(".")[-1] == leaf]
+    if elsewhere:
+        return f" (did you mean {elsewhere[0]!r}?)"
+    return ""
+
+
+def _convert(path: str, key: Key, value: Any, problems: Problems) -> Any:
+    kind = key.kind
+    if kind == "str":
+        if not isinstance(value, str):
+            problems.add(path, f"expected a string, got {show(value)}")
+            return None
+        if key.choices and value not in key.choices:
+            problems.add(path, f"unknown value {show(value)}; valid: {', '.join(key.choices)}")
+            return None
+        why = NAME_RULES[key.rule][0](value) if key.rule else None
+        if why:
+            problems.add(path, f"{show(value)} {why}")
+            return None
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            problems.add(path, f"expected true or false, got {show(value)}")
+            return None
+        return value
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            problems.add(path, f"expected an integer, got {show(value)}")
+            return None
+        return _check(path, key, value, problems)
+    if kind.startswith("float") and kind != "float":
+        n = int(kind[5:])
+        if not isinstance(value, list) or len(value) != n:
+            problems.add(path, f"expected a list of {n} numbers, got {show(value)}")
+            return None
+        out = [_scalar(f"{path}[{i}]", key, v, problems) for i, v in enumerate(value)]
+        return None if any(v is None for v in out) else out
+    return _scalar(path, key, value, problems)
+
+
+def _scalar(path: str, key: Key, value: Any, problems: Problems) -> Any:
+    if key.auto_ok and value == "auto":
+        return "auto"
+    if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
+        value = math.inf
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        hint = ' or "auto"' if key.auto_ok else (' or "inf"' if key.allow_inf else "")
+        problems.add(path, f"expected a number{hint}, got {show(value)}")
+        return None
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the float range
+        value = math.inf if value > 0 else -math.inf
+    if math.isnan(value) or (math.isinf(value) and not key.allow_inf):
+        problems.add(path, f"expected a finite number, got {show(value)}")
+        return None
+    return _check(path, key, value, problems)
+
+
+def _check(path: str, key: Key, value: Any, problems: Problems) -> Any:
+    why = key.check(value)
+    if why:
+        problems.add(path, why)
+        return None
+    return value
+
+
+def table(
+    raw: Any, spec: dict[str, Key], where: str, problems: Problems, required: bool = True
+) -> dict[str, Any]:
+    """Validate one table; returns key -> converted value (defaults filled, None if bad)."""
+    prefix = f"{where}." if where else ""
+    if not isinstance(raw, dict):
+        problems.add(where, f"expected a table, got {show(raw)}")
+        raw = {}
+    out: dict[str, Any] = {}
+    for k in raw:
+        if k not in spec and not (where == "" and (k in TABLES or k in ARRAYS)):
+            valid = list(spec) + (list(TABLES) + list(ARRAYS) if where == "" else [])
+            problems.add(prefix + k, "unknown key" + _did_you_mean(k, where, valid))
+    for k, key in spec.items():
+        if k in raw:
+            out[k] = _convert(prefix + k, key, raw[k], problems)
+        elif key.default is REQUIRED:
+            if required:
+                problems.add(prefix + k, "missing required key")
+            out[k] = None
+        else:
+            out[k] = key.default if key.default != "inf" else math.inf
+    return out
+
+
+__all__ = ["Problems", "show", "table"]

@@ -1,0 +1,118 @@
+"""The bit balance closes from the written files alone: bit_balance.csv and buffers.csv
+(generated = delivered end to end + held + in flight + dropped)."""
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from relaysim.network import NetworkConfig, simulate_network
+from relaysim.output import network_tables
+from relaysim.output.tables import write_csv
+from relaysim.scenario.load import load_scenario_path
+from relaysim.scenario.run import run_scenario, write_result
+
+SCENARIOS = Path(__file__).parents[1] / "scenarios"
+WITH_TRAFFIC = sorted(
+    p.name for p in SCENARIOS.glob("*.toml") if "traffic" in tomllib.loads(p.read_text())
+)
+SHORT = ["duration_orbits=2", "output.plots=false", "relay.matrix=false"]
+# a finite store so that bits are dropped, in both policies
+LOSSY = ["traffic.buffer_capacity_kbit=2000", "earth.orbiter_buffer_capacity_kbit=4000"]
+REL = 1e-9
+
+
+def _close_from_files(out: Path) -> dict[str, float]:
+    """Close the balance twice from the CSVs: the bit_balance.csv row, and buffers.csv
+    summed over its rows; both must agree. Returns the bit_balance row."""
+    bal = pd.read_csv(out / "bit_balance.csv")
+    assert len(bal) == 1
+    row = bal.iloc[0].to_dict()
+    gen = row["generated_bits"]
+    assert gen > 0
+    parts = ("delivered_end_to_end_bits", "held_bits", "in_flight_bits", "dropped_bits")
+    assert abs(gen - sum(row[k] for k in parts)) <= REL * gen
+    assert abs(row["residual_bits"]) <= REL * gen
+
+    buf = pd.read_csv(out / "buffers.csv")
+    probes, orbs = buf[buf.kind == "probe"], buf[buf.kind == "orbiter"]
+    stores = buf[buf.kind != "sink"]
+    from_buffers = {
+        "generated_bits": probes.generated_bits.sum(),
+        "delivered_end_to_end_bits": buf.received_end_to_end_bits.sum(),
+        "held_bits": stores.final_bits.sum(),
+        "in_flight_bits": stores.in_flight_bits.sum(),
+        "dropped_bits": stores.dropped_bits.sum(),
+    }
+    for k, v in from_buffers.items():
+        assert v == pytest.approx(row[k], abs=REL * gen), k
+    # per hop: what the probes passed on, less what is still on the uplinks, reached the
+    # orbiters; what the orbiters passed on, less what is on the downlinks, reached the
+    # destinations
+    up = (probes.delivered_bits - probes.in_flight_bits).sum()
+    assert up == pytest.approx(orbs.generated_bits.sum(), abs=REL * gen)
+    down = (orbs.delivered_bits - orbs.in_flight_bits).sum()
+    assert down == pytest.approx(buf.received_end_to_end_bits.sum(), abs=REL * gen)
+    return row
+
+
+@pytest.mark.parametrize("name", WITH_TRAFFIC)
+def test_every_shipped_traffic_scenario_closes_from_its_files(name, tmp_path):
+    assert len(WITH_TRAFFIC) >= 7
+    sets = [*SHORT, *LOSSY, 'traffic.drop_policy="drop-oldest"']
+    result = run_scenario(load_scenario_path(str(SCENARIOS / name), sets))
+    out = write_result(result, tmp_path / "out")
+    row = _close_from_files(Path(out))
+    assert row["dropped_bits"] > 0
+    assert "bit_balance.csv" in (Path(out) / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("name", WITH_TRAFFIC)
+def test_bundle_runs_close_from_their_files(name, tmp_path):
+    # large bundles keep it quick; the stores hold five of them
+    sets = [
+        *SHORT, 'traffic.fidelity="bundle"', "traffic.bundle_kbit=4000",
+        "traffic.buffer_capacity_kbit=20000", "earth.orbiter_buffer_capacity_kbit=40000",
+    ]  # fmt: skip
+    result = run_scenario(load_scenario_path(str(SCENARIOS / name), sets))
+    out = write_result(result, tmp_path / "out")
+    assert _close_from_files(Path(out))["dropped_bits"] > 0
+
+
+@pytest.mark.parametrize("fidelity", ["fluid", "bundle"])
+def test_in_flight_bits_are_in_the_files(fidelity, tmp_path):
+    # a contact lasting to the end of the run with a 2 s light time: the last 2 s of the
+    # uplink (10 bit/s) are on the link, 20 bit in flight (bundles of 1 bit: each leaves
+    # when its last bit is sent), and the balance needs them to close
+    w = {("relay", "p1"): np.array([[0.0, 100.0]])}
+    cfg = NetworkConfig(
+        fidelity=fidelity, data_rate_bps=10.0, send_rate_bps=20.0, bundle_bits=1.0,
+        relay_pairs=False,
+    )  # fmt: skip
+    res = simulate_network(cfg, w, {("relay", "p1"): 2.0}, 100.0)
+    write_csv(network_tables.buffers_table(res), tmp_path / "buffers.csv")
+    write_csv(network_tables.bit_balance_table(res), tmp_path / "bit_balance.csv")
+    row = _close_from_files(tmp_path)
+    assert row["in_flight_bits"] == pytest.approx(20.0, abs=1.0 if fidelity == "bundle" else 1e-9)
+    assert row["delivered_end_to_end_bits"] == pytest.approx(
+        980.0, abs=1.0 if fidelity == "bundle" else 1e-9
+    )
+    buf = pd.read_csv(tmp_path / "buffers.csv").set_index("node")
+    assert buf.loc["p1", "in_flight_bits"] == pytest.approx(row["in_flight_bits"])
+    assert buf.loc["p1", "received_end_to_end_bits"] == 0.0  # a probe row: per hop only
+
+
+def test_a_remainder_snapped_out_of_a_buffer_is_not_lost():
+    # p1's only window opens 0.5 us into the run, and the orbiter->p1 downlink (p0 sends
+    # to p1) opens with it: at that second edge p1's 0.5 ubit backlog is within the 1 us
+    # snap of empty and leaves at once; it must still reach Earth (it used to vanish: a
+    # balance error of 5e-7 bit, 2.5e-9 of the 200 bit generated; found by hypothesis)
+    plan = {("o1", "p0"): np.zeros((0, 2)), ("o1", "p1"): np.array([[5e-7, 1.0]])}
+    cfg = NetworkConfig(
+        data_rate_bps=1.0, send_rate_bps=3.0, relay_pairs=False, destinations={"p0": "p1"}
+    )
+    res = simulate_network(cfg, plan, None, 100.0)
+    assert res.balance_error_bits == pytest.approx(0.0, abs=1e-12)
+    assert res.delivered_by_dest["earth"] == pytest.approx(1.0, abs=1e-12)
