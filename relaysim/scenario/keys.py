@@ -65,7 +65,8 @@ class Key:
         if not (below or above):
             return None
         why = f" ({self.why})" if self.why else ""
-        return f"must be in {self.range_text()}{why}, got {value!r}"
+        verb = "must be" if self.special or self.allow_inf or self.auto_ok else "must be in"
+        return f"{verb} {self.range_text()}{why}, got {value!r}"
 
 
 SEED_MAX = 2**63 - 1
