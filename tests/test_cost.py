@@ -2,12 +2,11 @@
 
 References: the integrator's own step count, the contact windows the root finder finds
 and the events SimPy processes, on the bundled scenarios (short runs); the limits are
-checked on the hostile inputs of issue 9 with a wall-clock bound on the refusal.
+checked on the hostile inputs of issue 9, refused before any propagation starts.
 """
 
 import dataclasses
 import math
-import time
 from pathlib import Path
 
 import pytest
@@ -73,16 +72,32 @@ def test_estimate_is_attached_frozen_and_listed():
         ("duration_orbits = 100", ['traffic.fidelity="bundle"'], "traffic.bundle_kbit"),
     ],
 )  # fmt: skip
-def test_hostile_inputs_refused_in_under_a_second(duration, sets, key, tmp_path, capsys):
+def test_hostile_inputs_refused_before_any_work(duration, sets, key, tmp_path, capsys, monkeypatch):
+    """Refused by arithmetic: `run` exits 2 naming the key without propagating anything."""
+    import relaysim.scenario.run as run_mod
+
+    def no_work(*_a, **_k):
+        raise AssertionError("the run started: the estimate should have refused it")
+
+    monkeypatch.setattr(run_mod, "propagate", no_work)
     src = tmp_path / "g.toml"
     src.write_text(GASPRA.read_text().replace("duration_orbits = 100", duration))
-    t0 = time.perf_counter()
-    rc = main(["validate", str(src), *[a for s in sets for a in ("--set", s)]])
-    elapsed = time.perf_counter() - t0
+    out = tmp_path / "out"
+    argv = ["run", str(src), "--out", str(out), *[a for s in sets for a in ("--set", s)]]
+    rc = main(argv)
     err = capsys.readouterr().err
     assert rc == 2 and f"{src}: {key}: " in err, err
-    assert elapsed < 1.0
-    assert "Traceback" not in err
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_network_time_estimate_refuses_long_many_probe_runs(tmp_path):
+    """1,000 probes: 10 orbits pass (about 500 s measured), 30 are refused by the fluid
+    engine's estimated time (events x nodes), naming the duration."""
+    sc = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False, orbits=10)))
+    assert sc.cost.network_s < cost.MAX_NETWORK_S
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False, orbits=30)))
+    assert any(": duration_orbits: " in p and "network simulation" in p for p in exc.value.problems)
 
 
 def _many_probes(tmp_path: Path, n: int, matrix: bool, orbits: float = 10) -> Path:

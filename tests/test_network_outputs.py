@@ -94,3 +94,20 @@ def test_probe_that_never_sees_an_orbiter_gets_no_infinite_rate():
     assert "p1 never sees an orbiter" in res.message
     p1 = res.nodes["p1"]
     assert p1.final_bits == pytest.approx(1e3 * 100.0) and p1.delivered_bits == 0.0
+
+
+def test_level_series_grow_with_each_node_not_with_the_network():
+    """The engine records every node at every event; the recorder keeps only slope
+    changes, so a probe's breakpoints follow its own windows (a few per window), while
+    its peak still equals the closed form from its windows alone."""
+    from relaysim.network.fluid import fluid_peak_closed_form
+
+    windows, duration = synthetic_contact_plan(n_probes=40, n_orbits=20, seed=3)
+    cfg = NetworkConfig(data_rate_bps=2e3, relay_pairs=False)
+    res = simulate_network(cfg, windows, None, duration)
+    rates = {r.probe: r.send_rate_bps for r in res.rates}
+    for (_o, p), w in windows.items():
+        series = res.timeseries[p]
+        assert len(series) <= 4 * len(w) + 4, (p, len(series), len(w))
+        peak, _final = fluid_peak_closed_form(w, duration, 2e3, rates[p])
+        assert series[:, 1].max() == pytest.approx(peak, rel=1e-9, abs=1e-6)

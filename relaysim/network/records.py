@@ -23,20 +23,36 @@ class EventRecord:
 
 
 class LevelRecorder:
-    """Breakpoints (t_s, bits) of one node's total buffer level."""
+    """Breakpoints (t_s, bits) of one node's total buffer level.
+
+    A fluid level is piecewise linear, so only the instants where its slope changes (or
+    it jumps) are kept: a point in line with the two before it moves the last point
+    instead of adding one. Memory then grows with the node's own changes, not with every
+    event of the network (the engine records every node at every event).
+    """
+
+    RTOL = 1e-10
+    """A point within this fraction of the level (or of 1 bit) of the line through the two
+    before it is on that line: float rounding of a level accumulated over many events."""
 
     def __init__(self) -> None:
         self.t_s: list[float] = []
         self.bits: list[float] = []
 
     def record(self, t_s: float, bits: float) -> None:
-        if self.t_s and self.t_s[-1] == t_s and self.bits[-1] == bits:
+        t, b = self.t_s, self.bits
+        if t and t[-1] == t_s and b[-1] == bits:
             return
-        if len(self.t_s) >= 2 and self.t_s[-1] == self.t_s[-2] == t_s:
-            self.bits[-1] = bits  # keep only (before, after) at one instant
+        if len(t) >= 2 and t[-1] == t[-2] == t_s:
+            b[-1] = bits  # keep only (before, after) at one instant
             return
-        self.t_s.append(t_s)
-        self.bits.append(bits)
+        if len(t) >= 2 and t_s > t[-1] > t[-2]:
+            on_line = b[-2] + (b[-1] - b[-2]) * (t_s - t[-2]) / (t[-1] - t[-2])
+            if abs(bits - on_line) <= self.RTOL * max(abs(bits), abs(b[-1]), 1.0):
+                t[-1], b[-1] = t_s, bits  # the same segment, extended
+                return
+        t.append(t_s)
+        b.append(bits)
 
     def array(self) -> np.ndarray:
         """(M, 2) array of [t_s, bits]."""

@@ -26,6 +26,10 @@ Calibration (this repository's bundled scenarios, rtol 1e-11, Hairer DOP853):
   emptying, the downlink; gaspra's 30-pair relay matrix: 2e4 events for 811 windows);
   bundle runs about one event per generated bundle and hop
   (``reports/benchmarks.md``: 2.2e8 events for 2.6e8 bundles).
+- Network time: the fluid engine revisits every node at every event (issue 11 makes it
+  incremental), about 5 µs per (estimated event, node): 200 probes x 2 orbits at Gaspra,
+  1.1e4 estimated events x 201 nodes, took 11-14 s; 1,000 probes x 10 orbits about 500 s.
+  The level recorders keep only slope changes, so their memory follows the windows.
 - Time: a ``c20c22`` step costs about 20 µs (13 evaluations of ~1 µs plus overhead),
   an ``ellipsoid`` step about 1.3 ms (Carlson integrals, ~95 µs per evaluation); a
   ranging exchange with its fixes about 0.4 ms.
@@ -84,6 +88,10 @@ BYTES_PER_BUNDLE = 200.0
 
 MAX_INTEGRATOR_STEPS = 2e7
 MAX_PROPAGATION_S = 3600.0
+NETWORK_S_PER_NODE_EVENT = 8e-6
+"""Fluid-engine time per (event, node) [s], rounded up from the measurements above."""
+MAX_NETWORK_S = 3600.0
+"""Estimated network-simulation time beyond which a run is refused [s]."""
 MAX_MEMORY_BYTES = 4e9
 MAX_STATISTICS_SAMPLES = 2e7
 MAX_CONTACT_WINDOWS = 1e7
@@ -109,6 +117,7 @@ class CostEstimate:
     visibility_grid_points: float
     contact_windows: float
     network_events: float
+    network_s: float
     relay_pairs: int
     relay_events: float
     ranging_exchanges: float
@@ -123,6 +132,7 @@ class CostEstimate:
             ("statistics samples", self.statistics_samples, MAX_STATISTICS_SAMPLES),
             ("contact windows", self.contact_windows, MAX_CONTACT_WINDOWS),
             ("network events", self.network_events, MAX_NETWORK_EVENTS),
+            ("network time [s]", self.network_s, MAX_NETWORK_S),
             ("relay-matrix events", self.relay_events, MAX_RELAY_EVENTS),
             ("ranging exchanges", self.ranging_exchanges, MAX_RANGING_EXCHANGES),
             ("site pairs", float(self.site_pairs), MAX_SITE_PAIRS),
@@ -211,6 +221,7 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
         visibility_grid_points=GRID_POINTS_PER_STEP * steps,
         contact_windows=windows,
         network_events=events,
+        network_s=events * (n_probes + len(sc.orbiters)) * NETWORK_S_PER_NODE_EVENT,
         relay_pairs=pairs,
         relay_events=relay,
         ranging_exchanges=exchanges,
@@ -274,6 +285,8 @@ def cost_problems(sc: Scenario, est: CostEstimate | None = None) -> list[tuple[s
          "traffic.bundle_kbit" if bundle else dur,
          f"raise traffic.bundle_kbit, lower traffic.data_rate_kbps or {fluid}"
          if bundle else f"shorten {dur}"),
+        (est.network_s, MAX_NETWORK_S, "s of network simulation", dur,
+         f"shorten {dur} or use fewer probes"),
         (est.relay_events, MAX_RELAY_EVENTS,
          f"relay-matrix events for {est.relay_pairs} probe pairs", "relay.matrix",
          f"set relay.matrix = false, use fewer probes or shorten {dur}"
