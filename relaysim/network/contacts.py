@@ -119,6 +119,16 @@ def synthetic_contact_plan(
     return plan, duration_s
 
 
+def acquire_windows(windows: np.ndarray, acquisition_s: float) -> np.ndarray:
+    """Windows (K, 2) [s] each usable only ``acquisition_s`` [s] after it opens (a link
+    acquisition time): [start + acquisition_s, end]; windows no longer than that removed."""
+    if not acquisition_s >= 0.0:
+        raise ValueError(f"acquisition_s must be >= 0, got {acquisition_s}")
+    w = np.asarray(windows, dtype=float).reshape(-1, 2)
+    w = np.column_stack([w[:, 0] + acquisition_s, w[:, 1]])
+    return w[w[:, 1] > w[:, 0]]
+
+
 def clip_windows(windows: np.ndarray, t_end_s: float) -> np.ndarray:
     """Windows (K, 2) [s] cut to [0, t_end_s] (empty ones removed)."""
     w = np.minimum(np.asarray(windows, dtype=float).reshape(-1, 2), t_end_s)

@@ -10,8 +10,8 @@ Choices the paper leaves open, made here:
 - "variance of 0.1 m" is read as sigma^2 = 0.1 m^2 (sigma = 0.316 m).
 - Ranges are the two-way light-time ranges (zero delay, midpoint tag) plus noise; each fix
   is compared with the orbiter's position at the midpoint tag.
-- Delay analysis: seed 003's Vesta (2) and Gaspra orbits over 100 osculating periods,
-  a probe at the nadir (radial) surface point under each sample.
+- Delay analysis (:mod:`relaysim.scenario.delay_analysis`): seed 003's Vesta (2) and
+  Gaspra scenarios, distance = the orbiter-probe range while visible.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ from relaysim.estimation.trilateration import (
     lls_batch,
 )
 from relaysim.physics.body import CATALOGUE, Ellipsoid
-from relaysim.physics.constants import C_M_S
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import two_way_light_time
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
@@ -38,9 +37,9 @@ from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.trajectory import Trajectory
 from relaysim.physics.visibility import elevation_many_rad
 
+from .delay_analysis import PAPER_TABLE1, PAPER_TABLE2, delay_experiment
+
 EROS_STATE_N = (0.0, 1.5, 0.0, 1.95, 0.0, 0.65)
-VESTA2_STATE_N = (0.0, 1.8, 1.2, 3.5, 0.0, -0.85)
-GASPRA_STATE_N = (0.0, 1.25, 0.0, 2.95, 0.0, 1.65)
 PAPER_SIGMA_M = math.sqrt(0.1)
 
 
@@ -275,117 +274,6 @@ def probe_pass_experiment(
     return pd.DataFrame(rows)
 
 
-# Seed 000 Tables 1-2: (quantity, statistic) -> {body: value}, SI units.
-PAPER_TABLE1 = {
-    ("speed_rotating_m_s", "mean"): {"vesta": 329.99, "gaspra": 7.605},
-    ("distance_to_surface_m", "mean"): {"vesta": 496e3, "gaspra": 13.3e3},
-    ("distance_to_surface_m", "min"): {"vesta": 223e3, "gaspra": 4.79e3},
-    ("distance_to_surface_m", "max"): {"vesta": 754e3, "gaspra": 22.4e3},
-    ("paper_round_trip_s", "mean"): {"vesta": 1.655e-3, "gaspra": 0.0447e-3},
-    ("paper_round_trip_s", "min"): {"vesta": 0.747e-3, "gaspra": 0.01599e-3},
-    ("paper_round_trip_s", "max"): {"vesta": 2.518e-3, "gaspra": 0.07498e-3},
-}
-PAPER_TABLE2 = {  # delay_ms -> statistic -> {body: distance moved [m]}
-    0.0: {"mean": (0.5464, 0.00034), "min": (0.24635, 0.00012), "max": (0.830928, 0.00057)},
-    0.1: {"mean": (0.579399, 0.00110), "min": (0.279349, 0.00088), "max": (0.863927, 0.00133)},
-    1.0: {"mean": (0.87639, 0.00795), "min": (0.57634, 0.00773), "max": (1.16092, 0.00818)},
-    10.0: {"mean": (3.8463, 0.07639), "min": (3.54625, 0.07617), "max": (4.13083, 0.07662)},
-    100.0: {"mean": (33.5454, 0.7609), "min": (33.2454, 0.7606), "max": (33.8299, 0.7611)},
-}
-
-
-def delay_experiment(
-    delays_s: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1),
-    n_orbits: float = 100.0,
-    n_samples: int = 5000,
-) -> pd.DataFrame:
-    """Seed 000 Tables 1-2 for Vesta (2) and Gaspra, long format: one row per body x
-    delay x quantity x statistic (mean/min/max), columns body, delay_ms, quantity,
-    statistic, value, paper_value (NaN where the paper gives none), note.
-
-    Quantities: speed_rotating_m_s, distance_to_surface_m (radial altitude),
-    paper_round_trip_s (= distance/c, the paper's convention: a one-way time),
-    true_round_trip_s (t_rx - t_tx: 2 x distance/c + d from the light-time solution),
-    distance_moved_paper_m (mean speed x (distance/c + d): the paper's Table 2 formula),
-    distance_moved_true_m (|r_o(t_rx) - r_o(t_tx)|, body frame), range_error_<tag>_m
-    (|two-way range - geometric range at the tag epoch| for each time tag),
-    range_error_delay_unmodelled_m (c d / 2 if d is not subtracted) and
-    position_offset_transmit_tag_m (|r_o(midpoint) - r_o(t_tx)|: the position error of
-    a fix tagged at transmit time, to first order).
-    """
-    rows = []
-    for name, state_n in (("vesta", VESTA2_STATE_N), ("gaspra", GASPRA_STATE_N)):
-        body = CATALOGUE[name]
-        y0 = normalized_to_si(state_n, body)
-        dur = n_orbits * osculating_period_s(y0, body)
-        traj = propagate(name, body, gravity_model("c20c22", body), y0, dur)
-        t = np.linspace(0.0, traj.t_end_s - 10.0, n_samples)
-        s = traj.state(t)
-        speed = np.linalg.norm(s[:, 3:], axis=1)
-        h = body.altitude_approx_m(s[:, :3])
-        nadir = s[:, :3] / np.sqrt(body.shape_function(s[:, :3]) + 1.0)[:, None]
-
-        def add(q, d_ms, x, note="", name=name):
-            for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max)):
-                pv = np.nan
-                if (q, stat) in PAPER_TABLE1 and d_ms == 0.0:
-                    pv = PAPER_TABLE1[(q, stat)][name]
-                if q == "distance_moved_paper_m" and d_ms in PAPER_TABLE2:
-                    pv = PAPER_TABLE2[d_ms][stat][0 if name == "vesta" else 1]
-                rows.append(
-                    {
-                        "scenario": f"delay {name}",
-                        "body": name,
-                        "delay_ms": d_ms,
-                        "quantity": q,
-                        "statistic": stat,
-                        "value": float(fn(x)),
-                        "paper_value": pv,
-                        "note": note,
-                    }
-                )
-
-        add("speed_rotating_m_s", 0.0, speed)
-        add("distance_to_surface_m", 0.0, h, "radial altitude over the ellipsoid")
-        add("paper_round_trip_s", 0.0, h / C_M_S, "paper's convention: distance/c (one way)")
-        for d in delays_s:
-            d_ms = round(d * 1e3, 6)
-            m = two_way_light_time(traj, nadir, t, d, "midpoint")
-            lt = {
-                "transmit": np.linalg.norm(m.r_orbiter_tx_b_m - nadir, axis=1),
-                "midpoint": m.true_range_m,
-                "receive": np.linalg.norm(m.r_orbiter_rx_b_m - nadir, axis=1),
-            }
-            add("true_round_trip_s", d_ms, m.t_rx_s - m.t_tx_s, "2 distance/c + d")
-            add(
-                "distance_moved_paper_m",
-                d_ms,
-                speed.mean() * (h / C_M_S + d),
-                "mean speed x (distance/c + d), the paper's formula",
-            )
-            add(
-                "distance_moved_true_m",
-                d_ms,
-                np.linalg.norm(m.r_orbiter_rx_b_m - m.r_orbiter_tx_b_m, axis=1),
-                "body frame, over the true round trip",
-            )
-            for tag, true_m in lt.items():
-                add(f"range_error_{tag}_tag_m", d_ms, np.abs(m.two_way_range_m - true_m))
-            add(
-                "range_error_delay_unmodelled_m",
-                d_ms,
-                np.full(t.size, 0.5 * C_M_S * d),
-                "if the processing delay is not subtracted",
-            )
-            add(
-                "position_offset_transmit_tag_m",
-                d_ms,
-                np.linalg.norm(m.r_orbiter_tag_b_m - m.r_orbiter_tx_b_m, axis=1),
-                "fix tagged at t_tx instead of the midpoint",
-            )
-    return pd.DataFrame(rows)
-
-
 def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case of a pass experiment: RMS over the pass of the RMS error and of the CRLB,
     and the same over the middle half of the pass (away from the low-elevation ends)."""
@@ -408,19 +296,27 @@ def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
     return df.groupby(keys, sort=False)[list(df.columns)].apply(agg).reset_index()
 
 
-def run_ranging_experiments(seed: int = 0, n_runs: int = 100) -> dict[str, pd.DataFrame]:
-    """All of seed 000's experiments: name -> DataFrame (for ``relaysim reproduce``)."""
+def run_ranging_experiments(
+    seed: int = 0, n_runs: int = 100, delay: bool = True
+) -> dict[str, pd.DataFrame]:
+    """All of seed 000's experiments: name -> DataFrame (for ``relaysim reproduce``).
+
+    ``delay=False`` leaves out the delay analysis ("delay"): ``relaysim reproduce`` runs
+    it after the seed 003 scenarios, on their orbit statistics.
+    """
     g = pass_geometry()
     orb = orbiter_pass_experiment(n_runs=n_runs, seed=seed, geometry=g)
     noise = noise_level_experiment(n_runs=n_runs, seed=seed + 1, geometry=g)
-    return {
+    out = {
         "orbiter_pass": orb,
         "orbiter_pass_summary": pass_summary(orb),
         "noise_levels": noise,
         "noise_levels_summary": pass_summary(noise),
         "probe_pass": probe_pass_experiment(n_runs=n_runs, seed=seed + 2, geometry=g),
-        "delay": delay_experiment(),
     }
+    if delay:
+        out["delay"] = delay_experiment()
+    return out
 
 
 def benchmark_trilateration(
@@ -459,6 +355,8 @@ __all__ = [
     "noise_level_experiment",
     "probe_pass_experiment",
     "delay_experiment",
+    "PAPER_TABLE1",
+    "PAPER_TABLE2",
     "pass_summary",
     "run_ranging_experiments",
     "benchmark_trilateration",

@@ -20,9 +20,14 @@ from tqdm import tqdm
 from ..output.ranging_plots import save_ranging_figures
 from ..output.tables import markdown, write_csv
 from . import paper_data
+from .delay_analysis import delay_experiment, range_visible_summary
+from .ensemble import ensemble_tables, submit_ensemble
 from .load import load_scenario_path
 from .ranging_experiments import run_ranging_experiments
+from .regression import submit_regression
+from .relay_whatif import relay_loss_whatif
 from .run import run_scenario, write_result
+from .site_fit_report import fit_scenario, site_fit_tables
 
 SEED_003_SCENARIOS = ("vesta1", "vesta2", "eros", "gaspra", "tempel2", "ida")
 BULKY_TABLES = ("contacts", "buffer_timeseries")
@@ -92,12 +97,7 @@ def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.Dat
     orbit = cat("orbit")
     vis = cat("visibility")
     if not vis.empty:
-        rv = vis.groupby("scenario").agg(
-            mean_range_visible_m=("mean_range_visible_m", "mean"),
-            min_range_visible_m=("min_range_visible_m", "min"),
-            max_range_visible_m=("max_range_visible_m", "max"),
-        )
-        orbit = orbit.merge(rv.reset_index(), on="scenario", how="left")
+        orbit = orbit.merge(range_visible_summary(vis), on="scenario", how="left")
     delay = paper_data.load("seed000_tables1to2_delay.csv")
     speed = delay[delay.quantity == "Average Velocity"].set_index("body")["value"]
     orbit["paper_value"] = orbit["scenario"].map(
@@ -123,10 +123,15 @@ def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.Dat
         t23 = table2.merge(table3, on=["scenario", "probe"])
         for a in (0.1, 0.2):
             t23[f"eq7_alpha_{a}_bps"] = (1 / t23.visible_fraction + a) * 20e3
+        # the alpha that eq. (7) needs for each printed rate: send / data - 1 / p
+        t23["paper_implied_alpha"] = t23.send_rate_kbps / 20.0 - 1 / t23.visible_fraction
         out["send_rates"] = (
             out["send_rates"]
             .merge(
-                t23[["scenario", "probe", "eq7_alpha_0.1_bps", "eq7_alpha_0.2_bps"]],
+                t23[
+                    ["scenario", "probe", "eq7_alpha_0.1_bps", "eq7_alpha_0.2_bps"]
+                    + ["paper_implied_alpha"]
+                ],
                 on=["scenario", "probe"],
                 how="left",
             )
@@ -166,6 +171,7 @@ def reproduce(
     workers: int | None = None,
     n_runs: int = 100,
     progress: bool = False,
+    ensemble_members: int = 20,
 ) -> Reproduction:
     """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``."""
     out_dir = Path(out_dir)
@@ -177,16 +183,33 @@ def reproduce(
     runs: dict[str, dict[str, pd.DataFrame]] = {}
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_one, p, str(out_dir)) for p in paths]
+        regression = submit_regression(pool, paths)  # fixed sites, 100 orbits
+        ensemble = submit_ensemble(pool, str(sdir / "tempel2.toml"), ensemble_members)
+        site_fits = [pool.submit(fit_scenario, p) for p in paths]  # sites fitted to Table 2
         with tqdm(total=len(paths) + 1, desc="reproduce", unit="exp", disable=not progress) as bar:
-            ranging = run_ranging_experiments(n_runs=n_runs)  # meanwhile, in this process
+            ranging = run_ranging_experiments(n_runs=n_runs, delay=False)  # meanwhile
             bar.update()
             for f in futures:
                 name, tables, timings = f.result()
                 runs[name] = tables
                 rep.timings_s[name] = timings["total"]
                 bar.update()
+            regression_rows = [r for f in regression for r in f.result()]
+            ensemble_rows = [r for f in ensemble for r in f.result()]
+            fits = [f.result() for f in site_fits]
     rep.timings_s["seed003_and_000_wall"] = time.perf_counter() - t0
     rep.tables.update(seed003_tables(runs))
+    rep.tables.update(site_fit_tables(fits, rep.tables))
+    rep.timings_s["site_fit_workers"] = sum(f["wall_s"] for f in fits)
+    rep.tables["visibility_regression"] = pd.DataFrame(regression_rows)
+    members, summary = ensemble_tables(ensemble_rows)
+    rep.tables["tempel2_ensemble_members"] = members
+    rep.tables["tempel2_ensemble"] = summary
+    if "networking_rates" in rep.tables:
+        rep.tables["relay_loss_whatif"] = relay_loss_whatif(runs, rep.tables["networking_rates"])
+    ranging["delay"] = delay_experiment(
+        orbit_statistics=rep.tables["orbit_statistics"], scenarios_dir=sdir
+    )
     rep.tables["orbiter_fix_error"] = ranging["orbiter_pass_summary"]
     rep.tables["orbiter_fix_error_by_sample"] = ranging["orbiter_pass"]
     rep.tables["noise_level_fix_error"] = ranging["noise_levels_summary"]

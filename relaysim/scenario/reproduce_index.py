@@ -9,6 +9,14 @@ import pandas as pd
 from ..output.network_tables import BUFFERS_COLUMNS
 from ..output.ranging_tables import delay_tables
 from ..output.tables import markdown
+from .reproduce_sections import (
+    delay_claim,
+    ensemble_section,
+    precision_note,
+    regression_section,
+    relay_claims,
+    send_rate_claim,
+)
 
 
 def _cols(df: pd.DataFrame, cols: list[str]) -> pd.DataFrame:
@@ -54,22 +62,28 @@ def index_markdown(rep, runs: dict) -> str:
         "",
         f"Machine: Python {platform.python_version()} on {platform.machine()}; wall time "
         f"{rep.timings_s.get('seed003_and_000_wall', float('nan')):.1f} s for all experiments "
-        "(six scenarios on a process pool, the ranging experiments meanwhile); per scenario: "
+        "(six scenarios, the fixed-site regression and the Tempel 2 ensemble on a process "
+        "pool, the ranging experiments meanwhile); per scenario: "
         + ", ".join(f"{k} {v:.1f} s" for k, v in rep.timings_s.items() if k in runs)
         + ".",
+        "",
+        precision_note(),
         "",
         "## Seed 003: communication rates",
         "",
         "The paper's probe sites are not given; ours follow its placement rule (three latitudes, "
-        "longitude pairs θ, θ + 180° split across latitudes), so per-probe numbers compare "
-        "in range, not one for one.",
+        "longitude pairs θ, θ + 180° split across latitudes), so the tables below compare "
+        "per-probe numbers in range, not one for one. The section 'Probe sites fitted to "
+        "Table 2' fits the rule's free latitudes and longitudes to the paper's Table 2 and "
+        "compares Tables 3-9 one for one on those sites.",
         "",
         "### Orbits (`orbit_statistics.csv`)",
         "",
         "Seed 000 Table 1's 'average velocity' (Vesta 329.99 m/s, Gaspra 7.605 m/s) is the "
         "mean *rotating-frame* speed; for Vesta it is Table 1's orbit (2). Its 'distance to "
         "surface' is compared with the orbiter-probe range while visible (min over probes of "
-        "the minimum, max of the maximum) and with the radial altitude.",
+        "the minimum, max of the maximum) and with the radial altitude; the delay analysis "
+        "below uses the same range numbers.",
         "",
         markdown(
             _cols(
@@ -119,9 +133,7 @@ def index_markdown(rep, runs: dict) -> str:
         L += [
             "### Send rates, eq. (7) and Table 3 (`send_rates.csv`)",
             "",
-            "`paper_p_eq7_*` applies eq. (7) to the paper's own Table 2 fractions: it shows "
-            "which α the paper's Table 3 used.",
-            "",
+            *send_rate_claim(t["send_rates"]),
             markdown(
                 _cols(
                     t["send_rates"],
@@ -134,6 +146,7 @@ def index_markdown(rep, runs: dict) -> str:
                         "paper_value",
                         "paper_p_eq7_alpha_0.1_bps",
                         "paper_p_eq7_alpha_0.2_bps",
+                        "paper_implied_alpha",
                     ],
                 ),
                 ".5g",
@@ -162,7 +175,16 @@ def index_markdown(rep, runs: dict) -> str:
             "",
             markdown(_networking_summary(t["networking_rates"]), ".4g"),
             "",
+            *relay_claims(t["networking_rates"], t.get("relay_loss_whatif")),
         ]
+    if "tempel2_ensemble" in t:
+        L += ensemble_section(t["tempel2_ensemble"], t["visibility_probability"])
+    if "visibility_regression" in t:
+        L += regression_section(t["visibility_regression"], t["visibility_probability"])
+    if "site_fit_summary" in t:  # the probe sites fitted to Table 2 (site_fit_report)
+        from .site_fit_report import site_fit_markdown
+
+        L += site_fit_markdown(t, rep.timings_s.get("site_fit_workers"))
     L += [
         "## Seed 000: position determination from ranging",
         "",
@@ -195,9 +217,7 @@ def index_markdown(rep, runs: dict) -> str:
         "",
         "### Delay analysis, Tables 1-2 (`delay_analysis.csv`)",
         "",
-        "The paper's 'round trip time' is distance/c, a one-way time; the true round trip is "
-        "2 distance/c + d. Its Table 2 is mean speed × (distance/c + d).",
-        "",
+        *delay_claim(t["delay_analysis"], t["orbit_statistics"]),
         markdown(delay_tables(t["delay_analysis"]), ".5g"),
         "",
     ]
