@@ -150,8 +150,9 @@ def run_benchmarks(
         sections.append(
             "## Full `relaysim reproduce`\n\n"
             f"{rep.timings_s['seed003_and_000_wall']:.1f} s wall for the six seed 003 "
-            "scenarios x 100 orbits (buffers, relay matrices) on a process pool and the seed "
-            "000 experiments (100 Monte Carlo runs each); per scenario: "
+            "scenarios x 100 orbits (buffers, relay matrices), their site fits to Table 2, "
+            "the fixed-site regression and the 20-member Tempel 2 ensemble on a process pool, "
+            "and the seed 000 experiments (100 Monte Carlo runs each); per scenario: "
             + ", ".join(
                 f"{k} {v:.1f} s" for k, v in rep.timings_s.items() if k in SEED_003_SCENARIOS
             )
