@@ -1,4 +1,5 @@
-"""Two-way light time against an independent scalar root-finder (brentq) at Vesta."""
+"""Two-way light time against an independent scalar root-finder (brentq) per leg at Vesta,
+and against the closed form of uniform straight-line motion."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from relaysim.physics.constants import C_M_S
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import TIME_TAGS, two_way_light_time
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
-from relaysim.physics.trajectory import rotate_z
+from relaysim.physics.trajectory import Trajectory, rotate_z
 
 MM = 1e-3
 
@@ -43,29 +44,45 @@ def _brentq_range(tr, r_probe_b, t_tx, d):
     return 0.5 * C_M_S * (tau_up + tau_dn), tau_up, tau_dn
 
 
+BRENTQ_S = 1e-16 + 1e-15 * 3e-3  # brentq's xtol + rtol x (light time <= 3 ms) [s]
+
+
 @pytest.mark.parametrize("delay_s", [0.0, 0.01])
-def test_two_way_range_matches_brentq_to_1mm(vesta, delay_s):
+def test_each_leg_matches_brentq(vesta, delay_s):
+    """Uplink and downlink offsets each against their own brentq root, to brentq's
+    tolerance (+ 1e-16 s of round-off): 0.1 um of light travel per leg."""
     _, tr, t, probe = vesta
     res = two_way_light_time(tr, probe, t, delay_s)
-    assert res.status == "ok"
-    ref = np.array([_brentq_range(tr, probe[i], t[i], delay_s)[0] for i in range(t.size)])
-    assert np.max(np.abs(res.two_way_range_m - ref)) < 1 * MM
-    # epochs: t_rx - t_tx = dt_up + d + dt_down (to the resolution of absolute times)
-    np.testing.assert_allclose(res.t_rx_s - res.t_tx_s - delay_s, 2 * ref / C_M_S, atol=1e-9)
+    assert res.status == "ok" and res.max_residual_s < 1e-15
+    ref = np.array([_brentq_range(tr, probe[i], t[i], delay_s) for i in range(t.size)])
+    tol_s = BRENTQ_S + 1e-16
+    np.testing.assert_allclose(res.dt_up_s, ref[:, 1], rtol=0, atol=tol_s)
+    np.testing.assert_allclose(res.dt_down_s, ref[:, 2], rtol=0, atol=tol_s)
+    np.testing.assert_allclose(res.two_way_range_m, ref[:, 0], rtol=0, atol=C_M_S * tol_s)
+    # epochs: t1 = t_tx + dt_up, t_rx = t_tx + dt_up + d + dt_down (absolute times near
+    # 2e4 s resolve ~4e-12 s); the probe's inertial position is its body site rotated to t1
+    np.testing.assert_allclose(res.t1_s - res.t_tx_s, ref[:, 1], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(
+        res.t_rx_s - res.t_tx_s, ref[:, 1] + delay_s + ref[:, 2], rtol=0, atol=1e-11
+    )
+    np.testing.assert_allclose(
+        res.r_probe_i_m, rotate_z(probe, tr.omega_rad_s * (t + ref[:, 1])), rtol=0, atol=1e-6
+    )
+    np.testing.assert_allclose(res.r_orbiter_tx_i_m, tr.position_inertial(t), rtol=0, atol=1e-6)
 
 
 def test_rotation_matters_at_vesta(vesta):
-    """A probe frozen in inertial space during the exchange is off by >> 1 mm."""
+    """The solver follows the spinning probe: it agrees with the rotating reference and
+    not with a probe frozen in inertial space at t_tx, which is off by >> 1 mm (surface
+    speed ~90 m/s x ~2-4 ms of light time, projected on the line of sight)."""
     _, tr, t, probe = vesta
     w = tr.omega_rad_s
-    ref = np.array([_brentq_range(tr, probe[i], t[i], 0.0)[0] for i in range(t.size)])
+    got = two_way_light_time(tr, probe, t).two_way_range_m
     no_rot = []
     for i in range(t.size):
         r_p = rotate_z(probe[i], w * t[i])  # inertial position frozen at t_tx
         r_o = tr.position_inertial(t[i])
-        up = brentq(
-            lambda s, r_o=r_o, r_p=r_p: np.linalg.norm(r_p - r_o) - C_M_S * s, 0, 0.1, xtol=1e-16
-        )
+        up = np.linalg.norm(r_p - r_o) / C_M_S  # exact for a frozen probe
         dn = brentq(
             lambda s, i=i, r_p=r_p, up=up: (
                 np.linalg.norm(tr.position_inertial(t[i] + up + s) - r_p) - C_M_S * s
@@ -75,8 +92,43 @@ def test_rotation_matters_at_vesta(vesta):
             xtol=1e-16,
         )
         no_rot.append(0.5 * C_M_S * (up + dn))
-    err = np.abs(np.array(no_rot) - ref)
-    assert np.max(err) > 10 * MM  # surface speed ~90 m/s x ~1.4 ms light time
+    assert np.max(np.abs(got - np.array(no_rot))) > 10 * MM
+
+
+def _uniform(r0_m, v_m_s, t_end_s=100.0):
+    """An orbiter in uniform straight-line motion, body = inertial frame (omega = 0)."""
+    r0, v = np.asarray(r0_m, float), np.asarray(v_m_s, float)
+
+    def interp(t):
+        t = np.asarray(t, float).reshape(-1, 1)
+        return np.hstack([r0 + v * t, np.broadcast_to(v, (t.shape[0], 3))])
+
+    t = np.array([0.0, t_end_s])
+    return Trajectory("o", 0.0, 0.0, t_end_s, "ok", "", t, interp(t), interp)
+
+
+def test_closed_form_uniform_motion():
+    """omega = 0 and r_o = r0 + v t: the uplink is |p - r_o(t_tx)| / c, the downlink the
+    positive root of (c^2 - v^2) tau^2 - 2 (q.v) tau - q^2 = 0, q = r_o(t2) - p. A fast
+    orbiter (3 km/s, 600 km away) makes the downlink longer than the uplink by ~2 m."""
+    r0, v = np.array([4e5, -3e5, 3e5]), np.array([-2000.0, 1500.0, 1500.0])
+    p = np.array([[1000.0, 2000.0, -500.0], [-3000.0, 0.0, 2000.0]])
+    t_tx, d = np.array([3.0, 40.0]), np.array([0.0, 0.05])
+    res = two_way_light_time(_uniform(r0, v), p, t_tx, d)
+    up = np.linalg.norm(r0 + v * t_tx[:, None] - p, axis=1) / C_M_S
+    q = r0 + v * (t_tx + up + d)[:, None] - p
+    qv, qq, vv, cc = q @ v, np.sum(q * q, axis=1), v @ v, C_M_S**2
+    dn = (qv + np.sqrt(qv**2 + (cc - vv) * qq)) / (cc - vv)
+    assert res.status == "ok"
+    np.testing.assert_allclose(res.dt_up_s, up, rtol=1e-14)
+    np.testing.assert_allclose(res.dt_down_s, dn, rtol=1e-13)
+    assert np.all(np.abs(res.dt_down_s - res.dt_up_s) * C_M_S > 1.0)  # the motion shows
+    # the midpoint tag: (t_tx + t_rx) / 2, and the truth is the distance at that epoch
+    t_mid = t_tx + 0.5 * (up + d + dn)
+    np.testing.assert_allclose(res.t_tag_s, t_mid, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(
+        res.true_range_m, np.linalg.norm(r0 + v * t_mid[:, None] - p, axis=1), rtol=1e-14
+    )
 
 
 def test_midpoint_tag_beats_transmit_tag(vesta):
@@ -96,3 +148,9 @@ def test_unknown_time_tag_lists_valid(vesta):
     _, tr, t, probe = vesta
     with pytest.raises(ValueError, match="midpoint"):
         two_way_light_time(tr, probe, t, 0.0, "bogus")
+
+
+def test_zero_iterations_is_refused_not_a_crash():
+    """iterations = 0 raised UnboundLocalError (found by the issue-17 audit)."""
+    with pytest.raises(ValueError, match="iterations must be >= 1"):
+        two_way_light_time(None, np.zeros(3), 10.0, iterations=0)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from relaysim.network import NetworkConfig, fluid_peak_closed_form, simulate_network
-from relaysim.network.contacts import synthetic_contact_plan
+from relaysim.network.contacts import synthetic_contact_plan, union_windows, visible_fraction
 
 BIT = 1.0
 
@@ -85,66 +85,149 @@ def test_drop_policies_lose_the_same_in_fluid():
     assert a.dropped_bits == pytest.approx(b.dropped_bits, rel=1e-12)
 
 
+def _segment_reference(windows, T, g, r, cap, t_stop=None):
+    """(sent, dropped, final) [bit] of one probe store, segment by segment, no SimPy.
+
+    Between window edges the inflow g and the service c (r in a window, else 0) are
+    constant: with g >= c the store sends c dt and rises by (g - c) dt, losing what
+    passes cap; with g < c it falls by (c - g) dt to 0 at most and sends what it held
+    plus its inflow, less what it keeps. Evaluated on [0, t_stop] (default T).
+    """
+    t_stop = T if t_stop is None else t_stop
+    edges = np.clip(np.asarray(windows, float).ravel(), 0.0, t_stop)
+    t = np.unique(np.concatenate([[0.0, t_stop], edges]))
+    level = sent = dropped = 0.0
+    for a, b in zip(t[:-1], t[1:], strict=True):
+        mid, dt = 0.5 * (a + b), b - a
+        c = r if np.any((windows[:, 0] <= mid) & (mid < windows[:, 1])) else 0.0
+        if g >= c:
+            sent += c * dt
+            level += (g - c) * dt
+            dropped += max(level - cap, 0.0)
+            level = min(level, cap)
+        else:
+            new = max(level - (c - g) * dt, 0.0)
+            sent += level + g * dt - new
+            level = new
+    return sent, dropped, level
+
+
 @st.composite
-def _plans(draw):
-    T = draw(st.floats(100.0, 5000.0))
+def _lossy_plans(draw):
+    """Plans where every probe sees an orbiter and loses data: 1-2 orbiters, 1-4 probes,
+    1-5 windows per (orbiter, probe), all after 0.1 T; each probe's store (capacity a
+    fraction of what it makes before its first contact) is full before that contact."""
+    T = draw(st.floats(200.0, 5000.0))
+    g = draw(st.floats(1.0, 1e4))
     orbiters = ["o1", "o2"][: draw(st.integers(1, 2))]
     probes = [f"p{i}" for i in range(draw(st.integers(1, 4)))]
-    plan = {}
-    for o in orbiters:
-        for p in probes:
-            edges = np.sort(draw(st.lists(st.floats(0, T), min_size=0, max_size=12)))
-            edges = edges[: len(edges) // 2 * 2].reshape(-1, 2)
-            plan[(o, p)] = edges[edges[:, 1] > edges[:, 0]]
-    owlt = {k: draw(st.sampled_from([0.0, 1e-3, 0.5])) for k in plan}
-    return plan, owlt, T, probes
+    plan, caps, owlt = {}, {}, {}
+    for p in probes:
+        owlt[p] = draw(st.sampled_from([0.0, 1e-3, 0.5, 7.0]))
+        for o in orbiters:
+            n = draw(st.integers(1, 5))
+            f = draw(st.lists(st.floats(0.1, 1.0), min_size=2 * n, max_size=2 * n, unique=True))
+            plan[(o, p)] = T * np.sort(np.array(f)).reshape(-1, 2)
+        first = min(plan[(o, p)][0, 0] for o in orbiters)
+        caps[p] = draw(st.floats(0.05, 0.9)) * g * first
+    return plan, owlt, T, g, probes, caps
 
 
 @settings(max_examples=60, deadline=None)
 @given(
-    _plans(),
-    st.floats(1.0, 1e4),
-    st.one_of(st.just(math.inf), st.floats(10.0, 1e6)),
+    _lossy_plans(),
+    st.floats(1.2, 5.0),
     st.sampled_from(["drop-tail", "drop-oldest"]),
-    st.sampled_from(["independent", "largest-buffer-first", "round-robin"]),
     st.sampled_from(["first-visible", "earliest-delivery"]),
-    st.one_of(st.just("always"), st.just("windows")),
+    st.sampled_from(["always", "windows"]),
     st.booleans(),
 )
-def test_conservation_and_capacity_random_plans(
-    plan_owlt, rate, cap, drop, sched, routing, earth, p2p
-):
-    plan, owlt, T, probes = plan_owlt
+def test_lossy_fluid_matches_the_segment_reference(plan_etc, ratio, drop, routing, earth, p2p):
+    # Independent channels: each probe store sees inflow g and its send rate r whenever
+    # any orbiter is in view (both routings pick one of those), whatever happens
+    # downstream, so its sent / dropped / final amounts are the segment reference's on
+    # the union of its windows. With Earth always up, infinite orbiter stores and an
+    # Earth link faster than all uplinks together, nothing waits at an orbiter: Earth
+    # receives each probe's sends on [0, T - owlt]. Tolerance: each event may snap up to
+    # 1 us of flow (fluid._SNAP_S), at most a few events per window edge.
+    plan, owlt_p, T, g, probes, caps = plan_etc
+    r = ratio * g
+    owlt = {(o, p): owlt_p[p] for o, p in plan}
     earth_w = "always" if earth == "always" else np.array([[0.1 * T, 0.3 * T], [0.6 * T, 0.9 * T]])
     dests = {probes[0]: probes[-1]} if p2p and len(probes) > 1 else None
     cfg = _cfg(
-        data_rate_bps=rate, send_rate_bps=3 * rate, capacity_bits=cap, drop_policy=drop,
-        scheduling=sched, routing=routing, earth_availability=earth_w, earth_rate_bps=2 * rate,
-        orbiter_capacity_bits=cap * 3, destinations=dests, relay_link_rate_bps=2 * rate,
+        data_rate_bps=g, send_rate_bps=r, capacity_bits=caps, drop_policy=drop,
+        routing=routing, earth_availability=earth_w, earth_rate_bps=r * len(probes) * 1.01,
+        destinations=dests, relay_link_rate_bps=r,
     )  # fmt: skip
     res = simulate_network(cfg, plan, owlt, T)
-    assert res.generated_bits == pytest.approx(rate * T * len(probes), rel=1e-9)
-    assert abs(res.balance_error_bits) <= 1e-9 * res.generated_bits
+    n_edges = sum(w.size for w in plan.values())
+    tol = 1e-6 * (g + r) * (4 * n_edges + 8) + 1e-9 * g * T
+    expect_earth = 0.0
     for q in probes:
-        s = res.timeseries[q]
-        assert s[:, 1].max() <= cap * (1 + 1e-12)
-        assert s[:, 1].min() >= -1e-6
+        wq = union_windows([w for (_o, p), w in plan.items() if p == q])
+        sent, dropped, final = _segment_reference(wq, T, g, r, caps[q])
         n = res.nodes[q]
-        local = n.generated_bits - n.delivered_bits - n.dropped_bits - n.final_bits
-        assert abs(local) <= 1e-9 * n.generated_bits
-    # the orbiter keeps one queue per destination, each of capacity 3 cap; its series is
-    # their sum
-    n_queues = len({"earth", *(dests or {}).values()})
-    for o in {o for o, _ in plan}:
-        assert res.timeseries[o][:, 1].max() <= n_queues * 3 * cap * (1 + 1e-12)
-    assert res.in_flight_bits >= -1e-6
+        assert dropped > 0 and n.dropped_bits > 0  # by construction: full before contact
+        assert n.generated_bits == pytest.approx(g * T, rel=1e-12)
+        assert n.delivered_bits == pytest.approx(sent, abs=tol)
+        assert n.dropped_bits == pytest.approx(dropped, abs=tol)
+        assert n.final_bits == pytest.approx(final, abs=tol)
+        assert res.timeseries[q][:, 1].max() <= caps[q] * (1 + 1e-12)
+        if (dests or {}).get(q, "earth") == "earth":
+            expect_earth += _segment_reference(wq, T, g, r, caps[q], T - owlt_p[q])[0]
+    got_earth = res.delivered_by_dest.get("earth", 0.0)
+    if earth == "always":
+        assert got_earth == pytest.approx(expect_earth, abs=tol * len(probes))
+    else:  # Earth only on 50 % of the run: never more than it could take, nor was sent
+        assert got_earth <= expect_earth + tol * len(probes)
+        assert got_earth <= 0.5 * T * cfg.earth_rate_bps * len({o for o, _ in plan})
     # ages of what each store sent on: within the run, mean <= max (both policies)
     for n in res.nodes.values():
         if n.kind != "sink" and not math.isnan(n.mean_delivery_age_s):
             assert -1e-6 <= n.mean_delivery_age_s <= n.max_delivery_age_s + 1e-6
             assert n.max_delivery_age_s <= T * (1 + 1e-12)
-        if n.kind != "sink" and n.final_bits > 1e-6:
-            assert 0.0 <= n.final_oldest_age_s <= T * (1 + 1e-12)
+    assert abs(res.balance_error_bits) <= 1e-9 * res.generated_bits
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    _lossy_plans(),
+    st.floats(1.2, 5.0),
+    st.sampled_from(["drop-tail", "drop-oldest"]),
+    st.sampled_from(["largest-buffer-first", "round-robin"]),
+    st.floats(0.2, 3.0),
+)
+def test_shared_receiver_within_contact_bounds(plan_etc, ratio, drop, sched, orb_cap_factor):
+    # One probe per orbiter receiver at a time: no closed form, but two-sided bounds.
+    # A probe sends no more than its rate over its contact time, nor more than it made;
+    # before its first contact it loses exactly g t_first - C (nothing is served yet),
+    # and it can only lose more later. Earth receives no more than the probes sent.
+    plan, owlt_p, T, g, probes, caps = plan_etc
+    r = ratio * g
+    owlt = {(o, p): owlt_p[p] for o, p in plan}
+    orb_cap = orb_cap_factor * sum(caps.values())
+    cfg = _cfg(
+        data_rate_bps=g, send_rate_bps=r, capacity_bits=caps, drop_policy=drop,
+        scheduling=sched, orbiter_capacity_bits=orb_cap, earth_rate_bps=0.5 * r,
+    )  # fmt: skip
+    res = simulate_network(cfg, plan, owlt, T)
+    tol = 1e-6 * (g + r) * (4 * sum(w.size for w in plan.values()) + 8) + 1e-9 * g * T
+    sent_total = 0.0
+    for q in probes:
+        wq = union_windows([w for (_o, p), w in plan.items() if p == q])
+        n = res.nodes[q]
+        t_first = wq[0, 0]
+        assert n.delivered_bits <= min(r * visible_fraction(wq, T) * T, g * T) + tol
+        assert n.dropped_bits >= g * t_first - caps[q] - tol > 0
+        assert n.dropped_bits + n.delivered_bits + n.final_bits == pytest.approx(g * T, rel=1e-9)
+        assert 0.0 <= n.final_bits <= caps[q] * (1 + 1e-12)
+        sent_total += n.delivered_bits
+    assert res.delivered_bits <= sent_total + tol
+    for o in {o for o, _ in plan}:
+        assert res.timeseries[o][:, 1].max() <= orb_cap * (1 + 1e-12)
+        assert res.nodes[o].dropped_bits >= 0.0
+    assert abs(res.balance_error_bits) <= 1e-9 * res.generated_bits
 
 
 def test_light_time_in_flight_accounted():

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from relaysim.physics.body import CATALOGUE, Ellipsoid
 from relaysim.physics.gravity import gravity_model
@@ -134,3 +135,54 @@ def test_unknown_integrator_lists_valid():
     with pytest.raises(KeyError, match="dop853-dense"):
         propagate("x", GASPRA, gravity_model("point", GASPRA), np.array([2e4, 0, 0, 0, 1, 0]),
                   10.0, PropagationSettings(method="rk4"))  # fmt: skip
+
+
+def _rz(angle_rad):
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.mark.parametrize("method", sorted(INTEGRATORS))
+@pytest.mark.parametrize(
+    "body_name, state_n",
+    [
+        ("gaspra", [0.0, 1.25, 0.0, 2.95, 0.0, 1.65]),  # scenarios/gaspra.toml
+        ("vesta", [0.0, 1.8, 1.2, 3.5, 0.0, -0.85]),  # scenarios/vesta2.toml
+    ],
+)
+def test_rotating_frame_matches_an_inertial_propagation(body_name, state_n, method):
+    """Coriolis-sensitive: the Jacobi integral cannot see the sign of the Coriolis term (it
+    does no work), an inertial propagation can. Independent reference: r'' = Rz(wt)
+    a_body(Rz(-wt) r) integrated in the inertial frame by scipy's solve_ivp (no rotating
+    terms at all), mapped back to the body frame by an explicit rotation matrix, compared
+    at the propagator's own nodes over 3 orbits of the c20c22 field.
+
+    Tolerance: each accepted DOP853 step commits a local error <= rtol |y| (atol is
+    1e-12 a, negligible); over N steps the global error is at most their sum, so the two
+    runs differ by <= (N rtol + N_ref rtol_ref) r_max. Measured: ~1/10 of that. A flipped
+    Coriolis sign is off by ~a within one orbit."""
+    body = CATALOGUE[body_name]
+    g = gravity_model("c20c22", body)
+    w = body.omega_rad_s
+    y0 = normalized_to_si(state_n, body)
+    duration = 3 * osculating_period_s(y0, body)
+    settings = PropagationSettings(method=method)
+    tr = propagate("x", body, g, y0, duration, settings)
+    assert tr.status == "ok"
+
+    def inertial_rhs(t, s):
+        rot = _rz(w * t)
+        return np.concatenate([s[3:], rot @ g.acceleration(rot.T @ s[:3])])
+
+    rtol_ref = 1e-12
+    s0 = np.concatenate([y0[:3], y0[3:] + np.cross([0.0, 0.0, w], y0[:3])])  # v_I = v + w x r
+    atol_ref = rtol_ref * np.array([body.a_m] * 3 + [body.a_m * w] * 3)
+    ref = solve_ivp(inertial_rhs, (0.0, duration), s0, method="DOP853", rtol=rtol_ref,
+                    atol=atol_ref, dense_output=True)  # fmt: skip
+    assert ref.success
+    t = tr.t_nodes_s
+    r_ref = np.array([_rz(-w * ti) @ ref.sol(ti)[:3] for ti in t])
+    err = np.linalg.norm(tr.y_nodes[:, :3] - r_ref, axis=1)
+    r_max = np.linalg.norm(r_ref, axis=1).max()
+    bound = (t.size * settings.rtol + ref.t.size * rtol_ref) * r_max
+    assert err.max() < bound, (err.max(), bound)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from relaysim.network.ranging import RangingConfig, simulate_ranging
+from relaysim.physics.constants import C_M_S
 from relaysim.physics.visibility import elevation_many_rad
 from relaysim.scenario.ranging_experiments import pass_geometry
 
@@ -73,6 +74,42 @@ def test_simultaneous_fixes_reach_crlb(setup):
     err = np.sqrt(np.mean([f.error_m**2 for f in fx]))
     crlb = np.sqrt(np.mean([f.crlb_m**2 for f in fx]))
     assert 0.8 < err / crlb < 1.2  # ~250 fixes: RMS known to ~5%
+
+
+def test_jitter_adds_c_sigma_d_over_2_in_quadrature(setup):
+    """Processing jitter sigma_d (unknown to the orbiter) enters the measured range as
+    c * jitter / 2, independent of the range noise: std(measured - true) must equal
+    sqrt(sigma^2 + (c sigma_d / 2)^2), within 4 standard errors of a sample std
+    (sigma / sqrt(2 (N - 1))). With sigma_d = 3 ns the jitter term is 0.45 m against
+    sigma = 0.316 m: 0.550 m in all; the jitter doubled would give 0.953 m, dropped 0.316 m.
+    The midpoint tag's own error (< 0.1 mm) is far below the tolerance."""
+    sigma, sigma_d, d_nom = 0.316, 3e-9, 0.01
+    res, _ = _run(
+        setup,
+        seed=4,
+        schedule="simultaneous",
+        interval_s=20.0,
+        range_sigma_m=sigma,
+        processing_delay_s=d_nom,  # 3e6 sigma_d: never clipped at 0
+        processing_jitter_s=sigma_d,
+        orbiter_fixes=False,
+        probe_fixes=False,
+    )
+    err = np.array([r.measured_range_m - r.true_range_m for r in res.ranges])
+    jitter = np.array([r.delay_s - d_nom for r in res.ranges])
+    n = err.size
+    assert n > 800
+
+    def within(sample, expected):
+        se = expected / np.sqrt(2.0 * (n - 1))
+        assert abs(np.std(sample, ddof=1) - expected) < 4.0 * se, (np.std(sample), expected)
+
+    within(err, np.hypot(sigma, 0.5 * C_M_S * sigma_d))
+    within(jitter, sigma_d)  # the delay the probe really took
+    # what is left after the jitter's share c * jitter / 2 is the range noise alone
+    within(err - 0.5 * C_M_S * jitter, sigma)
+    assert abs(np.mean(err)) < 4.0 * np.std(err) / np.sqrt(n)  # unbiased
+    assert abs(np.corrcoef(err, jitter)[0, 1] - 0.45 / 0.550) < 0.05  # share of the variance
 
 
 def test_round_robin_one_probe_per_tick_and_event_count(setup):

@@ -35,6 +35,10 @@ def test_ok_fixes_are_within_their_bound(name, extra, tmp_path):
     assert len(ok) > 0
     assert (ok.error_m <= 6.0 * ok.crlb_m + 1.0).all(), ok.sort_values("error_m").tail()
     ranges = pd.read_csv(out / "ranges.csv")
-    noise = ranges.measured_range_m - ranges.true_range_m
-    # sigma 0.316 m in both files: the sample standard deviation within 15 %
-    assert noise.std() == pytest.approx(0.316, rel=0.15)
+    noise = (ranges.measured_range_m - ranges.true_range_m).to_numpy()
+    # sigma 0.316 m and no jitter in both files: the sample standard deviation within 4
+    # of its standard errors (sigma / sqrt(2 (N - 1))), the mean within 4 of sigma/sqrt(N)
+    n = noise.size
+    assert n > 100
+    assert abs(noise.std(ddof=1) - 0.316) < 4.0 * 0.316 / np.sqrt(2.0 * (n - 1))
+    assert abs(noise.mean()) < 4.0 * 0.316 / np.sqrt(n)

@@ -86,23 +86,57 @@ def test_gn_batch_equals_scipy_least_squares():
         assert np.linalg.norm(res.position_m[i] - ref.position_m) < 1 * UM
 
 
-def test_monte_carlo_gn_reaches_crlb_lls_does_not_beat_it():
-    """300 runs, sigma = 0.316 m, probes nearly coplanar (on a curved surface)."""
+def lls_covariance_m2(x_m, anchors_m, sigma_m):
+    """Covariance (3, 3) [m^2] of the LLS fix by first-order error propagation.
+
+    x - p_1 = K b with K = (A^T A)^-1 A^T, A = [p_i - p_1], b_i = 1/2 (|p_i - p_1|^2 +
+    r_1^2 - r_i^2); r = rho + n gives db_i = rho_1 n_1 - rho_i n_i (+ (n_1^2 - n_i^2)/2,
+    ~sigma/rho smaller), so cov = sigma^2 K G G^T K^T with G = [rho_1 | -diag(rho_i)].
+    """
+    p = np.asarray(anchors_m, dtype=float)
+    rho = np.linalg.norm(x_m - p, axis=-1)
+    a = p[1:] - p[0]
+    k = np.linalg.solve(a.T @ a, a.T)
+    g = np.hstack([np.full((len(p) - 1, 1), rho[0]), -np.diag(rho[1:])])
+    kg = k @ g
+    return sigma_m**2 * kg @ kg.T
+
+
+def rms_band(cov_m2, n_runs, k_se=4.0):
+    """(expected RMS, half-width) of the RMS of n_runs 3-d Gaussian errors of covariance
+    cov_m2: Var(|e|^2) = 2 tr(C^2), so the mean square has relative standard error
+    sqrt(2 tr C^2) / (tr C sqrt(n)) and the RMS half of it; the band is k_se of those."""
+    tr = np.trace(cov_m2)
+    rel = 0.5 * np.sqrt(2.0 * np.trace(cov_m2 @ cov_m2)) / tr / np.sqrt(n_runs)
+    return np.sqrt(tr), k_se * rel * np.sqrt(tr)
+
+
+def test_monte_carlo_gn_at_crlb_lls_at_its_error_propagation():
+    """4000 runs, sigma = 0.316 m, probes nearly coplanar (on a curved surface).
+
+    Gauss-Newton is efficient here (range 12 km >> its ~1 m errors: no nonlinear bias):
+    its RMS is sqrt(tr J^-1) within sampling error, two-sided. LLS is exactly linear in b,
+    which is quadratic in the noise: its RMS is that of the propagated covariance
+    (:func:`lls_covariance_m2`), two-sided, well above the CRLB in this geometry.
+    """
     rng = np.random.default_rng(3)
-    n, sigma = 300, np.sqrt(0.1)
+    n, sigma = 4000, np.sqrt(0.1)
     p = np.array([[0.0, 0, 0], [3000, 0, -400], [-1500, 2600, -400], [-1500, -2600, -400]])
     x = np.array([800.0, 300.0, 12000.0])
     r = _ranges(x, p)[None] + rng.normal(0, sigma, (n, 4))
     pb = np.broadcast_to(p, (n, 4, 3))
-    crlb = float(range_crlb(x, p, sigma).crlb_m)
+    bound = range_crlb(x, p, sigma)
     gn = gauss_newton_batch(pb, r, x0_m=x + [20, -20, 30], iterations=10)
     lls = lls_batch(pb, r)
-    rms_gn = np.sqrt(np.mean(np.sum((gn.position_m - x) ** 2, 1)))
-    rms_lls = np.sqrt(np.mean(np.sum((lls.position_m - x) ** 2, 1)))
-    # 300 runs of a 3-d error: the RMS has ~4% relative standard error
-    assert abs(rms_gn / crlb - 1.0) < 0.10
-    assert rms_lls > 0.9 * crlb
-    assert rms_lls > 1.5 * rms_gn  # LLS excess over the bound in this geometry
+    assert gn.ok.all() and lls.ok.all()
+    for res, cov in ((gn, bound.cov_m2), (lls, lls_covariance_m2(x, p, sigma))):
+        err = res.position_m - x
+        expected, half = rms_band(cov, n)
+        rms = np.sqrt(np.mean(np.sum(err**2, axis=1)))
+        assert abs(rms - expected) < half, (res.method, rms, expected, half)
+        # unbiased: each axis' mean within 4 standard errors
+        assert np.all(np.abs(err.mean(axis=0)) < 4.0 * np.sqrt(np.diag(cov) / n)), res.method
+    assert np.sqrt(np.trace(lls_covariance_m2(x, p, sigma))) > 1.5 * bound.crlb_m
 
 
 def test_crlb_analytic_six_anchors():

@@ -120,6 +120,8 @@ def two_way_light_time(
     t_tx_s: orbiter transmit epochs, scalar or (N,) [s]; delay_s: probe processing delay,
     scalar or (N,) [s]. Vectorised: one trajectory evaluation per leg per iteration.
     """
+    if not iterations >= 1:
+        raise ValueError(f"iterations must be >= 1, got {iterations!r}")
     t_tx = np.atleast_1d(np.asarray(t_tx_s, dtype=float))
     n = t_tx.shape[0]
     r_pb = np.broadcast_to(np.asarray(r_probe_b_m, dtype=float), (n, 3)).copy()

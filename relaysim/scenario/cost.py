@@ -92,6 +92,9 @@ NETWORK_S_PER_NODE_EVENT = 8e-6
 """Fluid-engine time per (event, node) [s], rounded up from the measurements above."""
 MAX_NETWORK_S = 3600.0
 """Estimated network-simulation time beyond which a run is refused [s]."""
+BASE_MEMORY_BYTES = 4e8
+"""The interpreter, numpy/scipy/pandas/SimPy and the run's tables [B]: 1,000 probes x 10
+orbits at Gaspra peaked at 1.21 GB resident against 0.87 GB estimated without it."""
 MAX_MEMORY_BYTES = 4e9
 MAX_STATISTICS_SAMPLES = 2e7
 MAX_CONTACT_WINDOWS = 1e7
@@ -216,7 +219,9 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
         integrator_steps=steps,
         propagation_s=steps * step_cost,
         trajectory_bytes=traj_bytes,
-        peak_memory_bytes=traj_bytes + max(transient, bundles * BYTES_PER_BUNDLE),
+        peak_memory_bytes=BASE_MEMORY_BYTES
+        + traj_bytes
+        + max(transient, bundles * BYTES_PER_BUNDLE),
         statistics_samples=len(sc.orbiters) * samples,
         visibility_grid_points=GRID_POINTS_PER_STEP * steps,
         contact_windows=windows,
