@@ -22,7 +22,7 @@ import pandas as pd
 
 from relaysim.network.relay import relay_matrix
 from relaysim.physics.gravity import gravity_model
-from relaysim.physics.propagate import PropagationSettings, propagate
+from relaysim.physics.propagate import propagate
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.windows import find_windows_many
 
@@ -57,11 +57,7 @@ def ensemble_member(
     scale = np.array([body.a_m] * 3 + [body.a_m * body.omega_rad_s] * 3)
     s_n = np.asarray(orb.state0_array, dtype=float) / scale
     y0 = (s_n + rel * np.linalg.norm(s_n) * np.asarray(direction)) * scale
-    settings = PropagationSettings(
-        rtol=sc.propagation.rtol,
-        escape_radius_factor=sc.propagation.escape_radius_a,
-        method=sc.propagation.method,
-    )
+    settings = sc.propagation.settings()
     traj = propagate(orb.name, body, gravity_model(sc.gravity, body), y0, sc.duration_s, settings)
     sites = [site_from_latlon(body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
     found = find_windows_many(traj, sites, sc.elevation_mask_rad)

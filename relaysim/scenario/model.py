@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..physics.body import Ellipsoid
+from ..physics.propagate import PropagationSettings
 
 if TYPE_CHECKING:
     from .cost import CostEstimate
@@ -82,6 +83,12 @@ class PropagationSpec:
     escape_radius_a: float
     sample_step_s: float
     method: str = "dop853"
+
+    def settings(self) -> PropagationSettings:
+        """The integrator settings of :func:`relaysim.physics.propagate.propagate`."""
+        return PropagationSettings(
+            rtol=self.rtol, escape_radius_factor=self.escape_radius_a, method=self.method
+        )
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,8 @@ import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from .keys import scenario_name_problem
+
 MARKER = "relaysim_output"
 """The ``run.json`` key that says relaysim wrote the directory (value: manifest version)."""
 
@@ -69,12 +71,15 @@ def default_out_dir(
     component (no separator, no ``..``, no leading dot), else :class:`OutputDirError`
     (naming the scenario file ``source`` when given).
     """
-    if not name or "/" in name or "\\" in name or name.startswith(".") or "\0" in name:
+    problem = scenario_name_problem(name)
+    if problem is not None:
         where = f"{source}: " if source else ""
         raise OutputDirError(
-            [f"{where}name: {name!r} is not a plain name (no '/', '\\', '..' or leading "
-             "'.'): it names the output directory; rename it or give --out"]
-        )  # fmt: skip
+            [
+                f"{where}name: {name!r} {problem}; it names the output directory: "
+                "rename it or give --out"
+            ]
+        )
     if not overrides:
         return Path(base) / name
     digest = hashlib.sha256("\n".join(overrides).encode()).hexdigest()[:8]

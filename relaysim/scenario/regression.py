@@ -17,7 +17,7 @@ from concurrent.futures import Executor, Future
 import numpy as np
 
 from relaysim.physics.gravity import gravity_model
-from relaysim.physics.propagate import PropagationSettings, propagate
+from relaysim.physics.propagate import propagate
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.windows import find_windows_many
 
@@ -46,11 +46,7 @@ def regression_rows(path: str, n_orbits: float = 100.0) -> list[dict]:
     body, orb = sc.body, sc.orbiters[0]
     period = sc.period_s or sc.duration_s / 100.0
     duration = n_orbits * period
-    settings = PropagationSettings(
-        rtol=sc.propagation.rtol,
-        escape_radius_factor=sc.propagation.escape_radius_a,
-        method=sc.propagation.method,
-    )
+    settings = sc.propagation.settings()
     grav = gravity_model(REGRESSION_GRAVITY, body)
     traj = propagate(orb.name, body, grav, orb.state0_array, duration, settings)
     sites = regression_sites(body)

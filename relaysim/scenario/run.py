@@ -25,7 +25,7 @@ from ..output.summary import Summary
 from ..output.tables import markdown, orbit_frame, write_csv
 from ..physics.gravity import gravity_model
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
-from ..physics.propagate import PropagationSettings, propagate
+from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
 from .model import Scenario
 from .outdir import OutputWriteError, check_output_dir, clean_stale, install, new_staging
@@ -59,11 +59,7 @@ def propagate_all(
     """
     body = scenario.body
     grav = gravity_model(scenario.gravity, body)
-    settings = PropagationSettings(
-        rtol=scenario.propagation.rtol,
-        escape_radius_factor=scenario.propagation.escape_radius_a,
-        method=scenario.propagation.method,
-    )
+    settings = scenario.propagation.settings()
     trajs, stats = {}, []
     for orb in scenario.orbiters:
         if on_orbiter is not None:

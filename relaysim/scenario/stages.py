@@ -141,6 +141,7 @@ def stage_network(result) -> None:
     if not trajs or not result.windows:
         result.notes.append("network skipped: no orbiter trajectory of positive duration")
         return SKIPPED
+    from ..network.contacts import clip_windows
     from ..network.simulate import NetworkConfig, simulate_network
     from ..network.topology import earliest_arrival, network_graph
     from ..output.buffer_plot import plot_buffers
@@ -170,7 +171,7 @@ def stage_network(result) -> None:
         event_log=False,
     )
     duration = min(t.t_end_s for t in trajs)
-    windows = {k: _clip(w, duration) for k, w in result.windows.items()}
+    windows = {k: clip_windows(w, duration) for k, w in result.windows.items()}
     vis = result.tables.get("visibility")
     owlt = {}
     if vis is not None:  # mean range while visible / c: the link's light time
@@ -202,14 +203,6 @@ def stage_network(result) -> None:
             title=f"{sc.name}: data in probe buffers",
         )
         result.figures["buffers"] = fig
-
-
-def _clip(w, t_end_s):
-    import numpy as np
-
-    w = np.asarray(w, dtype=float).reshape(-1, 2)
-    w = w[w[:, 0] < t_end_s]
-    return np.column_stack([w[:, 0], np.minimum(w[:, 1], t_end_s)])
 
 
 STAGES = [stage_visibility, stage_network, stage_ranging]
