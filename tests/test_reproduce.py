@@ -7,7 +7,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from relaysim.cli import main
 from relaysim.scenario import paper_data
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,15 +23,6 @@ TABLES = {  # file -> a column of ours that must exist
     "tempel2_ensemble_members.csv": "visible_fraction",
     "relay_loss_whatif.csv": "t_acq_fit_s",
 }
-
-
-@pytest.fixture(scope="module")
-def paper(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper")
-    rc = main(["reproduce", "--out", str(out), "--scenarios", str(ROOT / "scenarios"),
-               "--quiet"])  # fmt: skip
-    assert rc == 0
-    return out
 
 
 def test_every_table_names_its_scenario_and_has_paper_values(paper):
