@@ -204,7 +204,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .scenario.bench import run_benchmarks
+    from .bench.report import run_benchmarks
     from .scenario.outdir import check_output_dir
 
     check_output_dir(args.out, "--out")

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
+from relaysim.bench.windows import benchmark_windows
 from relaysim.physics.body import CATALOGUE, Ellipsoid
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
 from relaysim.physics.surface import paper_layout, site_from_latlon
 from relaysim.physics.visibility import elevation_rad
 from relaysim.physics.windows import (
-    benchmark_windows,
     default_step_s,
     find_windows,
     find_windows_many,

@@ -2,8 +2,8 @@
 
 Entry points: :func:`simulate_network` (buffers of every probe and orbiter, fluid or
 bundle fidelity, every bit accounted), :func:`relay_matrix` (seed 003 §4 effective
-probe-to-probe rates), :func:`fluid_peak_closed_form` (independent reference),
-:func:`benchmark_network` (cost, fluid vs bundle).
+probe-to-probe rates), :func:`fluid_peak_closed_form` (independent reference). The cost
+benchmark (fluid vs bundle) lives in :mod:`relaysim.bench.network`.
 """
 
 from relaysim.network.contacts import (
@@ -32,7 +32,6 @@ from relaysim.network.relay import RELAY_METHODS, min_plus_delivered_bits, relay
 from relaysim.network.routing import ROUTE_CHOICES, cgr_delivered_bits
 from relaysim.network.simulate import (
     NetworkConfig,
-    benchmark_network,
     probe_rates,
     simulate_network,
 )
@@ -51,7 +50,6 @@ __all__ = [
     "PairRate",
     "ProbeRate",
     "RelayMatrix",
-    "benchmark_network",
     "cgr_delivered_bits",
     "fluid_peak_closed_form",
     "min_plus_delivered_bits",

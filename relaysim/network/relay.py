@@ -26,7 +26,6 @@ swaps which probe's early and late windows are wasted, so the two directions dif
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping
 
 import numpy as np
@@ -165,12 +164,3 @@ def relay_matrix(
                 )
             )
     return RelayMatrix("ok", "", method, duration_s, link_rate_bps, tuple(pairs), events)
-
-
-def time_relay_matrix(
-    windows, link_rate_bps, duration_s, method, **kw
-) -> tuple[RelayMatrix, float]:
-    """relay_matrix and its wall time [s] (for the benchmark)."""
-    t0 = time.perf_counter()
-    out = relay_matrix(windows, link_rate_bps, duration_s, method=method, **kw)
-    return out, time.perf_counter() - t0

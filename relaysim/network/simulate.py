@@ -1,4 +1,4 @@
-"""Public entry points: NetworkConfig, simulate_network, benchmark_network.
+"""Public entry points: NetworkConfig, simulate_network.
 
 Call from ``relaysim run`` as::
 
@@ -10,13 +10,12 @@ Call from ``relaysim run`` as::
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from relaysim.network.contacts import clip_windows, probe_windows, validate_windows
+from relaysim.network.contacts import probe_windows, validate_windows
 from relaysim.network.engine import FIDELITIES, EngineSpec, NetworkEngine, SourceSpec
 from relaysim.network.policies import (
     DROP_POLICIES,
@@ -32,7 +31,7 @@ from relaysim.network.records import (
     latency_stats,
     series_peak_mean,
 )
-from relaysim.network.relay import RELAY_METHODS, relay_matrix, time_relay_matrix
+from relaysim.network.relay import RELAY_METHODS, relay_matrix
 from relaysim.network.routing import ROUTE_CHOICES, orbiters_of, probes_of
 
 PerProbe = float | Mapping[str, float]
@@ -252,67 +251,3 @@ def _result(eng: NetworkEngine, cfg, rates, relay, duration_s: float, message: s
         relay=relay,
         delivered_by_dest=by_dest,
     )
-
-
-def benchmark_network(
-    windows: Mapping[tuple[str, str], np.ndarray],
-    duration_s: float,
-    link_rate_bps: float = 100e3,
-    bundle_bits: float = 1000.0,
-    bundle_duration_s: float | None = None,
-) -> dict[str, float]:
-    """Cost of the 30-pair relay matrix and of the buffer run, fluid vs bundle.
-
-    Fluid (SimPy) and the pure min-plus/CGR computation run on the whole plan; bundle mode
-    on its first bundle_duration_s (default 0.2 % of the run: ~1e7 events) and is
-    extrapolated linearly to duration_s. Returns numbers: wall times [s], SimPy event
-    counts, extrapolations and ratios.
-    """
-    w = {k: validate_windows(v, duration_s) for k, v in windows.items()}
-    tb = bundle_duration_s or 0.002 * duration_s
-    wb = {k: clip_windows(v, tb) for k, v in w.items()}
-    scale = duration_s / tb
-    out: dict[str, float] = {"duration_s": duration_s, "bundle_duration_s": tb}
-    m_pure, t_pure = time_relay_matrix(w, link_rate_bps, duration_s, "auto")
-    m_fluid, t_fluid = time_relay_matrix(w, link_rate_bps, duration_s, "fluid")
-    m_bundle, t_bundle = time_relay_matrix(wb, link_rate_bps, tb, "bundle", bundle_bits=bundle_bits)
-    out.update(
-        n_pairs=len(m_fluid.pairs),
-        relay_pure_wall_s=t_pure,
-        relay_fluid_wall_s=t_fluid,
-        relay_fluid_events=m_fluid.event_count,
-        relay_bundle_wall_s=t_bundle,
-        relay_bundle_events=m_bundle.event_count,
-        relay_bundle_wall_extrapolated_s=t_bundle * scale,
-        relay_bundle_events_extrapolated=m_bundle.event_count * scale,
-        relay_max_abs_diff_fluid_vs_pure_bits=max(
-            abs(a.delivered_bits - b.delivered_bits)
-            for a, b in zip(m_fluid.pairs, m_pure.pairs, strict=True)
-        ),
-    )
-    out["relay_events_ratio"] = out["relay_bundle_events_extrapolated"] / max(
-        m_fluid.event_count, 1
-    )
-    out["relay_wall_ratio"] = out["relay_bundle_wall_extrapolated_s"] / max(t_fluid, 1e-12)
-    quiet = NetworkConfig(relay_pairs=False, event_log=False)
-    for name, cfg, plan, dur in (
-        ("buffers_fluid", quiet, w, duration_s),
-        (
-            "buffers_bundle",
-            NetworkConfig(
-                fidelity="bundle", relay_pairs=False, event_log=False, bundle_bits=bundle_bits
-            ),
-            wb,
-            tb,
-        ),
-    ):
-        t0 = time.perf_counter()
-        res = simulate_network(cfg, plan, None, dur)
-        out[f"{name}_wall_s"] = time.perf_counter() - t0
-        out[f"{name}_events"] = res.event_count
-    out["buffers_bundle_events_extrapolated"] = out["buffers_bundle_events"] * scale
-    out["buffers_bundle_wall_extrapolated_s"] = out["buffers_bundle_wall_s"] * scale
-    out["buffers_events_ratio"] = out["buffers_bundle_events_extrapolated"] / max(
-        out["buffers_fluid_events"], 1
-    )
-    return out

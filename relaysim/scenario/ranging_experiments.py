@@ -17,7 +17,6 @@ Choices the paper leaves open, made here:
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +25,6 @@ import pandas as pd
 from relaysim.estimation.bounds import range_crlb
 from relaysim.estimation.trilateration import (
     gauss_newton_batch,
-    least_squares_batch,
     lls_batch,
 )
 from relaysim.physics.body import CATALOGUE, Ellipsoid
@@ -319,35 +317,6 @@ def run_ranging_experiments(
     return out
 
 
-def benchmark_trilateration(
-    n_fixes: int = 200_000, n_scipy: int = 300, seed: int = 0, workers: int = 2
-) -> dict:
-    """Batch Gauss-Newton (4 anchors, 4 iterations) vs scipy least_squares per fix.
-
-    Returns fixes/s of each (batch with 1 and ``workers`` threads), their ratio and the
-    largest position difference between the two on the scipy subset [m].
-    """
-    rng = np.random.default_rng(seed)
-    p = rng.uniform(-5e3, 5e3, (n_fixes, 4, 3))
-    x = rng.uniform(-5e3, 5e3, (n_fixes, 3)) + np.array([0.0, 0.0, 2e4])
-    r = np.linalg.norm(x[:, None] - p, axis=-1) + rng.normal(0.0, PAPER_SIGMA_M, (n_fixes, 4))
-    x0 = x + rng.normal(0.0, 30.0, x.shape)
-    out = {"n_fixes": n_fixes, "n_anchors": 4, "iterations": 4}
-    for w in sorted({1, workers}):
-        t0 = time.perf_counter()
-        res = gauss_newton_batch(p, r, x0_m=x0, iterations=4, workers=w)
-        out[f"batch_fixes_per_s_{w}_threads"] = n_fixes / (time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    ref = least_squares_batch(p[:n_scipy], r[:n_scipy], x0[:n_scipy])
-    out["scipy_fixes_per_s"] = n_scipy / (time.perf_counter() - t0)
-    best = max(v for k, v in out.items() if k.startswith("batch_fixes"))
-    out["speedup"] = best / out["scipy_fixes_per_s"]
-    out["max_diff_vs_scipy_m"] = float(
-        max(np.abs(ref[i].position_m - res.position_m[i]).max() for i in range(n_scipy))
-    )
-    return out
-
-
 __all__ = [
     "PassGeometry",
     "pass_geometry",
@@ -359,5 +328,4 @@ __all__ = [
     "PAPER_TABLE2",
     "pass_summary",
     "run_ranging_experiments",
-    "benchmark_trilateration",
 ]

@@ -10,9 +10,9 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .body import Ellipsoid
-from .gravity import GravityModel
-from .propagate import PropagationSettings, osculating_period_s, propagate
+from ..physics.body import Ellipsoid
+from ..physics.gravity import GravityModel
+from ..physics.propagate import PropagationSettings, osculating_period_s, propagate
 
 
 def _naive_numpy_rk45(

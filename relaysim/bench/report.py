@@ -15,14 +15,16 @@ from pathlib import Path
 import pandas as pd
 
 from ..output.tables import markdown
-from ..physics.benchmarks import benchmark_propagation
 from ..physics.gravity import gravity_model
 from ..physics.surface import site_from_latlon
-from ..physics.windows import benchmark_windows
-from .load import load_scenario_path
-from .ranging_experiments import benchmark_trilateration
-from .reproduce import SEED_003_SCENARIOS, default_scenarios_dir
-from .run import propagate_all
+from ..physics.windows import find_windows_many
+from ..scenario.load import load_scenario_path
+from ..scenario.reproduce import SEED_003_SCENARIOS, default_scenarios_dir
+from ..scenario.run import propagate_all, run_scenario
+from .network import benchmark_network
+from .propagation import benchmark_propagation
+from .trilateration import benchmark_trilateration
+from .windows import benchmark_windows
 
 
 def _machine() -> str:
@@ -100,34 +102,26 @@ def run_benchmarks(
         )
     )
 
-    try:
-        from ..network.simulate import benchmark_network
-        from ..physics.windows import find_windows_many
-    except ImportError:  # pragma: no cover - network layer absent
-        benchmark_network = None
-    if benchmark_network is not None:
-        progress("network ...")
-        sc, traj = trajs["gaspra"]
-        sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
-        wins = find_windows_many(traj, sites, sc.elevation_mask_rad)
-        plan = {(sc.orbiters[0].name, s.name): w for s, w in zip(sites, wins, strict=True)}
-        b = benchmark_network(plan, traj.duration_s)
-        sections.append(
-            _section(
-                "Network, gaspra, 6 probes x 100 orbits: fluid (events only at contact edges and "
-                "buffer empty/full) vs bundle mode at 1 kbit bundles (run on 0.2 % of the plan and "
-                "extrapolated); the 30-pair relay matrix and the probe-buffer run",
-                pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
-            )
+    progress("network ...")
+    sc, traj = trajs["gaspra"]
+    sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
+    wins = find_windows_many(traj, sites, sc.elevation_mask_rad)
+    plan = {(sc.orbiters[0].name, s.name): w for s, w in zip(sites, wins, strict=True)}
+    b = benchmark_network(plan, traj.duration_s)
+    sections.append(
+        _section(
+            "Network, gaspra, 6 probes x 100 orbits: fluid (events only at contact edges and "
+            "buffer empty/full) vs bundle mode at 1 kbit bundles (run on 0.2 % of the plan and "
+            "extrapolated); the 30-pair relay matrix and the probe-buffer run",
+            pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
         )
-        t0 = time.perf_counter()
-        from .run import run_scenario
-
-        run_scenario(sc, plots=False)
-        sections.append(
-            f"Whole `relaysim run scenarios/gaspra.toml` (propagation, windows, buffers, "
-            f"30-pair relay matrix, no plots): {time.perf_counter() - t0:.2f} s.\n"
-        )
+    )
+    t0 = time.perf_counter()
+    run_scenario(sc, plots=False)
+    sections.append(
+        f"Whole `relaysim run scenarios/gaspra.toml` (propagation, windows, buffers, "
+        f"30-pair relay matrix, no plots): {time.perf_counter() - t0:.2f} s.\n"
+    )
 
     progress("trilateration ...")
     b = benchmark_trilateration()
@@ -143,7 +137,7 @@ def run_benchmarks(
         progress("reproduce ...")
         import tempfile
 
-        from .reproduce import reproduce
+        from ..scenario.reproduce import reproduce
 
         with tempfile.TemporaryDirectory() as tmp:
             rep = reproduce(Path(tmp), sdir)
