@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 DEFAULT_MAX_CONDITION = 1e12
-"""Largest accepted condition number of J (= cond(H)^2), beyond which a fix is degenerate."""
+"""Condition number of J (= cond(H)^2) from which on a fix is degenerate: a fix is
+accepted only while cond(J) < max_condition."""
 
 
 def unit_vectors(target_m: np.ndarray, anchors_m: np.ndarray) -> np.ndarray:
@@ -82,7 +83,9 @@ def sym3_eigenvalues(m: np.ndarray) -> np.ndarray:
     det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c)
     lsafe = np.where(lmax > 0.0, lmax, 1.0)
     s2 = np.maximum(tr - lmax, 0.0)  # l_mid + l_min
-    q2 = np.maximum(det / lsafe, 0.0)  # l_mid * l_min (PSD)
+    # l_mid * l_min, >= 0 (PSD) and <= s2^2 / 4 (real roots): round-off outside that
+    # range made l_min = q2 / l_mid exceed l_mid for rank-1 m (l_mid, l_min ~ eps)
+    q2 = np.clip(det / lsafe, 0.0, 0.25 * s2 * s2)
     lmid = 0.5 * (s2 + np.sqrt(np.maximum(s2 * s2 - 4.0 * q2, 0.0)))
     lmin = np.where(lmid > 0.0, q2 / np.where(lmid > 0.0, lmid, 1.0), 0.0)
     return np.stack([lmin, lmid, lmax], axis=-1)
