@@ -186,9 +186,20 @@ def main() -> None:
         if not res:
             continue
         src = MutatedSources(d)
-        t = json.loads((d / "timing.json").read_text())
+        timing = d / "timing.json"
+        if timing.exists():
+            t = json.loads(timing.read_text())
+        else:  # the first run of the package has not finished
+            commit_file = d / "commit"
+            t = {
+                "modules": (d / "selection").read_text().split("|")[0],
+                "seconds": 0,
+                "jobs": 0,
+                "date": "running",
+                "commit": commit_file.read_text().strip() if commit_file.exists() else "?",
+            }
         rerun = d / "rerun-timing.json"
-        if rerun.exists() and rerun.stat().st_mtime > (d / "timing.json").stat().st_mtime:
+        if rerun.exists() and timing.exists() and rerun.stat().st_mtime > timing.stat().st_mtime:
             t = {
                 **t,
                 **{
@@ -203,6 +214,10 @@ def main() -> None:
             c, p = per_module[mu.module], per_pkg[pkg]
             c["mutants"] += 1
             status = mu.status
+            if status == "not checked":  # a run still going, or stopped before it
+                c[status] += 1
+                p[status] += 1
+                continue
             if status in KILLED:
                 c[status] += 1
                 p[status] += 1
@@ -223,7 +238,7 @@ def main() -> None:
         per_pkg[pkg]["mutants"] = len(res)
 
     def score(c: collections.Counter) -> float:
-        denom = c["mutants"] - c["equivalent"]
+        denom = c["mutants"] - c["equivalent"] - c["not checked"]
         return 100.0 * (c["killed"] + c["timeout"]) / denom if denom else float("nan")
 
     # history: one row per (commit, package); the first row of a package is "before"
@@ -244,6 +259,8 @@ def main() -> None:
         with history_path.open() as f:
             history = list(csv.DictReader(f))
     for pkg, _mods, n, _sec, _jobs, date, commit in timings:
+        if date == "running":  # no history row for a run that has not finished
+            continue
         c = per_pkg[pkg]
         row = {
             "commit": commit,
@@ -272,39 +289,45 @@ def main() -> None:
         "fails on it (a timeout counts as killed). Every unkilled mutant is listed below "
         "with its reason from `.ci/mutation-reasons/PACKAGE.toml`: *equivalent* (no test can tell "
         "it from the original; it leaves the denominator) or a missing test. "
-        "Score = (killed + timeout) / (mutants - equivalent); the target is "
+        "Score = (killed + timeout) / (mutants - equivalent - not run); *not run*: mutants "
+        "a run has not reached yet (a run still going or stopped; `.ci/mutation PACKAGE` "
+        "resumes it). The target is "
         f"{TARGET:.0f} % per package.",
         "",
     ]
     md += [
         "## Per package",
         "",
-        "| package | mutants | killed | timeout | equivalent | survived | no tests "
+        "| package | mutants | killed | timeout | equivalent | survived | no tests | not run "
         "| score % | first measured | first score % |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
     ]
     for pkg in PACKAGES:
         if pkg not in per_pkg:
             continue
         c = per_pkg[pkg]
-        first = next(h for h in history if h["package"] == pkg)
+        first = next((h for h in history if h["package"] == pkg), None)
+        if first is None:
+            first = {"commit": "-", "date": "running", "score_pct": "-"}
         md.append(
             f"| {pkg} | {c['mutants']} | {c['killed']} | {c['timeout']} | "
-            f"{c['equivalent']} | {c['survived']} | {c['no tests']} | {score(c):.1f} | "
-            f"{first['commit']} ({first['date'][:10]}) | {first['score_pct']} |"
+            f"{c['equivalent']} | {c['survived']} | {c['no tests']} | {c['not checked']} | "
+            f"{score(c):.1f} | {first['commit']} ({first['date'][:10]}) | {first['score_pct']} |"
         )
     md += [
         "",
         "## Per module",
         "",
-        "| module | mutants | killed | timeout | equivalent | survived | no tests | score % |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| module | mutants | killed | timeout | equivalent | survived | no tests | not run "
+        "| score % |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for mod in sorted(per_module):
         c = per_module[mod]
         md.append(
             f"| {mod} | {c['mutants']} | {c['killed']} | {c['timeout']} | "
-            f"{c['equivalent']} | {c['survived']} | {c['no tests']} | {score(c):.1f} |"
+            f"{c['equivalent']} | {c['survived']} | {c['no tests']} | {c['not checked']} | "
+            f"{score(c):.1f} |"
         )
     md += [
         "",
@@ -314,7 +337,7 @@ def main() -> None:
         "| --- | --- | ---: | ---: | ---: | ---: | --- |",
     ]
     for pkg, mods, n, sec, jobs, date, _ in timings:
-        rate = n / (sec / 60) if sec else float("nan")
+        rate = n / (sec / 60) if sec else float("nan")  # nan: still running
         md.append(f"| {pkg} | `{mods}` | {n} | {sec} | {jobs} | {rate:.1f} | {date} |")
     md += [
         "",
