@@ -8,7 +8,7 @@ from scipy.optimize import brentq
 from relaysim.physics.body import CATALOGUE
 from relaysim.physics.constants import C_M_S
 from relaysim.physics.gravity import gravity_model
-from relaysim.physics.lighttime import TIME_TAGS, two_way_light_time
+from relaysim.physics.lighttime import TIME_TAGS, time_tag_offset_s, two_way_light_time
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
 from relaysim.physics.trajectory import Trajectory, rotate_z
 
@@ -154,3 +154,99 @@ def test_zero_iterations_is_refused_not_a_crash():
     """iterations = 0 raised UnboundLocalError (found by the issue-17 audit)."""
     with pytest.raises(ValueError, match="iterations must be >= 1"):
         two_way_light_time(None, np.zeros(3), 10.0, iterations=0)
+
+
+# --- issue 17: one iteration, convergence status, defaults, fields, dtypes --------------
+
+
+def test_one_iteration_already_meets_brentq_and_reports_its_residual(vesta):
+    """From its initial guess (the probe / orbiter frozen at the first epoch of the leg),
+    one fixed-point update lands within |v|/c x (the update) ~ 1e-15 s of the root; the
+    residual reported is that last update (~1e-9 s here), above the default 1e-15 s
+    tolerance: not-converged, the message giving both. A tolerance equal to the residual
+    is met ("unless it exceeds the tolerance")."""
+    _, tr, t, probe = vesta
+    res = two_way_light_time(tr, probe, t, 0.01, iterations=1)
+    ref = np.array([_brentq_range(tr, probe[i], t[i], 0.01) for i in range(t.size)])
+    np.testing.assert_allclose(res.dt_up_s, ref[:, 1], rtol=0, atol=5e-15)
+    np.testing.assert_allclose(res.dt_down_s, ref[:, 2], rtol=0, atol=5e-15)
+    assert res.iterations == 1 and 1e-12 < res.max_residual_s < 1e-7
+    assert res.status == "not-converged"
+    assert res.message == f"light-time residual {res.max_residual_s:.3g} s exceeds 1e-15 s"
+    again = two_way_light_time(tr, probe, t, 0.01, iterations=1, tol_s=res.max_residual_s)
+    assert again.status == "ok" and again.message == "light-time equations solved"
+    assert again.max_residual_s == res.max_residual_s
+
+
+def test_defaults_and_the_fields_of_the_result(vesta):
+    """Default: no processing delay, three iterations, the midpoint tag; every field is
+    the quantity its docstring names."""
+    _, tr, t, probe = vesta
+    w = tr.omega_rad_s
+    res = two_way_light_time(tr, probe, t)
+    assert (res.time_tag, res.iterations, res.status) == ("midpoint", 3, "ok")
+    assert res.message == "light-time equations solved" and res.max_residual_s <= 1e-15
+    assert res.delay_s.tolist() == [0.0] * t.size
+    np.testing.assert_allclose(res.t_rx_s - res.t_tx_s, res.dt_up_s + res.dt_down_s, atol=1e-11)
+    np.testing.assert_allclose(res.r_probe_b_m, probe, rtol=0, atol=0)
+    np.testing.assert_allclose(res.r_orbiter_rx_i_m, tr.position_inertial(res.t_rx_s), atol=1e-6)
+    np.testing.assert_allclose(res.r_orbiter_tx_b_m, tr.position(t), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(res.r_orbiter_rx_b_m, tr.position(res.t_rx_s), atol=1e-6)
+    np.testing.assert_allclose(res.r_orbiter_tag_b_m, tr.position(res.t_tag_s), atol=1e-6)
+    np.testing.assert_allclose(res.t_tag_s, 0.5 * (res.t_tx_s + res.t_rx_s), atol=1e-11)
+    np.testing.assert_allclose(
+        res.true_range_m, np.linalg.norm(tr.position(res.t_tag_s) - probe, axis=1), atol=1e-6
+    )
+    np.testing.assert_allclose(
+        res.two_way_range_m, 0.5 * C_M_S * (res.dt_up_s + res.dt_down_s), rtol=1e-15
+    )
+    np.testing.assert_allclose(res.r_probe_i_m, rotate_z(probe, w * res.t1_s), atol=1e-6)
+
+
+def test_each_time_tag_is_its_epoch(vesta):
+    _, tr, t, probe = vesta
+    d = np.linspace(0.0, 0.05, t.size)
+    for tag, epoch in [
+        ("transmit", lambda r: r.t_tx_s),
+        ("receive", lambda r: r.t_rx_s),
+        ("midpoint", lambda r: 0.5 * (r.t_tx_s + r.t_rx_s)),
+    ]:
+        res = two_way_light_time(tr, probe, t, d, tag)
+        assert res.time_tag == tag and res.t_tag_s.dtype == np.float64
+        np.testing.assert_allclose(res.t_tag_s, epoch(res), rtol=0, atol=1e-11)
+        np.testing.assert_allclose(res.r_orbiter_tag_b_m, tr.position(epoch(res)), atol=1e-6)
+        np.testing.assert_allclose(res.delay_s, d, rtol=0, atol=0)
+        np.testing.assert_allclose(
+            res.t_rx_s - res.t_tx_s, res.dt_up_s + d + res.dt_down_s, rtol=0, atol=1e-11
+        )
+        off = time_tag_offset_s(tag, res.dt_up_s, d, res.dt_down_s)
+        np.testing.assert_allclose(off, epoch(res) - res.t_tx_s, rtol=0, atol=1e-11)
+    with pytest.raises(ValueError) as err:
+        time_tag_offset_s("bogus", 0.0, 0.0, 0.0)
+    assert str(err.value) == "unknown time tag 'bogus'; valid: midpoint, receive, transmit"
+
+
+def test_an_unknown_tag_is_refused_before_the_trajectory_is_evaluated(vesta):
+    _, tr, _, probe = vesta
+    with pytest.raises(ValueError, match=r"^unknown time tag 'bogus'; valid: midpoint, "):
+        two_way_light_time(tr, probe[0], np.array([-1e9]), 0.0, "bogus")  # outside the orbit
+
+
+def test_integer_inputs_act_as_their_float_values(vesta):
+    body, tr, t, probe = vesta
+    ti = np.round(t).astype(np.int64)
+    pi = np.round(probe).astype(np.int32)  # ~250 km: squares above 2^31
+    ref = two_way_light_time(tr, pi.astype(float), ti.astype(float), 0.0, "receive")
+    res = two_way_light_time(tr, pi, ti, 0, "receive")
+    for name in ("t_tx_s", "delay_s", "r_probe_b_m", "dt_up_s", "dt_down_s", "t_tag_s"):
+        got, want = getattr(res, name), getattr(ref, name)
+        assert got.dtype == np.float64, name
+        np.testing.assert_array_equal(got, want)
+    assert res.status == "ok"
+
+
+def test_no_epochs_give_empty_results(vesta):
+    _, tr, _, probe = vesta
+    res = two_way_light_time(tr, probe[0], np.array([]))
+    assert res.status == "ok" and res.max_residual_s == 0.0
+    assert res.dt_up_s.shape == (0,) and res.r_orbiter_rx_i_m.shape == (0, 3)

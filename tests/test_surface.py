@@ -90,3 +90,70 @@ def test_paper_layout_validates_inputs():
         paper_layout(SPHERE, [0.0, 0.1], np.random.default_rng(0))
     with pytest.raises(ValueError, match="names"):
         paper_layout(SPHERE, [0.0, 0.1, 0.2], np.random.default_rng(0), names=["a"])
+
+
+# --- issue 17: messages, read-only sites, the documented draw of paper_layout ------------
+
+
+@pytest.mark.parametrize(
+    "lat, lon, message",
+    [
+        ("north", 0.0, "lat_rad must be a real number, got 'north'"),
+        (None, 0.0, "lat_rad must be a real number, got None"),
+        (0.0, [1.0], "lon_rad must be a real number, got [1.0]"),
+        (float("nan"), 0.0, "lat_rad must be finite, got nan"),
+        (0.0, float("-inf"), "lon_rad must be finite, got -inf"),
+        (2.0, 0.0, "lat_rad must lie in [-pi/2, pi/2], got 2.0 rad"),
+    ],
+)
+def test_bad_angles_are_refused_with_a_message_naming_the_argument(lat, lon, message):
+    with pytest.raises(ValueError) as err:
+        site_from_latlon(SPHERE, "p", lat, lon)
+    assert str(err.value) == message
+
+
+def test_site_arrays_are_read_only():
+    s = site_from_latlon(CATALOGUE["eros"], "p", 0.3, 1.0)
+    for arr in (s.r_m, s.normal):
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 0.0
+
+
+def test_paper_layout_follows_the_documented_draw():
+    """theta = rng.uniform(0, 2 pi, 3), one call, consuming exactly those three draws:
+    probe k at (lat_k, theta_k), probe k+3 at (lat_(k+1) mod 3, theta_k + pi), longitudes
+    wrapped to (-pi, pi]."""
+    body = CATALOGUE["ida"]
+    lats = [-0.5, 0.1, 0.6]
+    rng = np.random.default_rng(42)
+    sites = paper_layout(body, lats, rng, names=list("abcdef"))
+    ref = np.random.default_rng(42)
+    theta = ref.uniform(0.0, 2.0 * math.pi, 3)
+    assert rng.uniform() == ref.uniform()  # the caller's stream continues after 3 draws
+    want = [(lats[k], theta[k]) for k in range(3)]
+    want += [(lats[(k + 1) % 3], theta[k] + math.pi) for k in range(3)]
+    assert [s.name for s in sites] == list("abcdef")
+    for s, (lat, lon) in zip(sites, want, strict=True):
+        wrapped = (lon + math.pi) % (2 * math.pi) - math.pi
+        wrapped = math.pi if wrapped == -math.pi else wrapped
+        assert s.lat_rad == lat and -math.pi < s.lon_rad <= math.pi
+        assert s.lon_rad == pytest.approx(wrapped, abs=1e-12)
+        np.testing.assert_allclose(s.r_m, site_from_latlon(body, "x", lat, lon).r_m, atol=1e-6)
+
+
+def test_site_arrays_stack_positions_and_normals():
+    from relaysim.physics.surface import site_arrays
+
+    sites = [site_from_latlon(SPHERE, str(k), 0.1 * k, 0.3 * k) for k in range(4)]
+    r, n = site_arrays(sites)
+    assert r.shape == n.shape == (4, 3) and r.dtype == n.dtype == np.float64
+    assert r.tolist() == [s.r_m.tolist() for s in sites]
+    assert n.tolist() == [s.normal.tolist() for s in sites]
+    r0, n0 = site_arrays([])
+    assert r0.shape == n0.shape == (0, 3)
+    # a hand-made site with integer coordinates: still float arrays
+    from relaysim.physics.surface import Site
+
+    hand = Site("h", 0.0, 0.0, np.array([1000, 0, 0]), np.array([1, 0, 0]))
+    r1, n1 = site_arrays([hand])
+    assert r1.dtype == n1.dtype == np.float64 and r1.tolist() == [[1000.0, 0.0, 0.0]]
