@@ -1,6 +1,7 @@
 """The bit balance closes from the written files alone: bit_balance.csv and buffers.csv
 (generated = delivered end to end + held + in flight + dropped)."""
 
+import math
 import tomllib
 from pathlib import Path
 
@@ -116,3 +117,54 @@ def test_a_remainder_snapped_out_of_a_buffer_is_not_lost():
     res = simulate_network(cfg, plan, None, 100.0)
     assert res.balance_error_bits == pytest.approx(0.0, abs=1e-12)
     assert res.delivered_by_dest["earth"] == pytest.approx(1.0, abs=1e-12)
+
+
+def test_links_and_buffers_check_their_arguments():
+    from relaysim.network.buffers import Buffer, Link
+    from relaysim.network.fluid import FluidLink
+
+    for rate in (-1.0, math.inf, math.nan):
+        with pytest.raises(ValueError) as e:
+            Link("a", "b", rate)
+        assert str(e.value) == f"rate_bps must be finite and >= 0 (got {rate}) on a->b"
+    for owlt in (-0.5, math.nan):
+        with pytest.raises(ValueError) as e:
+            Link("a", "b", 1.0, owlt)
+        assert str(e.value) == f"owlt_s must be >= 0 (got {owlt}) on a->b"
+    for cap in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError) as e:
+            Buffer("q1", "a", "earth", cap)
+        assert str(e.value) == f"capacity_bits must be > 0 (got {cap}) for q1"
+    link = Link("a", "b", 0.0)  # a zero rate and no light time are fine
+    assert (link.rate_bps, link.owlt_s, link.up, link.windows) == (0.0, 0.0, True, None)
+    buf = Buffer("q1", "a", "earth")
+    assert (buf.capacity_bits, buf.level_bits, buf.service_bps, buf.saturated) == (
+        math.inf, 0.0, 0.0, False
+    )  # fmt: skip
+    assert math.isnan(buf.mean_age_s) and math.isnan(buf.max_age_s)
+    # a fluid link: a rate change reaches the far end one light time later
+    fl = FluidLink("a", "b", 10.0, 0.5)
+    fl.advance_to(1.0)  # the engine brings a link to now before changing its rate
+    fl.set_departure(3.0, 1.0)
+    assert fl.next_arrival_s() == 1.5 and fl.arr_bps == 0.0
+    fl.advance_to(1.5)
+    assert fl.settle(1.5) and fl.arr_bps == 3.0 and not fl.settle(1.6)
+    fl.advance_to(2.0)
+    assert (fl.departed_bits, fl.arrived_bits, fl.in_flight_bits) == (3.0, 1.5, 1.5)
+    now = FluidLink("a", "b", 10.0)  # no light time: at once
+    now.set_departure(3.0, 1.0)
+    assert now.arr_bps == 3.0 and now.next_arrival_s() == math.inf
+
+
+def test_delivery_age_tally():
+    from relaysim.network.buffers import Buffer
+
+    buf = Buffer("q1", "a", "earth")
+    buf.tally_delivery_age(0.0, 5.0, 9.0)  # nothing sent: nothing counted
+    assert buf.aged_bits == 0.0 and math.isnan(buf.max_age_s)
+    buf.tally_delivery_age(2.0, 3.0, 4.0)
+    buf.tally_delivery_age(6.0, 1.0, 2.0)
+    assert (buf.aged_bits, buf.age_bit_s, buf.max_age_s) == (8.0, 12.0, 4.0)
+    assert buf.mean_age_s == pytest.approx(1.5)
+    buf.tally_delivery_age(1.0, 7.0, 9.5)
+    assert buf.max_age_s == 9.5 and buf.mean_age_s == pytest.approx(19.0 / 9.0)

@@ -83,10 +83,12 @@ def test_policies_differ_in_ages_not_in_amounts_on_a_random_plan():
 
 
 @pytest.mark.parametrize("policy", sorted(DROP_POLICIES))
-def test_bundle_ages_follow_the_fluid_on_a_random_plan(policy):
+@pytest.mark.parametrize("n_orbits", [1, pytest.param(3, marks=pytest.mark.slow)])
+def test_bundle_ages_follow_the_fluid_on_a_random_plan(policy, n_orbits):
     # several contacts, an Earth link with gaps (so the orbiter queues hold data), light
-    # time: the per-hop ages of probes and orbiter agree to a few bundle times
-    plan, T = synthetic_contact_plan(n_probes=2, n_orbits=3, period_s=400.0, seed=7)
+    # time: the per-hop ages of probes and orbiter agree to a few bundle times (one orbit
+    # stays fast for mutation testing, three run in CI)
+    plan, T = synthetic_contact_plan(n_probes=2, n_orbits=n_orbits, period_s=400.0, seed=7)
     bundle_bits = 200.0  # 20 kbit/s: one bundle every 10 ms
     kw = dict(
         capacity_bits=1.5e6, bundle_bits=bundle_bits, drop_policy=policy, relay_pairs=False,
@@ -165,3 +167,111 @@ def test_saturated_downlink_with_a_tiny_orbiter_store_delivers_its_capacity():
         res = simulate_network(cfg, {("relay", "p1"): np.array([[0.0, 200.0]])}, None, 200.0)
         assert res.balance_error_bits == 0.0
         assert res.delivered_by_dest["earth"] == pytest.approx(1e3 * 100.0, abs=bundle_bits), policy
+
+
+def test_admit_rules_by_hand():
+    # the registry rules called directly (BundleBuffer only asks when a bundle does not
+    # fit, but the rule itself answers for any state): an exact fit is taken whole
+    tail, oldest = DROP_POLICIES["drop-tail"].admit, DROP_POLICIES["drop-oldest"].admit
+    assert tail(_busy_queue(), 2.0, 3.0, 1.0, 1) == (True, [])
+    assert tail(_busy_queue(), 2.5, 3.0, 1.0, 1) == (False, [])
+    q = _busy_queue()
+    assert oldest(q, 2.0, 3.0, 1.0, 1) == (True, []) and len(q) == 3
+    # beside the bundle on the link (1 bit) a 2-bit arrival fits exactly: the two
+    # queued bundles go, oldest first
+    q = _busy_queue()
+    ok, evicted = oldest(q, 3.0, 3.0, 2.0, 1)
+    assert ok and [b.created_s for b in evicted] == [1.0, 2.0]
+    assert [b.created_s for b in q] == [0.0]
+    # five 1-bit bundles, full at 5 bit, idle queue: a 3-bit arrival evicts three
+    q = deque(Bundle("p1", "earth", 1.0, float(k)) for k in range(5))
+    ok, evicted = oldest(q, 5.0, 5.0, 3.0, 0)
+    assert ok and [b.created_s for b in evicted] == [0.0, 1.0, 2.0]
+    assert [b.created_s for b in q] == [3.0, 4.0]
+
+
+def test_head_on_link_at_any_positive_rate():
+    from relaysim.network.bundle import BundleBuffer
+
+    buf = BundleBuffer("p1", "p1", "earth", 10.0)
+    assert not buf.head_on_link()
+    buf.accept(Bundle("p1", "earth", 1.0, 0.0))
+    assert not buf.head_on_link()  # not served
+    buf.set_service(0.25)  # a slow link is still a link
+    assert buf.head_on_link()
+    buf.set_service(0.0)
+    assert not buf.head_on_link()
+
+
+def test_fifo_ages_truncation_by_hand():
+    from relaysim.network.ages import FifoAges
+
+    # bits 0..10 arrive at 1 bit/s over [0, 10], bits 10..30 at 2 bit/s over [10, 20]
+    a = FifoAges()
+    a.arrive(0.0, 10.0, 0.0, 10.0)
+    a.arrive(10.0, 20.0, 10.0, 30.0)
+    # refused after the fact down to index 20: bit 20 arrived at 15 s, the rest is gone
+    a.truncate(20.0)
+    # then bits 20..25 arrive at 1 bit/s over [20, 25]
+    a.arrive(20.0, 25.0, 20.0, 25.0)
+    assert a.oldest_age_s(30.0, 5.0) == pytest.approx(25.0)  # arrived at 5 s
+    assert a.oldest_age_s(30.0, 15.0) == pytest.approx(30.0 - 12.5)
+    assert a.oldest_age_s(30.0, 22.0) == pytest.approx(8.0)
+    assert math.isnan(a.oldest_age_s(30.0, 25.0))  # all gone
+    # truncating at a segment's first index removes the segment
+    b = FifoAges()
+    b.arrive(0.0, 10.0, 0.0, 10.0)
+    b.arrive(10.0, 20.0, 10.0, 30.0)
+    b.truncate(10.0)
+    b.arrive(30.0, 40.0, 10.0, 20.0)
+    assert b.oldest_age_s(50.0, 15.0) == pytest.approx(15.0)  # arrived at 35 s
+    # a whole later segment refused: a head overshooting the arrivals (float rounding) is
+    # aged from the last admitted bit (10 s), not from the refused ones (20 s)
+    d = FifoAges()
+    d.arrive(0.0, 10.0, 0.0, 10.0)
+    d.arrive(20.0, 30.0, 10.0, 20.0)
+    d.truncate(10.0)
+    assert d.depart(30.0, 31.0, 10.0, 10.5) == (pytest.approx(20.5), pytest.approx(21.0))
+    # the head leaving: bits 0..10 (made over [0, 10]) sent over [5, 10], age 5 -> 0 s
+    c = FifoAges()
+    c.arrive(0.0, 10.0, 0.0, 10.0)
+    mean, largest = c.depart(5.0, 10.0, 0.0, 10.0)
+    assert (mean, largest) == (pytest.approx(2.5), pytest.approx(5.0))
+
+
+def test_bundle_buffer_accept_by_hand():
+    from relaysim.network.bundle import BundleBuffer
+
+    def bun(bits, t):
+        return Bundle("p1", "p9", bits, t)
+
+    # room left: taken, nothing lost, entered now (its record otherwise unchanged)
+    buf = BundleBuffer("o:p9", "o", "p9", 4.0, "drop-oldest")
+    assert buf.accept(bun(1.0, 0.0), 5.0) == []
+    (b,) = buf.queue
+    assert (b.src, b.dst, b.bits, b.created_s, b.entered_s) == ("p1", "p9", 1.0, 0.0, 5.0)
+    assert buf.accept(bun(3.0, 1.0), 6.0) == []  # an exact fit
+    assert (buf.level_bits, buf.accepted_bits, buf.dropped_bits) == (4.0, 4.0, 0.0)
+    # the head half-sent, then its contact ends (not on the link): drop-oldest may evict
+    buf.set_service(1.0)
+    buf.advance_to(0.5)
+    assert buf.head_remaining_bits == pytest.approx(0.5)
+    buf.set_service(0.0)
+    lost = buf.accept(bun(1.0, 2.0), 7.0)
+    assert [x.created_s for x in lost] == [0.0]
+    # the new head (3 bit) starts whole
+    assert [x.bits for x in buf.queue] == [3.0, 1.0] and buf.head_remaining_bits == 3.0
+    assert (buf.level_bits, buf.dropped_bits) == (4.0, 1.0)
+    # an arrival that needs every bundle gone: the queue empties, then holds it alone
+    lost = buf.accept(bun(4.0, 3.0), 8.0)
+    assert [x.created_s for x in lost] == [1.0, 2.0]
+    assert [x.bits for x in buf.queue] == [4.0] and buf.head_remaining_bits == 4.0
+    # larger than the whole store, into an empty one: lost itself, whatever the policy
+    for pol in ("drop-tail", "drop-oldest"):
+        small = BundleBuffer("p1", "p1", "earth", 1.0, pol)
+        (x,) = small.accept(bun(2.0, 0.0))
+        assert x.bits == 2.0 and not small.queue and small.dropped_bits == 2.0
+    # the default policy is drop-tail: a full store refuses the arrival
+    tail = BundleBuffer("p1", "p1", "earth", 1.0)
+    tail.accept(bun(1.0, 0.0))
+    assert [x.created_s for x in tail.accept(bun(1.0, 1.0))] == [1.0]

@@ -39,11 +39,22 @@ def _pair(w, T, cap, owlt=None, **kw):
     return fl, bu
 
 
-@pytest.mark.parametrize("owlt_s", [0.0, pytest.param(0.7, marks=pytest.mark.slow)])
-def test_bundle_agrees_with_fluid_within_the_derived_bound(owlt_s):
+# the 30-seed checks run in CI (slow); three seeds of each stay fast (mutation testing)
+FAST_SEEDS = SEEDS[:3]
+
+
+@pytest.mark.parametrize(
+    "owlt_s, seeds",
+    [
+        (0.0, FAST_SEEDS),
+        pytest.param(0.0, SEEDS, marks=pytest.mark.slow),
+        pytest.param(0.7, SEEDS, marks=pytest.mark.slow),
+    ],
+)
+def test_bundle_agrees_with_fluid_within_the_derived_bound(owlt_s, seeds):
     tol = 1e-6  # bits: float accumulation over ~1e4 events
     worst = 0.0
-    for seed in SEEDS:
+    for seed in seeds:
         w, T = synthetic_contact_plan(n_probes=3, n_orbits=4, period_s=2000.0, seed=seed)
         fl, bu = _pair(w, T, math.inf, dict.fromkeys(w, owlt_s))
         for q in PROBES:
@@ -60,10 +71,11 @@ def test_bundle_agrees_with_fluid_within_the_derived_bound(owlt_s):
         assert -tol <= e2e < (2 * len(PROBES) + 1) * BUNDLE, (seed, e2e)
         assert bu.balance_error_bits == 0.0
     # the bound is not loose by an order of magnitude: some seed uses more than one bundle
-    assert worst > BUNDLE
+    assert worst > BUNDLE or seeds is FAST_SEEDS
 
 
-def test_bundle_with_finite_buffers_within_bundles_per_fill():
+@pytest.mark.parametrize("seeds", [FAST_SEEDS, pytest.param(SEEDS, marks=pytest.mark.slow)])
+def test_bundle_with_finite_buffers_within_bundles_per_fill(seeds):
     # A finite store C adds, per episode where the fluid store fills (at most one per gap
     # between windows, K + 1 for K windows, as r > g empties it in a window), a
     # resynchronisation at "full" where the two differ by what the bundle model counts:
@@ -73,7 +85,7 @@ def test_bundle_with_finite_buffers_within_bundles_per_fill():
     # (-> up to B less dropped). So -B (K + 1) <= D_f - D_b <= 2 B (K + 1) + 2 B.
     cap = 2e6  # 40 bundles; every gap (~1,400 s x 20 kbit/s) overfills it
     lo_seen = hi_seen = 0.0
-    for seed in SEEDS:
+    for seed in seeds:
         w, T = synthetic_contact_plan(n_probes=3, n_orbits=4, period_s=2000.0, seed=seed)
         fl, bu = _pair(w, T, cap)
         for q in PROBES:
@@ -85,7 +97,8 @@ def test_bundle_with_finite_buffers_within_bundles_per_fill():
             assert f.dropped_bits > 0 and b.dropped_bits > 0
             assert b.peak_bits <= cap and f.peak_bits == pytest.approx(cap)
         assert bu.balance_error_bits == 0.0
-    assert hi_seen > 2 * BUNDLE  # the per-fill term is needed (beyond the 2 B of inf)
+    # the per-fill term is needed (beyond the 2 B of inf)
+    assert hi_seen > 2 * BUNDLE or seeds is FAST_SEEDS
 
 
 def test_latency_of_a_single_pass():
@@ -140,3 +153,120 @@ def test_bundle_conservation_random(seed, cap, drop, owlt_s, sched):
     assert abs(res.balance_error_bits) <= 1e-9 * max(res.generated_bits, 1.0)
     for q in ("p1", "p2"):
         assert res.timeseries[q][:, 1].max() <= cap
+
+
+def test_bundle_source_makes_bundles_on_time_and_on_demand():
+    from relaysim.network.bundle import BundleSource
+
+    # 20 bit/s, 50-bit bundles: the n-th is complete at n x 2.5 s
+    src = BundleSource("p1", "earth", 20.0, 50.0)
+    assert src.next_creation_s() == 2.5
+    got = src.settle(7.5)  # the third exactly at 7.5 s is due
+    assert [(b.created_s, b.entered_s, b.bits) for b in got] == [(2.5, 2.5, 50.0),
+                                                                 (5.0, 5.0, 50.0),
+                                                                 (7.5, 7.5, 50.0)]  # fmt: skip
+    assert src.count == 3 and src.next_creation_s() == 10.0 and src.settle(9.9) == []
+    # a saturated source makes bundles only on demand, each made at the time asked
+    sat = BundleSource("p2", "p1", math.inf, 50.0)
+    assert sat.next_creation_s() == math.inf and sat.settle(1e9) == []
+    made = [sat.make(t) for t in (1.0, 1.0, 4.0)]
+    assert sat.count == 3
+    for b, t in zip(made, (1.0, 1.0, 4.0), strict=True):
+        assert (b.src, b.dst, b.bits, b.created_s) == ("p2", "p1", 50.0, t)
+        assert b.entered_s == t or math.isnan(b.entered_s)  # NaN: its creation time
+    assert BundleSource("p3", "earth", 0.0, 50.0).next_creation_s() == math.inf
+    with pytest.raises(ValueError, match="bundle_bits"):
+        BundleSource("p1", "earth", 20.0, 0.0)
+
+
+def _one_probe_bundles(window, T, **kw):
+    kw = {**dict(fidelity="bundle", data_rate_bps=1.0, bundle_bits=1.0, send_rate_bps=10.0,
+                 earth_rate_bps=10.0, relay_pairs=False), **kw}  # fmt: skip
+    return simulate_network(NetworkConfig(**kw), {("relay", "p1"): np.array([window])}, None, T)
+
+
+def test_bundle_latency_with_an_earth_light_time_by_hand():
+    # 1-bit bundles made each second; in [0.5, 9.5] each leaves at once: 0.1 s to the
+    # relay, 0.1 s to Earth, 0.5 s of light time: 0.7 s from creation to Earth, for the
+    # 9 made at 1 .. 9 s; the 11 made later (the last at 20 s) stay on the probe
+    res = _one_probe_bundles([0.5, 9.5], 20.0, earth_owlt_s=0.5)
+    lat = res.nodes["p1"].latency
+    assert lat.n == 9
+    for v in (lat.mean_s, lat.p50_s, lat.p95_s, lat.max_s):
+        assert v == pytest.approx(0.7, abs=1e-9)
+    assert res.delivered_by_dest["earth"] == 9.0 and res.nodes["p1"].final_bits == 11.0
+    assert res.nodes["relay"].latency is None
+
+
+def test_bundles_on_a_link_slower_than_one_bit_per_second():
+    # 0.25 bit/s makes a 1-bit bundle every 4 s; at 0.5 bit/s each takes 2 s to send,
+    # then 0.1 s to Earth: latency 2.1 s for the 24 made before the end (the 25th at 100 s)
+    res = _one_probe_bundles([0.0, 100.0], 100.0, data_rate_bps=0.25, send_rate_bps=0.5)
+    lat = res.nodes["p1"].latency
+    assert lat.n == 24 and lat.max_s == pytest.approx(2.1) and lat.mean_s == pytest.approx(2.1)
+    assert res.delivered_by_dest["earth"] == 24.0
+
+
+def test_bundle_events_do_not_grow_with_bundles_made_out_of_contact():
+    # 1000 bundles made before the only contact (0.45 s at 10 bit/s: 4 of them sent, the
+    # 5th cut off); 1002 made by the end: the engine wakes at contact edges and for the
+    # bundles it moves, not for each one made
+    res = _one_probe_bundles([1000.55, 1001.0], 1002.0)
+    assert res.delivered_by_dest["earth"] == 4.0 and res.nodes["p1"].final_bits == 998.0
+    assert res.event_count < 60
+
+
+def test_a_saturated_bundle_source_makes_bundles_only_when_served():
+    # saturated, 1-bit bundles at 0.5 bit/s in [10, 19]: a bundle is made when the link
+    # can take it, at 10, 12, 14, 16 (each sent in 2 s, age 2 s on leaving) and 18 (cut
+    # off at 19, still held); nothing is made out of contact
+    res = _one_probe_bundles([10.0, 19.0], 30.0, data_rate_bps=math.inf, send_rate_bps=0.5,
+                             earth_rate_bps=1e6)  # fmt: skip
+    p = res.nodes["p1"]
+    assert (p.generated_bits, p.delivered_bits, p.final_bits) == (5.0, 4.0, 1.0)
+    assert p.mean_delivery_age_s == pytest.approx(2.0) and p.max_delivery_age_s == 2.0
+    assert res.delivered_by_dest["earth"] == 4.0
+    assert p.final_oldest_age_s == pytest.approx(12.0)  # made at 18 s
+
+
+def test_bundle_event_log_by_hand():
+    # 1-bit bundles made each second, sent at 10 bit/s in [0.5, 3.5]: bundle k leaves
+    # the probe over [k, k + 0.1] (its store then empty) and the relay (Earth 100 kbit/s)
+    # 10 us later; no other event
+    res = _one_probe_bundles([0.5, 3.5], 4.0, earth_rate_bps=1e5)
+    log = [(e.t_s, e.kind, e.subject) for e in res.events]
+    want = [(0.5, "contact-start", "p1->relay")]
+    for k in (1, 2, 3):
+        want += [(k + 0.1, "buffer-empty", "p1"), (k + 0.1 + 1e-5, "buffer-empty", "relay:earth")]
+    want.append((3.5, "contact-end", "p1->relay"))
+    assert [(k, s) for _t, k, s in log] == [(k, s) for _t, k, s in want]
+    assert [t for t, _k, _s in log] == pytest.approx([t for t, _k, _s in want], abs=1e-9)
+
+
+def test_bundles_smaller_than_the_completion_tolerance():
+    # bundles of 1e-7 bit (below the 1e-6 bit completion snap) made while out of contact
+    # wait for the link like any other; against the fluid model, within two bundles
+    kw = dict(data_rate_bps=1e-6, send_rate_bps=1e-5, bundle_bits=1e-7, relay_pairs=False)
+    w = {("relay", "p1"): np.array([[5.0, 10.0]])}
+    fl = simulate_network(NetworkConfig(**kw), w, None, 20.0)
+    bu = simulate_network(NetworkConfig(fidelity="bundle", **kw), w, None, 20.0)
+    assert bu.nodes["p1"].delivered_bits == pytest.approx(fl.nodes["p1"].delivered_bits,
+                                                          abs=2e-7)  # fmt: skip
+    assert fl.nodes["p1"].delivered_bits == pytest.approx(1e-5, rel=1e-9)  # all made by 10 s
+    assert abs(bu.balance_error_bits) <= 1e-18
+
+
+def test_bundle_link_defaults_and_light_time():
+    from relaysim.network.bundle import Bundle, BundleLink
+
+    b = Bundle("p1", "earth", 2.0, 0.0)
+    link = BundleLink("p1", "relay", 10.0)  # no light time, always up
+    assert (link.owlt_s, link.windows, link.up, link.name) == (0.0, None, True, "p1->relay")
+    link.send(b, 3.0)
+    assert (link.departed_bits, link.in_flight_bits, link.next_arrival_s()) == (2.0, 2.0, 3.0)
+    assert link.settle(3.0) == [b] and link.arrived_bits == 2.0 and link.in_flight_bits == 0.0
+    slow = BundleLink("p1", "relay", 10.0, 0.5, np.array([[0.0, 9.0]]))
+    assert not slow.up
+    slow.send(b, 3.0)
+    assert slow.next_arrival_s() == 3.5 and slow.settle(3.4) == [] and slow.in_flight_bits == 2.0
+    assert slow.settle(3.5) == [b] and slow.next_arrival_s() == math.inf

@@ -273,3 +273,106 @@ def test_largest_buffer_first_and_round_robin_differ():
     # RR: p1 served 10..60 -> 150 + 450; p2 (600 bit at 60) served 60..80 -> 600
     assert rr.nodes["p1"].delivered_bits == pytest.approx(30.0 * 5 + 10.0 * 45)
     assert rr.nodes["p2"].delivered_bits == pytest.approx(600.0)
+
+
+def test_largest_buffer_first_rule_by_hand():
+    from relaysim.network.policies import SCHEDULING_POLICIES
+
+    lbf = SCHEDULING_POLICIES["largest-buffer-first"]
+    levels = {"a": 5.0, "b": 1.0, "c": 5.0}
+    assert lbf(["a", "b"], levels, None, True) == "a"  # the largest, not the last name
+    assert lbf(["b", "c", "a"], levels, None, True) == "c"  # ties: first in the list
+    assert lbf(["a", "b", "c"], levels, "c", True) == "c"  # ties: the current one
+    assert lbf(["a", "b"], levels, "b", True) == "a"  # at an edge: re-decided
+    assert lbf(["a", "b"], levels, "b", False) == "b"  # between edges: kept
+    assert lbf(["a"], levels, "b", False) == "a"  # the current one left: re-decided
+    assert lbf([], levels, "a", True) is None
+    rr = SCHEDULING_POLICIES["round-robin"]
+    levels = {"a": 0.0, "b": 2.0, "c": 0.0, "d": 1.0}
+    assert rr(["a", "c"], levels, "c", False) == "c"  # keeps it while in view
+    assert rr(["a", "c", "d"], levels, "b", True) == "d"  # next after b holding data
+    assert rr(["a", "c"], levels, "b", True) == "c"  # none holds data: the next one
+    assert rr(["a", "b"], levels, None, True) == "b"  # from the start: first with data
+    empty = dict.fromkeys("abcd", 0.0)
+    assert rr(["a", "d"], empty, "b", True) == "d"  # cyclic order goes on after b
+    assert rr(["a", "c"], empty, None, True) == "a"  # nobody served yet: from the start
+
+
+def test_closed_form_keeps_what_is_not_sent():
+    # no contact before the end: a finite store holds g T (below capacity), or its
+    # capacity; one contact that drains it for good: 0 at the end, peak at the start
+    assert fluid_peak_closed_form(np.zeros((0, 2)), 10.0, 1.0, 5.0, 100.0) == (10.0, 10.0)
+    assert fluid_peak_closed_form(np.zeros((0, 2)), 10.0, 1.0, 5.0, 4.0) == (4.0, 4.0)
+    assert fluid_peak_closed_form(np.zeros((0, 2)), 10.0, 1.0, 5.0) == (10.0, 10.0)
+    w = np.array([[2.0, 10.0]])
+    assert fluid_peak_closed_form(w, 10.0, 1.0, 5.0, 100.0) == (2.0, 0.0)
+    assert fluid_peak_closed_form(w, 10.0, 1.0, 5.0) == (2.0, 0.0)
+
+
+def test_every_result_field_of_a_hand_plan():
+    # p1 makes 1 bit/s and sends 3 bit/s in [10, 30] (0.5 s light time) to the relay,
+    # which has Earth (2 bit/s, 1 s light time) in [25, 40]; run 40.5 s. By hand:
+    # p1: 10 bit at 10, empty at 15 (15 bit sent at age 10 -> 0 s), passes 1 bit/s on to
+    #   30 (15 bit, age 0), then fills to 10.5 bit at 40.5; ages: mean 2.5, max 10 s;
+    #   the oldest bit held was made at 30 s (10.5 s old). Area 50 + 25 + 55.125 bit s.
+    # relay: receives 3 bit/s over [10.5, 15.5] and 1 bit/s over [15.5, 30.5], holds
+    #   24.5 bit at 25, then sends 2 bit/s: 19 bit at 30.5, empty at 40. Bit x of its
+    #   arrivals came at 10.5 + x/3 (x <= 15), 15.5 + (x - 15) after; it leaves at
+    #   25 + x/2: ages 14.5 -> 17 s (first 15 bit), 17 -> 9.5 s (last 15): mean 14.5,
+    #   max 17. Area 37.5 + 187.625 + 119.625 + 90.25 = 435 bit s.
+    # Earth: what left by 39.5 s arrived (29 bit), 1 bit in flight.
+    w = {("relay", "p1"): np.array([[10.0, 30.0]])}
+    cfg = _cfg(data_rate_bps=1.0, send_rate_bps=3.0, earth_rate_bps=2.0, earth_owlt_s=1.0,
+               earth_availability=np.array([[25.0, 40.0]]))  # fmt: skip
+    T = 40.5
+    res = simulate_network(cfg, w, {("relay", "p1"): 0.5}, T)
+    assert (res.status, res.message, res.fidelity, res.duration_s) == ("ok", "", "fluid", T)
+    assert (res.generated_bits, res.delivered_bits, res.held_bits) == (
+        pytest.approx(40.5), pytest.approx(29.0), pytest.approx(10.5)
+    )  # fmt: skip
+    assert res.in_flight_bits == pytest.approx(1.0) and res.dropped_bits == 0.0
+    assert res.delivered_by_dest == {"earth": pytest.approx(29.0)} and res.relay is None
+    (rate,) = res.rates
+    assert (rate.probe, rate.alpha, rate.data_rate_bps, rate.send_rate_bps) == ("p1", 0.1, 1.0, 3.0)
+    assert rate.visible_fraction == pytest.approx(20.0 / T)
+    p = res.nodes["p1"]
+    assert (p.node, p.kind, p.capacity_bits, p.latency) == ("p1", "probe", math.inf, None)
+    assert (p.generated_bits, p.delivered_bits, p.dropped_bits, p.final_bits) == (
+        pytest.approx(40.5), pytest.approx(30.0), 0.0, pytest.approx(10.5)
+    )  # fmt: skip
+    assert (p.peak_bits, p.mean_bits) == (pytest.approx(10.5), pytest.approx(130.125 / T))
+    assert (p.in_flight_bits, p.received_end_to_end_bits) == (pytest.approx(0.0, abs=1e-9), 0.0)
+    assert (p.mean_delivery_age_s, p.max_delivery_age_s, p.final_oldest_age_s) == (
+        pytest.approx(2.5), pytest.approx(10.0), pytest.approx(10.5)
+    )  # fmt: skip
+    o = res.nodes["relay"]
+    assert (o.node, o.kind, o.capacity_bits, o.latency) == ("relay", "orbiter", math.inf, None)
+    assert (o.generated_bits, o.delivered_bits, o.dropped_bits, o.final_bits) == (
+        pytest.approx(30.0), pytest.approx(30.0), 0.0, pytest.approx(0.0, abs=1e-9)
+    )  # fmt: skip
+    assert (o.peak_bits, o.mean_bits) == (pytest.approx(24.5), pytest.approx(435.0 / T))
+    assert (o.in_flight_bits, o.received_end_to_end_bits) == (pytest.approx(1.0), 0.0)
+    assert (o.mean_delivery_age_s, o.max_delivery_age_s) == (
+        pytest.approx(14.5),
+        pytest.approx(17.0),
+    )
+    assert math.isnan(o.final_oldest_age_s)
+    e = res.nodes["earth"]
+    assert (e.node, e.kind, e.dropped_bits, e.final_bits, e.peak_bits, e.mean_bits) == (
+        "earth", "sink", 0.0, 0.0, 0.0, 0.0
+    )  # fmt: skip
+    assert e.generated_bits == e.delivered_bits == e.received_end_to_end_bits == pytest.approx(29.0)
+    assert math.isnan(e.mean_delivery_age_s) and math.isnan(e.final_oldest_age_s)
+    # the level series: breakpoints where the slope changes
+    np.testing.assert_allclose(res.timeseries["p1"], [[0, 0], [10, 10], [15, 0], [30, 0],
+                                                      [40.5, 10.5]], atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(res.timeseries["relay"], [[0, 0], [10.5, 0], [15.5, 15], [25, 24.5],
+                                                         [30.5, 19], [40, 0], [40.5, 0]],
+                               atol=1e-9)  # fmt: skip
+    log = [(ev.t_s, ev.kind, ev.subject) for ev in res.events]
+    assert log[:4] == [(10.0, "contact-start", "p1->relay"), (15.0, "buffer-empty", "p1"),
+                       (25.0, "contact-start", "relay->earth"),
+                       (30.0, "contact-end", "p1->relay")]  # fmt: skip
+    assert sorted(log[4:]) == [(40.0, "buffer-empty", "relay:earth"),
+                               (40.0, "contact-end", "relay->earth")]  # fmt: skip
+    assert res.event_count > len(log) and res.balance_error_bits == pytest.approx(0.0, abs=1e-9)

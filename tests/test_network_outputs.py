@@ -5,6 +5,8 @@ import math
 import matplotlib
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import relaysim.network as net
 from relaysim.network import NetworkConfig, send_rate_eq7_bps, simulate_network
@@ -111,3 +113,185 @@ def test_level_series_grow_with_each_node_not_with_the_network():
         assert len(series) <= 4 * len(w) + 4, (p, len(series), len(w))
         peak, _final = fluid_peak_closed_form(w, duration, 2e3, rates[p])
         assert series[:, 1].max() == pytest.approx(peak, rel=1e-9, abs=1e-6)
+
+
+# --- records: series, latencies, the level recorder (issue 17) ---------------------------
+
+
+def test_latency_stats_by_hand():
+    from relaysim.network.records import latency_stats
+
+    s = latency_stats([4.0, 1.0, 3.0, 2.0])
+    # mean 2.5; percentiles interpolate linearly between order statistics: the median
+    # sits halfway between 2 and 3, the 95th at 0.95 x 3 = 2.85 -> 3 + 0.85 (4 - 3)
+    assert (s.n, s.mean_s, s.p50_s, s.max_s) == (4, 2.5, 2.5, 4.0)
+    assert s.p95_s == pytest.approx(3.85, abs=1e-12)
+    assert all(type(v) is float for v in (s.mean_s, s.p50_s, s.p95_s, s.max_s))
+    one = latency_stats(np.array([7.0]))
+    assert (one.n, one.mean_s, one.p50_s, one.p95_s, one.max_s) == (1, 7.0, 7.0, 7.0, 7.0)
+    none = latency_stats([])
+    assert none.n == 0 and all(math.isnan(v) for v in (none.mean_s, none.p50_s, none.p95_s,
+                                                        none.max_s))  # fmt: skip
+
+
+def test_series_peak_and_time_average_by_hand():
+    from relaysim.network.records import series_peak_mean
+
+    # 0 -> 10 bit over [0, 2], flat to 4, a jump to 4 bit at 4 (two points), 4 -> 0 by 6:
+    # area 10 + 20 + 4 = 34 bit s over 8 s (0 after 6 s)
+    s = np.array([[0.0, 0.0], [2.0, 10.0], [4.0, 10.0], [4.0, 4.0], [6.0, 0.0], [8.0, 0.0]])
+    assert series_peak_mean(s, 8.0) == (10.0, pytest.approx(34.0 / 8.0))
+    assert series_peak_mean(s, 16.0)[1] == pytest.approx(34.0 / 16.0)
+    assert series_peak_mean(np.zeros((0, 2)), 8.0) == (0.0, 0.0)
+    assert series_peak_mean(s, 0.0) == (0.0, 0.0)
+    assert series_peak_mean(np.array([[0.0, 3.0]]), 5.0) == (3.0, 0.0)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 3), st.sampled_from([-2.0, 0.0, 1.0, 2.5]), st.booleans()),
+        min_size=1,
+        max_size=25,
+    )
+)
+def test_level_recorder_keeps_the_breakpoints_of_a_piecewise_linear_level(steps):
+    # Build a level with slopes and jumps, record it at every step (as the engine does at
+    # every event) and also at points in between on the same segment: the kept points,
+    # linearly interpolated, give the level everywhere, with one point per slope change
+    # or jump side at most; collinear points are merged.
+    from relaysim.network.records import LevelRecorder
+
+    rec = LevelRecorder()
+    t, level = 0.0, 5.0
+    truth = [(t, level)]
+    rec.record(t, level)
+    breaks = 0
+    last_slope = None
+    for dt, slope, jump in steps:
+        if jump:
+            rec.record(t, level)  # the level before the jump, again (ignored)
+            level += 3.0
+            rec.record(t, level)
+            truth.append((t, level))
+            breaks += 2
+        for _ in range(dt):  # events in between on the same segment
+            t += 1.0
+            level += slope
+            rec.record(t, level)
+            truth.append((t, level))
+        if dt and slope != last_slope:
+            breaks += 1
+        last_slope = slope if dt else last_slope
+    arr = rec.array()
+    assert arr.shape[1] == 2 and len(arr) <= breaks + 2
+    ts = np.array([x for x, _ in truth])
+    # at a jump the recorder keeps (before, after); np.interp takes the later value
+    after = {}
+    for x, y in truth:
+        after[x] = y
+    for x, y in after.items():
+        k = np.flatnonzero(arr[:, 0] == x)
+        if len(k):
+            assert arr[k[-1], 1] == pytest.approx(y, abs=1e-9)
+        else:
+            assert np.interp(x, arr[:, 0], arr[:, 1]) == pytest.approx(y, abs=1e-9)
+    assert arr[:, 0].min() == 0.0 and arr[:, 0].max() == ts.max()
+    assert np.all(np.diff(arr[:, 0]) >= 0)
+
+
+def test_level_recorder_by_hand():
+    from relaysim.network.records import LevelRecorder
+
+    r = LevelRecorder()
+    assert r.array().shape == (0, 2)
+    for t, b in [(0, 0), (1, 2), (2, 4), (3, 6)]:  # one segment: 2 points
+        r.record(float(t), float(b))
+    np.testing.assert_array_equal(r.array(), [[0, 0], [3, 6]])
+    r.record(3.0, 6.0)  # the same point again: nothing
+    r.record(3.0, 1.0)  # a jump: (before, after)
+    r.record(3.0, 2.0)  # a later value at the same instant replaces "after"
+    r.record(4.0, 2.0)  # flat from there
+    r.record(5.0, 2.0)
+    np.testing.assert_array_equal(r.array(), [[0, 0], [3, 6], [3, 2], [5, 2]])
+    # within RTOL (1e-10 of the level, or of 1 bit) of the line: the same segment
+    r.record(6.0, 2.0 + 1e-11)
+    assert len(r.array()) == 4 and r.array()[-1, 0] == 6.0
+    r.record(7.0, 2.0 + 1e-9)  # off the line by more: a new breakpoint
+    assert len(r.array()) == 5
+    big = LevelRecorder()
+    for t, b in [(0.0, 1e12), (1.0, 1e12), (2.0, 1e12 + 50.0)]:  # 50 bit < 1e-10 x 1e12
+        big.record(t, b)
+    assert len(big.array()) == 2
+
+
+def test_config_checks_name_the_field():
+    cases = [
+        ({"visibility_basis": "x"}, "unknown visibility basis 'x'; valid: best-orbiter, union"),
+        ({"relay_method": "x"}, "unknown relay method 'x'; valid: bundle, cgr, fluid, min-plus"),
+        ({"fidelity": "x"}, "unknown fidelity 'x'; valid: bundle, fluid"),
+        ({"bundle_bits": 0.0}, "bundle_bits must be > 0 (got 0.0)"),
+        ({"relay_link_rate_bps": -1.0}, "relay_link_rate_bps must be > 0 (got -1.0)"),
+        ({"orbiter_capacity_bits": 0.0}, "orbiter_capacity_bits must be > 0 (got 0.0)"),
+        ({"earth_rate_bps": -1.0}, "earth_rate_bps and alpha must be >= 0"),
+        ({"alpha": -0.1}, "earth_rate_bps and alpha must be >= 0"),
+        ({"alpha": math.nan}, "earth_rate_bps and alpha must be >= 0"),
+        ({"earth_availability": "never"}, "earth_availability: 'always' or a (K, 2) array"),
+    ]
+    for kw, msg in cases:
+        with pytest.raises(ValueError) as e:
+            NetworkConfig(**kw)
+        assert msg in str(e.value), kw
+    # the edges allowed: no Earth link, no margin, tiny positive sizes, windows for Earth
+    NetworkConfig(earth_rate_bps=0.0, alpha=0.0, bundle_bits=1e-9, relay_method="cgr",
+                  earth_availability=np.array([[0.0, 1.0]]))  # fmt: skip
+    with pytest.raises(ValueError, match=r"unknown drop policy \[1\]; valid"):
+        NetworkConfig(drop_policy=[1])  # unhashable: still the listing, not a TypeError
+
+
+def test_eq7_and_the_visibility_bases_by_hand():
+    from relaysim.network.policies import VISIBILITY_BASES
+
+    assert send_rate_eq7_bps(0.5, 0.1, 1000.0) == pytest.approx(2100.0)
+    assert send_rate_eq7_bps(1.0, 0.0, 1000.0) == 1000.0
+    assert math.isnan(send_rate_eq7_bps(-0.2, 0.1, 1000.0))
+    assert math.isnan(send_rate_eq7_bps(math.nan, 0.1, 1000.0))
+    by = {"o1": np.array([[0.0, 30.0]]), "o2": np.array([[20.0, 50.0], [60.0, 70.0]])}
+    assert VISIBILITY_BASES["best-orbiter"](by, 100.0) == pytest.approx(0.4)
+    assert VISIBILITY_BASES["union"](by, 100.0) == pytest.approx(0.6)
+    assert VISIBILITY_BASES["best-orbiter"]({}, 100.0) == 0.0
+    assert VISIBILITY_BASES["union"]({}, 100.0) == 0.0
+
+
+def test_probe_rates_given_per_probe_or_by_eq7():
+    from relaysim.network import probe_rates
+
+    w = {("o1", "a"): np.array([[0.0, 25.0]]), ("o1", "b"): np.array([[0.0, 50.0]]),
+         ("o2", "b"): np.array([[50.0, 75.0]])}  # fmt: skip
+    cfg = NetworkConfig(data_rate_bps={"a": 1e3}, alpha=0.2, visibility_basis="union")
+    a, b = probe_rates(cfg, w, 100.0, ["a", "b"])
+    assert (a.probe, a.visible_fraction, a.alpha, a.data_rate_bps) == ("a", 0.25, 0.2, 1e3)
+    assert a.send_rate_bps == pytest.approx((4 + 0.2) * 1e3)
+    # b is not listed: the default 20 kbit/s; union of both orbiters p = 0.75
+    assert (b.visible_fraction, b.data_rate_bps) == (0.75, 20e3)
+    assert b.send_rate_bps == pytest.approx((1 / 0.75 + 0.2) * 20e3)
+    given = NetworkConfig(send_rate_bps={"b": 5e3}, data_rate_bps=2e3)
+    a, b = probe_rates(given, w, 100.0, ["a", "b"])
+    assert a.send_rate_bps == pytest.approx((4 + 0.1) * 2e3) and b.send_rate_bps == 5e3
+    assert b.visible_fraction == 0.5  # best single orbiter
+    one = NetworkConfig(send_rate_bps=7)
+    assert [r.send_rate_bps for r in probe_rates(one, w, 100.0, ["a", "b"])] == [7.0, 7.0]
+
+
+def test_simulate_network_argument_errors():
+    w = {("o1", "p1"): np.array([[0.0, 5.0]]), ("o1", "p2"): np.array([[5.0, 8.0]])}
+    for dur in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match=r"duration_s must be > 0 \(got"):
+            simulate_network(NetworkConfig(), w, None, dur)
+    with pytest.raises(ValueError, match=r"destinations\['p1'\] = 'p9': not 'earth' nor a probe"):
+        simulate_network(NetworkConfig(destinations={"p1": "p9"}), w, None, 10.0)
+    with pytest.raises(ValueError, match=r"windows\[\('o1', 'p2'\)\]: windows must lie inside"):
+        simulate_network(NetworkConfig(), w, None, 7.0)
+    with pytest.raises(ValueError, match="^earth: windows must be sorted"):
+        earth = np.array([[3.0, 4.0], [1.0, 2.0]])
+        simulate_network(NetworkConfig(earth_availability=earth), w, None, 10.0)

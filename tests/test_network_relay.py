@@ -168,3 +168,207 @@ def test_min_plus_with_light_times_against_brute_force_and_simpy(up_s, down_s):
         # the reverse pair swaps the roles of the two light times
         rev = min_plus_delivered_bits(f, e, R, T, down_s, up_s)
         assert fl.rate_bps("pj", "pi") * T == pytest.approx(rev, abs=1e-3)
+
+
+def test_engine_pair_runners_built_at_call_time_match_min_plus():
+    # RELAY_METHODS["fluid"] / ["bundle"] are made by _pair_engine at import; a runner
+    # made now must do the same: a saturated source at i, every other probe's windows
+    # ignored, light times applied, i -> j only (j -> i is the asymmetric case), and the
+    # SimPy events counted. Reference: min-plus (exact) and, for bundles, the bound of
+    # one bundle per destination window.
+    import relaysim.network.relay as relay
+
+    wi, wj, wk = np.array([[0.0, 10.0]]), np.array([[5.0, 30.0]]), np.array([[0.0, 40.0]])
+    w = {("relay", "pi"): wi, ("relay", "pj"): wj, ("relay", "pk"): wk}
+    owlt = {("relay", "pi"): 1.0, ("relay", "pj"): 2.0, ("relay", "pk"): 0.5}
+    for fid in ("fluid", "bundle"):
+        run = relay._pair_engine(fid)
+        bits, n = run(w, "pi", "pj", ["relay"], R, 40.0, owlt, 1e4)
+        ref = min_plus_delivered_bits(wi, wj, R, 40.0, 1.0, 2.0)
+        assert ref == pytest.approx(10 * R)
+        tol = 1e-3 if fid == "fluid" else 1e4 * (len(wj) + 1)
+        assert ref - tol <= bits <= ref + 1e-3, fid
+        assert n > 0
+        back, _ = run(w, "pj", "pi", ["relay"], R, 40.0, owlt, 1e4)
+        ref_back = min_plus_delivered_bits(wj, wi, R, 40.0, 2.0, 1.0)
+        assert ref_back - (0.0 if fid == "fluid" else 2e4) - 1e-3 <= back <= ref_back + 1e-3
+    # an orbiter that does not see i or j changes nothing (two orbiters: no min-plus)
+    w2 = {**w, ("o2", "pk"): wk}
+    bits2, _ = relay._pair_engine("fluid")(w2, "pi", "pj", ["o2", "relay"], R, 40.0, owlt, 1e4)
+    assert bits2 == pytest.approx(10 * R, abs=1e-3)
+
+
+def test_pure_relay_methods_process_no_simpy_event():
+    # RelayMatrix.event_count: SimPy events; 0 for the pure computations
+    w, T = synthetic_contact_plan(n_probes=3, n_orbits=3, period_s=100.0, seed=5)
+    for method in ("min-plus", "cgr", "auto"):
+        assert relay_matrix(w, R, T, method).event_count == 0, method
+    assert relay_matrix(w, R, T, "fluid").event_count > 0
+
+
+def test_elementary_intervals_are_every_edge_within_the_run():
+    from relaysim.network.routing import elementary_intervals
+
+    plans = [np.array([[2.0, 3.0], [8.0, 12.0]]), [[3, 5]], np.zeros((0, 2))]
+    np.testing.assert_array_equal(elementary_intervals(plans, 10.0), [0, 2, 3, 5, 8, 10])
+    np.testing.assert_array_equal(elementary_intervals([], 0.5), [0.0, 0.5])
+    np.testing.assert_array_equal(elementary_intervals([[[-1.0, 0.25]]], 0.5), [0, 0.25, 0.5])
+
+
+@pytest.mark.parametrize("rate", [1e-3, 0.7, R])
+def test_cgr_equals_min_plus_at_any_rate_and_from_time_zero(rate):
+    # one orbiter: CGR is the exact tandem queue (min-plus), linear in the rate, also for
+    # volumes below one bit per interval and for contacts open at t = 0 (cut-through
+    # from the first interval)
+    rng = np.random.default_rng(3)
+    T = 100.0
+    cases = [
+        (np.array([[0.0, 10.0]]), np.array([[0.0, 10.0]])),
+        (np.array([[0.0, 10.0]]), np.array([[0.0, 4.0], [6.0, 20.0]])),
+    ]
+    for _ in range(6):
+        e = np.sort(rng.uniform(0, T, 6)).reshape(-1, 2)
+        f = np.sort(rng.uniform(0, T, 6)).reshape(-1, 2)
+        cases.append((np.vstack([[0.0, e[0, 0] / 2], e]), f))
+    for e, f in cases:
+        ref = min_plus_delivered_bits(e, f, rate, T)
+        assert ref == pytest.approx(rate * min_plus_delivered_bits(e, f, 1.0, T), rel=1e-12)
+        got, per = cgr_delivered_bits({"o": e}, {"o": f}, rate, rate, T)
+        assert got == pytest.approx(ref, rel=1e-12)
+        assert per == {"o": pytest.approx(got, rel=1e-15)}
+    assert cgr_delivered_bits({"o": cases[0][0]}, {"o": cases[0][1]}, rate, rate, T)[0] == (
+        pytest.approx(10.0 * rate)
+    )
+
+
+def test_cgr_reports_every_orbiter_even_one_missing_from_a_side():
+    # o2 sees only the source, o3 only the destination: neither can carry anything, but
+    # both are listed; o1 carries the cut-through of [5, 10]
+    up = {"o1": np.array([[0.0, 10.0]]), "o2": np.array([[10.0, 20.0]])}
+    down = {"o1": np.array([[5.0, 15.0]]), "o3": np.array([[0.0, 30.0]])}
+    got, per = cgr_delivered_bits(up, down, R, R, 30.0)
+    assert per == {"o1": pytest.approx(10 * R), "o2": 0.0, "o3": 0.0}
+    assert got == pytest.approx(10 * R)
+
+
+def test_relay_matrix_rate_lookup_by_ordered_pair():
+    # three probes, each window a different length: every ordered pair has its own rate
+    w = {"a": np.array([[0.0, 10.0]]), "b": np.array([[20.0, 40.0]]),
+         "c": np.array([[50.0, 100.0]])}  # fmt: skip
+    m = relay_matrix(w, R, 100.0)
+    for p in m.pairs:
+        assert m.rate_bps(p.src, p.dst) == p.effective_rate_bps
+    # only later windows carry: a -> b 10 s, a -> c 10 s, b -> c 20 s, nothing backwards
+    assert m.rate_bps("a", "b") == pytest.approx(10 * R / 100.0)
+    assert m.rate_bps("b", "c") == pytest.approx(20 * R / 100.0)
+    assert m.rate_bps("c", "a") == 0.0
+    with pytest.raises(KeyError, match="no pair a->a"):
+        m.rate_bps("a", "a")
+
+
+def test_relay_matrix_result_fields_and_argument_checks():
+    w = {"a": np.array([[0.0, 10.0]]), "b": np.array([[20.0, 40.0]]),
+         "c": np.array([[50.0, 100.0]])}  # fmt: skip
+    m = relay_matrix(w, R, 100.0)  # one orbiter: auto is min-plus
+    assert (m.status, m.message, m.method, m.duration_s, m.link_rate_bps) == (
+        "ok", "", "min-plus", 100.0, R
+    )  # fmt: skip
+    assert all(p.link_rate_bps == R for p in m.pairs) and len(m.pairs) == 6
+    # rates and durations below 1 are fine; 0 is not, either of them
+    assert relay_matrix(w, 0.5, 100.0).rate_bps("a", "b") == pytest.approx(0.5 * 10 / 100)
+    assert relay_matrix(w, R, 0.5).rate_bps("a", "b") == pytest.approx(0.0)
+    for rate, dur in ((0.0, 100.0), (R, 0.0), (-1.0, 100.0), (R, float("nan"))):
+        with pytest.raises(ValueError, match="link_rate_bps and duration_s must be > 0"):
+            relay_matrix(w, rate, dur)
+    with pytest.raises(ValueError, match="unknown relay method 'x'; valid: bundle, cgr, fluid"):
+        relay_matrix(w, R, 100.0, "x")
+
+
+def test_engine_relay_matrix_defaults_and_event_totals():
+    # bundle method, default 1000-bit bundles: whole bundles reach the destination; the
+    # matrix's SimPy events are the sum over its pairs (each pair its own Environment)
+    w = {"a": np.array([[0.0, 10.0]]), "b": np.array([[20.0, 40.0]]),
+         "c": np.array([[50.0, 100.0]])}  # fmt: skip
+    bu = relay_matrix(w, 1e3, 100.0, "bundle")
+    assert bu.rate_bps("a", "b") * 100.0 == pytest.approx(1e4)
+    for p in bu.pairs:
+        assert p.delivered_bits % 1000.0 == 0.0
+    fl = relay_matrix(w, R, 100.0, "fluid")
+    by_pair = sum(
+        relay_matrix(w, R, 100.0, "fluid", probes=list(q)).event_count
+        for q in (("a", "b"), ("a", "c"), ("b", "c"))
+    )
+    assert fl.event_count == by_pair > 0
+
+
+def test_min_plus_short_runs_and_light_time_defaults():
+    # runs shorter than a second still deliver; a downlink light time as long as the run
+    # delivers nothing; by default there is no light time (downlink capacity 7 s by 12 s)
+    wi, wj = np.array([[0.0, 0.5]]), np.array([[0.0, 0.8]])
+    assert min_plus_delivered_bits(wi, wj, R, 0.8) == pytest.approx(0.5 * R)
+    assert min_plus_delivered_bits(wi, wj, R, 0.8, 0.0, 0.8) == 0.0
+    assert min_plus_delivered_bits(wi, wj, R, 0.8, 0.0, 5.0) == 0.0
+    wi, wj = np.array([[0.0, 10.0]]), np.array([[5.0, 12.0]])
+    assert min_plus_delivered_bits(wi, wj, R, 12.0) == pytest.approx(7 * R)
+    assert min_plus_delivered_bits(wi, wj, R, 12.0, 0.0, 1.0) == pytest.approx(6 * R)
+    # the destination's only window closes before the first bit reaches the orbiter
+    assert min_plus_delivered_bits(np.array([[0.0, 10.0]]), np.array([[0.0, 1.0]]), R, 20.0,
+                                   5.0) == 0.0  # fmt: skip
+
+
+def test_relay_matrix_one_orbiter_named_relay_and_probes_without_windows():
+    # {probe: windows} is one orbiter named "relay": light times keyed ("relay", probe)
+    # apply; a listed probe without windows exchanges nothing
+    w = {"a": np.array([[0.0, 10.0]]), "b": np.array([[20.0, 25.0]])}
+    owlt = {("relay", "a"): 1.0, ("relay", "b"): 2.0}
+    for method in ("min-plus", "cgr", "fluid"):
+        m = relay_matrix(w, R, 26.0, method, owlt=owlt if method != "cgr" else None,
+                         probes=["a", "b", "zz"])  # fmt: skip
+        want = 4 * R if method != "cgr" else 5 * R  # CGR takes no light time
+        assert m.rate_bps("a", "b") * 26.0 == pytest.approx(want, abs=1e-3), method
+        for src, dst in (("a", "zz"), ("zz", "a"), ("zz", "b"), ("b", "zz")):
+            assert m.rate_bps(src, dst) == 0.0, (method, src, dst)
+        zz = [p for p in m.pairs if "zz" in (p.src, p.dst)]
+        assert all(p.approx_min_p_rate_bps == 0.0 for p in zz)
+
+
+def test_earliest_delivery_picks_the_orbiter_that_reaches_the_destination_first():
+    # pi sees o1 and o2 on [0, 10] and sends 10 s at R (pj makes no data); pj sees o2 on
+    # [20, 60] and o1 only on [25, 30]: o2 (next downlink at 20, not o1's 25) carries all
+    # 10 R by t = 30; o1 (first in order, or the earlier window end) would deliver 5 R
+    w = {("o1", "pi"): np.array([[0.0, 10.0]]), ("o2", "pi"): np.array([[0.0, 10.0]]),
+         ("o1", "pj"): np.array([[25.0, 30.0]]),
+         ("o2", "pj"): np.array([[20.0, 60.0]])}  # fmt: skip
+    cfg = NetworkConfig(data_rate_bps={"pi": float("inf"), "pj": 0.0}, send_rate_bps=R,
+                        destinations={"pi": "pj"}, relay_link_rate_bps=R,
+                        routing="earliest-delivery", relay_pairs=False)  # fmt: skip
+    res = simulate_network(cfg, w, None, 70.0)
+    assert res.delivered_by_dest["pj"] == pytest.approx(10 * R)
+    assert res.nodes["o1"].generated_bits == pytest.approx(0.0, abs=1e-9)
+    first = simulate_network(
+        NetworkConfig(**{**cfg.__dict__, "routing": "first-visible"}), w, None, 70.0
+    )
+    assert first.delivered_by_dest["pj"] == pytest.approx(5 * R)
+
+
+def test_earliest_delivery_re_decides_at_each_downlink_edge():
+    # pi sees o1 and o2 throughout [0, 40] and sends at R (saturated; pj makes no data);
+    # pj sees o2 on
+    # [0, 10] and [35, 40], o1 on [20, 30]. By hand, the next downlink of each orbiter:
+    #   [0, 10)  o2 up now            -> o2, cut-through: 10 R delivered
+    #   [10, 20) o1 at 20, o2 at 35   -> o1 stores 10 R
+    #   [20, 30) o1 up now            -> o1 passes R through, keeps its 10 R
+    #   [30, 35) o1 never, o2 at 35   -> o2 stores 5 R
+    #   [35, 40) o2 up now            -> o2 passes R through, keeps its 5 R
+    # delivered 10 + 10 + 5 = 25 R; o1 ends with 10 R, o2 with 5 R (40 R generated)
+    w = {("o1", "pi"): np.array([[0.0, 40.0]]), ("o2", "pi"): np.array([[0.0, 40.0]]),
+         ("o1", "pj"): np.array([[20.0, 30.0]]),
+         ("o2", "pj"): np.array([[0.0, 10.0], [35.0, 40.0]])}  # fmt: skip
+    cfg = NetworkConfig(data_rate_bps={"pi": float("inf"), "pj": 0.0}, send_rate_bps=R,
+                        destinations={"pi": "pj"}, relay_link_rate_bps=R,
+                        routing="earliest-delivery", relay_pairs=False)  # fmt: skip
+    res = simulate_network(cfg, w, None, 40.0)
+    assert res.delivered_by_dest["pj"] == pytest.approx(25 * R)
+    assert res.nodes["o1"].final_bits == pytest.approx(10 * R)
+    assert res.nodes["o2"].final_bits == pytest.approx(5 * R)
+    assert res.generated_bits == pytest.approx(40 * R)

@@ -58,3 +58,30 @@ def test_fitted_acquisition_time_matches_the_closed_form():
     assert out.overhead_fit == pytest.approx(1 - r_paper, rel=1e-12)
     assert out.ratio_at_common_overhead == pytest.approx(r_paper, rel=1e-12)
     assert out.ratio_at_common_t_acq == pytest.approx(r_paper, abs=1e-5)
+
+
+def test_acquire_windows_edge_cases():
+    # a window exactly as long as the acquisition time leaves nothing usable; integer
+    # input gives the (K, 2) float windows of a contact plan; a flat list is (K, 2)
+    w = np.array([[0, 10], [20, 24], [30, 40]])
+    got = acquire_windows(w, 4)
+    assert got.dtype == float
+    np.testing.assert_array_equal(got, [[4.0, 10.0], [34.0, 40.0]])
+    np.testing.assert_array_equal(acquire_windows([0.0, 10.0, 20.0, 30.0], 1.5),
+                                  [[1.5, 10.0], [21.5, 30.0]])  # fmt: skip
+    assert acquire_windows(np.zeros((0, 2)), 3.0).shape == (0, 2)
+    with pytest.raises(ValueError, match="acquisition_s"):
+        acquire_windows(w, float("nan"))
+
+
+def test_clip_windows_cuts_at_the_end_and_drops_what_is_left_empty():
+    from relaysim.network.contacts import clip_windows
+
+    w = np.array([[0, 10], [20, 30], [40, 50]])
+    got = clip_windows(w, 25)
+    assert got.dtype == float
+    np.testing.assert_array_equal(got, [[0.0, 10.0], [20.0, 25.0]])  # [25, 25] is gone
+    np.testing.assert_array_equal(clip_windows(w, 40.0), [[0, 10], [20, 30]])
+    np.testing.assert_array_equal(clip_windows([0.0, 10.0, 20.0, 30.0], 100.0),
+                                  [[0, 10], [20, 30]])  # fmt: skip
+    assert clip_windows(np.zeros((0, 2)), 5.0).shape == (0, 2)
