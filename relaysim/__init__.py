@@ -22,8 +22,8 @@ from .physics.propagate import (
 from .physics.surface import Site, paper_layout, site_from_latlon
 from .physics.trajectory import Trajectory
 from .physics.windows import find_windows, find_windows_many, window_stats
+from .runner.run import RunResult, run_scenario, write_result
 from .scenario.load import ScenarioError, load_scenario, load_scenario_path
-from .scenario.run import RunResult, run_scenario, write_result
 
 try:
     __version__ = version("relaysim")

@@ -32,8 +32,8 @@ def _load(args) -> object:
 def cmd_run(args) -> int:
     import hashlib
 
-    from .scenario import run as run_mod
-    from .scenario.outdir import check_output_dir, default_out_dir
+    from .runner import run as run_mod
+    from .runner.outdir import check_output_dir, default_out_dir
 
     sc = _load(args)
     sets = _overrides(args)
@@ -87,9 +87,9 @@ def cmd_info(_args) -> int:
 def _sweep_problems(args, vary: dict | None) -> list[str]:
     """Problems of the sweep options that need no scenario: --workers, --samples,
     --scheduler (its syntax; it is reached later, before any point runs), --plot, --out."""
-    from .scenario.headline import HEADLINE_COLUMNS, HEADLINE_TEXT_COLUMNS
-    from .scenario.outdir import OutputDirError, check_output_dir
-    from .scenario.sweep import SweepError, scheduler_address
+    from .batch.sweep import SweepError, scheduler_address
+    from .runner.headline import HEADLINE_COLUMNS, HEADLINE_TEXT_COLUMNS
+    from .runner.outdir import OutputDirError, check_output_dir
 
     problems = []
     if args.workers is not None and args.workers < 0:
@@ -121,10 +121,10 @@ def _sweep_problems(args, vary: dict | None) -> list[str]:
 def cmd_sweep(args) -> int:
     import functools
 
-    from .scenario.headline import point_problems, sweep_point
-    from .scenario.outdir import check_output_dir
-    from .scenario.sweep import SweepError, grid_points, parse_vary, read_sweep_csv, run_sweep
-    from .scenario.sweep_journal import sweep_fingerprint
+    from .batch.journal import sweep_fingerprint
+    from .batch.sweep import SweepError, grid_points, parse_vary, read_sweep_csv, run_sweep
+    from .runner.headline import point_problems, sweep_point
+    from .runner.outdir import check_output_dir
 
     try:
         vary, spec_errors = parse_vary(args.vary or []), []
@@ -177,8 +177,8 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .scenario.outdir import OutputDirError, check_output_dir
-    from .scenario.reproduce import reproduce
+    from .experiments.reproduce import reproduce
+    from .runner.outdir import OutputDirError, check_output_dir
 
     problems = []
     if args.workers is not None and args.workers < 1:
@@ -205,7 +205,7 @@ def cmd_reproduce(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench.report import run_benchmarks
-    from .scenario.outdir import check_output_dir
+    from .runner.outdir import check_output_dir
 
     check_output_dir(args.out, "--out")
     say = (lambda *_: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
@@ -318,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse already printed its usage message
         return int(exc.code or 0) and EXIT_BAD_INPUT
     args.argv = argv
-    from .scenario.outdir import OutputDirError, OutputWriteError
+    from .runner.outdir import OutputDirError, OutputWriteError
 
     try:
         return args.func(args)
@@ -331,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except ValueError as exc:
-        from .scenario.sweep import SweepError
+        from .batch.sweep import SweepError
 
         if not isinstance(exc, SweepError):
             raise

@@ -11,8 +11,8 @@ import pytest
 from relaysim.network import NetworkConfig, simulate_network
 from relaysim.output import network_tables
 from relaysim.output.tables import write_csv
+from relaysim.runner.run import run_scenario, write_result
 from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.run import run_scenario, write_result
 
 SCENARIOS = Path(__file__).parents[1] / "scenarios"
 WITH_TRAFFIC = sorted(

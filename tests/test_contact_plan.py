@@ -133,8 +133,8 @@ def test_run_export_plan_has_a_contact_to_earth_from_every_orbiter(tmp_path):
     """The plan written by ``relaysim run --export ion``: Earth (node 1) is reached."""
     from types import SimpleNamespace
 
+    from relaysim.runner.run import RunResult, write_exports
     from relaysim.scenario.load import load_scenario_path
-    from relaysim.scenario.run import RunResult, write_exports
 
     root = Path(__file__).resolve().parents[1]
     sc = load_scenario_path(str(root / "scenarios" / "gaspra-two-relays.toml"))

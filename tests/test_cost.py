@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from relaysim.cli import main
+from relaysim.runner.run import run_scenario
 from relaysim.scenario import cost
 from relaysim.scenario.load import ScenarioError, load_scenario_path
-from relaysim.scenario.run import run_scenario
 
 ROOT = Path(__file__).parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -74,7 +74,7 @@ def test_estimate_is_attached_frozen_and_listed():
 )  # fmt: skip
 def test_hostile_inputs_refused_before_any_work(duration, sets, key, tmp_path, capsys, monkeypatch):
     """Refused by arithmetic: `run` exits 2 naming the key without propagating anything."""
-    import relaysim.scenario.run as run_mod
+    import relaysim.runner.run as run_mod
 
     def no_work(*_a, **_k):
         raise AssertionError("the run started: the estimate should have refused it")

@@ -7,15 +7,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from relaysim.scenario.ensemble import (
+from relaysim.experiments.seed003.ensemble import (
     REL_MAX,
     REL_MIN,
     ensemble_member,
     ensemble_tables,
     perturbations,
 )
+from relaysim.runner.run import run_scenario
 from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.run import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ("duration_orbits=5",)  # Gaspra, 5 orbits: a fraction of a second per member

@@ -13,11 +13,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-import relaysim.scenario.run as run_mod
+import relaysim.runner.run as run_mod
 from relaysim.cli import main
+from relaysim.runner.outdir import OutputDirError
+from relaysim.runner.run import RunResult, write_result
 from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.outdir import OutputDirError
-from relaysim.scenario.run import RunResult, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 GASPRA = ROOT / "scenarios" / "gaspra.toml"
@@ -92,7 +92,7 @@ def test_scenario_name_cannot_escape_reports(tmp_path, monkeypatch, capsys, name
 
 
 def test_default_dir_refuses_path_like_names():
-    from relaysim.scenario.outdir import default_out_dir
+    from relaysim.runner.outdir import default_out_dir
 
     assert default_out_dir("gaspra") == Path("reports") / "gaspra"
     for bad in ("../x", "a/b", "a\\b", "..", ".", ".x", "", "/abs"):
@@ -211,7 +211,7 @@ def test_kill_between_renames_is_recovered_by_the_next_write(tmp_path, monkeypat
     # as left by a process that died: put its pid in the name
     dead = aside[0].with_name(f".r.old-{_dead_pid()}-deadbeef")
     aside[0].rename(dead)
-    from relaysim.scenario.outdir import clean_stale
+    from relaysim.runner.outdir import clean_stale
 
     clean_stale(tmp_path)
     assert _value(out) == 1.0

@@ -5,7 +5,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from relaysim.scenario import paper_data
+from relaysim.experiments import paper_data
 
 SEEDS = Path(__file__).resolve().parents[2] / "shared" / "seeds"
 

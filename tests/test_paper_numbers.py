@@ -4,7 +4,7 @@ the claims that reports/paper/README.md makes about them.
 
 Sources: seed 000 Table 1 (mean orbital speed), Table 2 (distance moved during a 100 ms
 delay); seed 003 Table 2 (visible fractions) and Tables 4-9 (relay rates), as bundled in
-relaysim/data (relaysim.scenario.paper_data).
+relaysim/data (relaysim.experiments.paper_data).
 """
 
 from pathlib import Path
@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from relaysim.experiments import paper_data
+from relaysim.experiments.seed000.delay import delay_experiment
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.windows import find_windows_many, window_stats_many
-from relaysim.scenario import paper_data
-from relaysim.scenario.delay_analysis import delay_experiment
+from relaysim.runner.run import propagate_all, run_scenario
 from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.run import propagate_all, run_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

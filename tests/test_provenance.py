@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-import relaysim.scenario.run as run_mod
+import relaysim.runner.run as run_mod
 from relaysim.cli import main
 from relaysim.output.tables import write_csv
+from relaysim.runner.run import RunResult, run_scenario, write_result
 from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.run import RunResult, run_scenario, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 GASPRA = ROOT / "scenarios" / "gaspra.toml"

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from relaysim.network.ranging import MAX_EPOCH_SPREAD_S, RangingConfig, ranging_notes
+from relaysim.runner.run import render_summary, run_scenario
 from relaysim.scenario.load import load_scenario
-from relaysim.scenario.run import render_summary, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 ORBITER = ROOT / "scenarios" / "ranging-orbiter.toml"

@@ -8,15 +8,8 @@ import pytest
 from test_trilateration import lls_covariance_m2
 
 from relaysim.estimation.bounds import range_crlb
-from relaysim.output.ranging_plots import plot_noise_levels, plot_pass_errors, plot_probe_pass
-from relaysim.output.ranging_tables import delay_tables
-from relaysim.output.tables import markdown
-from relaysim.physics.constants import C_M_S as C
-from relaysim.physics.surface import site_from_latlon
-from relaysim.physics.visibility import elevation_many_rad
-from relaysim.scenario.delay_analysis import DELAY_SCENARIOS
-from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.ranging_experiments import (
+from relaysim.experiments.seed000.delay import DELAY_SCENARIOS
+from relaysim.experiments.seed000.ranging import (
     PAPER_SIGMA_M,
     PAPER_TABLE1,
     PAPER_TABLE2,
@@ -27,7 +20,14 @@ from relaysim.scenario.ranging_experiments import (
     pass_summary,
     probe_pass_experiment,
 )
-from relaysim.scenario.run import propagate_all
+from relaysim.output.ranging_plots import plot_noise_levels, plot_pass_errors, plot_probe_pass
+from relaysim.output.ranging_tables import delay_tables
+from relaysim.output.tables import markdown
+from relaysim.physics.constants import C_M_S as C
+from relaysim.physics.surface import site_from_latlon
+from relaysim.physics.visibility import elevation_many_rad
+from relaysim.runner.run import propagate_all
+from relaysim.scenario.load import load_scenario_path
 
 
 @pytest.fixture(scope="module")

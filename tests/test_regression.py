@@ -6,14 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
-from relaysim.physics.gravity import gravity_model
-from relaysim.physics.propagate import propagate
-from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.regression import (
+from relaysim.experiments.seed003.regression import (
     REGRESSION_LATS_DEG,
     REGRESSION_LONS_DEG,
     regression_rows,
 )
+from relaysim.physics.gravity import gravity_model
+from relaysim.physics.propagate import propagate
+from relaysim.scenario.load import load_scenario_path
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -5,8 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from relaysim.experiments.seed003.relay_whatif import relay_loss_whatif
 from relaysim.network.contacts import acquire_windows
-from relaysim.scenario.relay_whatif import relay_loss_whatif
 
 
 def test_acquire_windows_shortens_each_window_and_drops_short_ones():

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from relaysim.scenario import paper_data
+from relaysim.experiments import paper_data
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLES = {  # file -> a column of ours that must exist

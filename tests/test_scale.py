@@ -25,9 +25,9 @@ from relaysim.physics.windows import (
     window_stats,
     window_stats_many,
 )
+from relaysim.runner.run import RunResult, propagate_all
+from relaysim.runner.stages import stage_visibility
 from relaysim.scenario.load import load_scenario
-from relaysim.scenario.run import RunResult, propagate_all
-from relaysim.scenario.stages import stage_visibility
 
 ROOT = Path(__file__).resolve().parents[1]
 GASPRA = ROOT / "scenarios" / "gaspra.toml"

@@ -90,7 +90,7 @@ def test_a_byte_order_mark_is_skipped():
 def test_ranging_defaults_give_snapshot_fixes():
     """A [ranging] table on its defaults ranges all probes in view at once (issue 9 item 7),
     and those ranges make orbiter fixes that pass the sanity gates."""
-    from relaysim.scenario.run import run_scenario
+    from relaysim.runner.run import run_scenario
 
     text = (Path(__file__).parents[1] / "scenarios" / "ranging-orbiter.toml").read_bytes()
     head, _ = text.split(b"[ranging]")

@@ -19,8 +19,8 @@ import pytest
 from relaysim.network import NetworkConfig, fluid_peak_closed_form, simulate_network
 from relaysim.physics.surface import site_arrays, site_from_latlon
 from relaysim.physics.visibility import elevation_many_rad
+from relaysim.runner.run import run_scenario, write_result
 from relaysim.scenario.load import load_scenario_path
-from relaysim.scenario.run import run_scenario, write_result
 
 GASPRA = Path(__file__).parents[1] / "scenarios" / "gaspra.toml"
 N_ORBITS = 10

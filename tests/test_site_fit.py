@@ -1,4 +1,4 @@
-"""The fit of seed 003's probe layout to a Table 2 (relaysim.scenario.site_fit).
+"""The fit of seed 003's probe layout to a Table 2 (relaysim.experiments.seed003.site_fit).
 
 References: the rule of physics.surface.paper_layout, site_from_latlon, and root-found
 windows (physics.windows.find_windows_many) for the visible fractions. The end-to-end
@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from scipy.interpolate import RectBivariateSpline
 
+from relaysim.experiments.seed003 import site_fit as sf
+from relaysim.experiments.seed003.site_fit_report import fitted_values
 from relaysim.physics.surface import paper_layout, site_from_latlon
 from relaysim.physics.windows import find_windows_many
-from relaysim.scenario import site_fit as sf
+from relaysim.runner.run import propagate_all
 from relaysim.scenario.load import load_scenario, load_scenario_path
-from relaysim.scenario.run import propagate_all
-from relaysim.scenario.site_fit_report import fitted_values
 
 GASPRA = Path(__file__).resolve().parents[1] / "scenarios" / "gaspra.toml"
 TRUTH_DEG = np.array([-30.0, 10.0, 45.0, 20.0, 140.0, 280.0])

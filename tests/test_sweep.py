@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import sweep_workers
 
-from relaysim.scenario.sweep import (
+from relaysim.batch.sweep import (
     FIXED_COLUMNS,
     SweepError,
     SweepSpecError,
@@ -186,7 +186,7 @@ def test_killed_subprocess_then_resume(tmp_path, reference_csv):
     code = (
         "import sys; sys.path.insert(0, sys.argv[1]);"
         "import sweep_workers; from test_sweep import _points;"
-        "from relaysim.scenario.sweep import run_sweep;"
+        "from relaysim.batch.sweep import run_sweep;"
         "run_sweep(_points(2, 7), sweep_workers.slow_figures, sys.argv[2], workers=2,"
         " progress=False)"
     )
@@ -346,8 +346,8 @@ def _buffer_reference(windows, g_bps, s_bps, cap_bits, t_end_s):
 
 
 def _run(sets):
+    from relaysim.runner.run import run_scenario
     from relaysim.scenario.load import load_scenario_path
-    from relaysim.scenario.run import run_scenario
 
     return run_scenario(load_scenario_path(str(GASPRA), sets), plots=False)
 
@@ -357,7 +357,7 @@ def test_headline_bits_match_a_count_by_hand(cap_kbit):
     """Everything a probe sends reaches Earth (the orbiter's 1 Mbit/s downlink outruns six
     100 kbit/s uplinks), so delivered to Earth = sum over probes of the bits sent, counted
     from the contact windows alone; never the old 3x (probe + orbiter + Earth rows)."""
-    from relaysim.scenario.headline import HEADLINE_COLUMNS, headline
+    from relaysim.runner.headline import HEADLINE_COLUMNS, headline
 
     sets = ["duration_orbits=3", "traffic.send_rate_kbps=100", "relay.matrix=false",
             f"traffic.buffer_capacity_kbit={cap_kbit}"]  # fmt: skip
@@ -385,7 +385,7 @@ def test_headline_bits_match_a_count_by_hand(cap_kbit):
 def test_headline_balance_closes_with_drops_at_probes_and_orbiter():
     """Finite probe buffers and a 50 kbit/s Earth link behind a small orbiter store: bits
     drop at both hops, each once, so generated = delivered + held + in flight + dropped."""
-    from relaysim.scenario.headline import headline
+    from relaysim.runner.headline import headline
 
     earth_bps = 50e3
     sets = ["duration_orbits=3", "relay.matrix=false", "traffic.buffer_capacity_kbit=1e5",
@@ -501,7 +501,7 @@ def test_resume_of_a_journal_without_sidecar_is_refused(base_sweep, tmp_path, ca
 
 
 def test_the_sidecar_is_written_before_the_first_row(tmp_path):
-    from relaysim.scenario.sweep_journal import sweep_fingerprint
+    from relaysim.batch.journal import sweep_fingerprint
 
     out = tmp_path / "sweep.csv"
     seen = []
@@ -587,7 +587,7 @@ def test_reproduce_refuses_a_bad_worker_count(tmp_path, capsys):
     ],
 )
 def test_scheduler_addresses(address, normal):
-    from relaysim.scenario.sweep import scheduler_address
+    from relaysim.batch.sweep import scheduler_address
 
     if normal is None:
         with pytest.raises(SweepError, match="^--scheduler: cannot parse"):

@@ -14,13 +14,13 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..experiments.reproduce import SEED_003_SCENARIOS, default_scenarios_dir
 from ..output.tables import markdown
 from ..physics.gravity import gravity_model
 from ..physics.surface import site_from_latlon
 from ..physics.windows import find_windows_many
+from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
-from ..scenario.reproduce import SEED_003_SCENARIOS, default_scenarios_dir
-from ..scenario.run import propagate_all, run_scenario
 from .network import benchmark_network
 from .propagation import benchmark_propagation
 from .trilateration import benchmark_trilateration
@@ -137,7 +137,7 @@ def run_benchmarks(
         progress("reproduce ...")
         import tempfile
 
-        from ..scenario.reproduce import reproduce
+        from ..experiments.reproduce import reproduce
 
         with tempfile.TemporaryDirectory() as tmp:
             rep = reproduce(Path(tmp), sdir)

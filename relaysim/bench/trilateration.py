@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from ..estimation.trilateration import gauss_newton_batch, least_squares_batch
-from ..scenario.ranging_experiments import PAPER_SIGMA_M
+from ..experiments.seed000.ranging import PAPER_SIGMA_M
 
 
 def benchmark_trilateration(

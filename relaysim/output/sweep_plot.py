@@ -1,6 +1,6 @@
 """Plot a what-if sweep: one headline figure against one varied key.
 
-Takes the sweep CSV as a DataFrame (relaysim.scenario.sweep.read_sweep_csv). Rows with
+Takes the sweep CSV as a DataFrame (relaysim.batch.sweep.read_sweep_csv). Rows with
 status other than "ok" are left out. Rows sharing an x value (Monte Carlo seeds, or
 other varied keys not named in ``group_by``) are reduced to mean +- standard deviation.
 """

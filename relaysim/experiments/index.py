@@ -9,7 +9,7 @@ import pandas as pd
 from ..output.network_tables import BUFFERS_COLUMNS
 from ..output.ranging_tables import delay_tables
 from ..output.tables import markdown
-from .reproduce_sections import (
+from .sections import (
     delay_claim,
     ensemble_section,
     precision_note,
@@ -182,7 +182,7 @@ def index_markdown(rep, runs: dict) -> str:
     if "visibility_regression" in t:
         L += regression_section(t["visibility_regression"], t["visibility_probability"])
     if "site_fit_summary" in t:  # the probe sites fitted to Table 2 (site_fit_report)
-        from .site_fit_report import site_fit_markdown
+        from .seed003.site_fit_report import site_fit_markdown
 
         L += site_fit_markdown(t, rep.timings_s.get("site_fit_workers"))
     L += [

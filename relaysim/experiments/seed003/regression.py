@@ -21,7 +21,7 @@ from relaysim.physics.propagate import propagate
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.windows import find_windows_many
 
-from .load import load_scenario_path
+from ...scenario.load import load_scenario_path
 
 REGRESSION_LATS_DEG = (-45.0, 0.0, 45.0)
 REGRESSION_LONS_DEG = (0.0, 90.0)

@@ -26,7 +26,7 @@ from relaysim.physics.surface import site_arrays, site_from_latlon
 from relaysim.physics.visibility import elevation_many_rad
 from relaysim.physics.windows import find_windows_many, window_stats_many
 
-from .load import load_scenario_path
+from ...scenario.load import load_scenario_path
 
 DELAY_SCENARIOS = {"vesta": "vesta2", "gaspra": "gaspra"}
 """Seed 000's bodies -> the seed 003 scenario whose orbit its Table 1 uses."""
@@ -129,8 +129,8 @@ def delay_experiment(
     range_error_delay_unmodelled_m (c d / 2) and position_offset_transmit_tag_m
     (|r_o(midpoint) - r_o(t_tx)|).
     """
-    from .reproduce import default_scenarios_dir
-    from .run import propagate_all
+    from ...runner.run import propagate_all
+    from ..reproduce import default_scenarios_dir
 
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
     sets = [f"duration_orbits={n_orbits!r}"] if n_orbits is not None else None

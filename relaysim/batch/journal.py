@@ -12,7 +12,7 @@ schema; otherwise by first appearance in grid order). Values are written by
 :func:`format_value`; a row's point id (:func:`point_id`) hashes its overrides and seed.
 
 The functions here return problems (one message per problem) rather than raise, so that
-:mod:`relaysim.scenario.sweep` turns them into one ``SweepError``.
+:mod:`relaysim.batch.sweep` turns them into one ``SweepError``.
 """
 
 from __future__ import annotations

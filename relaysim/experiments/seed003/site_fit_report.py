@@ -1,7 +1,7 @@
 """Seed 003's probe sites fitted to its Table 2, and Tables 3-9 recomputed on them.
 
 :func:`fit_scenario` (a process-pool worker) propagates one scenario, fits the six
-layout parameters of :mod:`relaysim.scenario.site_fit` to the paper's Table 2, loads
+layout parameters of :mod:`relaysim.experiments.seed003.site_fit` to the paper's Table 2, loads
 the scenario again with the fitted sites as its ``[[probes]]`` (through the normal
 loader, so every key is validated) and runs the visibility and network stages on the
 same trajectory (the orbit does not depend on the probes). :func:`site_fit_tables`
@@ -17,12 +17,12 @@ import time
 import numpy as np
 import pandas as pd
 
-from ..output.tables import markdown
-from . import paper_data
+from ...output.tables import markdown
+from ...runner.run import RunResult, propagate_all
+from ...runner.stages import STAGES
+from ...scenario.load import load_scenario
+from .. import paper_data
 from . import site_fit as sf
-from .load import load_scenario
-from .run import RunResult, propagate_all
-from .stages import STAGES
 
 DEFAULTS = {"step_deg": 2.0, "n_samples": 16384, "n_seeds": 8, "maxiter": 300, "tol": 1e-3}
 """Map grid [deg], time samples, optimiser seeds and generations, RMS margin of "as good"."""

@@ -10,7 +10,7 @@ Choices the paper leaves open, made here:
 - "variance of 0.1 m" is read as sigma^2 = 0.1 m^2 (sigma = 0.316 m).
 - Ranges are the two-way light-time ranges (zero delay, midpoint tag) plus noise; each fix
   is compared with the orbiter's position at the midpoint tag.
-- Delay analysis (:mod:`relaysim.scenario.delay_analysis`): seed 003's Vesta (2) and
+- Delay analysis (:mod:`relaysim.experiments.seed000.delay`): seed 003's Vesta (2) and
   Gaspra scenarios, distance = the orbiter-probe range while visible.
 """
 
@@ -35,7 +35,7 @@ from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.trajectory import Trajectory
 from relaysim.physics.visibility import elevation_many_rad
 
-from .delay_analysis import PAPER_TABLE1, PAPER_TABLE2, delay_experiment
+from .delay import PAPER_TABLE1, PAPER_TABLE2, delay_experiment
 
 EROS_STATE_N = (0.0, 1.5, 0.0, 1.95, 0.0, 0.65)
 PAPER_SIGMA_M = math.sqrt(0.1)

@@ -1,6 +1,6 @@
 """The stages of a run after propagation: visibility, network, ranging.
 
-Each stage takes the :class:`~relaysim.scenario.run.RunResult`, calls the pure functions
+Each stage takes the :class:`~relaysim.runner.run.RunResult`, calls the pure functions
 of the lower layers and stores tables (DataFrames) and figures on it.
 """
 

@@ -30,9 +30,9 @@ import numpy as np
 from scipy.interpolate import RectBivariateSpline
 from scipy.optimize import differential_evolution, minimize
 
-from ..physics.body import Ellipsoid
-from ..physics.surface import site_from_latlon
-from ..physics.windows import find_windows_many
+from ...physics.body import Ellipsoid
+from ...physics.surface import site_from_latlon
+from ...physics.windows import find_windows_many
 
 LAT_BOUNDS_DEG = (-90.0, 90.0)
 THETA_BOUNDS_DEG = (0.0, 360.0)

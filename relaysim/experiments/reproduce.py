@@ -2,7 +2,7 @@
 
 Seed 003: the six Table 1 scenarios are run in full (each into ``<out>/<scenario>/``, as
 ``relaysim run`` would), then their tables are gathered with the paper's values. Seed 000:
-the ranging experiments of :mod:`relaysim.scenario.ranging_experiments`. The index
+the ranging experiments of :mod:`relaysim.experiments.seed000.ranging`. The index
 ``<out>/README.md`` is written last.
 """
 
@@ -19,15 +19,15 @@ from tqdm import tqdm
 
 from ..output.ranging_plots import save_ranging_figures
 from ..output.tables import markdown, write_csv
+from ..runner.run import run_scenario, write_result
+from ..scenario.load import load_scenario_path
 from . import paper_data
-from .delay_analysis import delay_experiment, range_visible_summary
-from .ensemble import ensemble_tables, submit_ensemble
-from .load import load_scenario_path
-from .ranging_experiments import run_ranging_experiments
-from .regression import submit_regression
-from .relay_whatif import relay_loss_whatif
-from .run import run_scenario, write_result
-from .site_fit_report import fit_scenario, site_fit_tables
+from .seed000.delay import delay_experiment, range_visible_summary
+from .seed000.ranging import run_ranging_experiments
+from .seed003.ensemble import ensemble_tables, submit_ensemble
+from .seed003.regression import submit_regression
+from .seed003.relay_whatif import relay_loss_whatif
+from .seed003.site_fit_report import fit_scenario, site_fit_tables
 
 SEED_003_SCENARIOS = ("vesta1", "vesta2", "eros", "gaspra", "tempel2", "ida")
 BULKY_TABLES = ("contacts", "buffer_timeseries")
@@ -223,7 +223,7 @@ def reproduce(
 
 
 def render_index(rep: Reproduction, runs: dict) -> str:
-    from .reproduce_index import index_markdown
+    from .index import index_markdown
 
     return index_markdown(rep, runs)
 

@@ -9,7 +9,7 @@ totals come from the network's own balance (generated = delivered end to end + h
 in flight + dropped, as in bit_balance.csv), not from sums over the rows of buffers.csv,
 whose probe, orbiter and Earth rows count the same bits once per hop.
 
-``sweep_point`` is the picklable worker :func:`relaysim.scenario.sweep.run_sweep` calls:
+``sweep_point`` is the picklable worker :func:`relaysim.batch.sweep.run_sweep` calls:
 it loads the scenario text with the point's overrides, runs it and returns the figures.
 """
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 import io
 import math
 
-from .load import load_scenario
+from ..scenario.load import load_scenario
 from .run import RunResult, run_scenario
 
 HEADLINE_FIGURES: dict[str, str] = {
@@ -140,7 +140,7 @@ def point_problems(
     scenario_text: bytes, scenario_path: str, sets: list[str], overrides: dict
 ) -> list[str]:
     """Validation problems of one sweep point (empty: it loads)."""
-    from .load import ScenarioError
+    from ..scenario.load import ScenarioError
 
     try:
         load_scenario(io.BytesIO(scenario_text), scenario_path, sets, values=dict(overrides))

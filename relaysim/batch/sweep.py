@@ -14,7 +14,7 @@ picklable ``worker(overrides, seed) -> dict`` of headline figures, and one CSV.
   in flight; ``resume=True`` skips the ids already there (and, given a fingerprint of
   the settings, refuses a journal made with others). At the end the CSV is rewritten in
   grid order, so a resumed sweep and an uninterrupted one give the same file. The files
-  are :mod:`relaysim.scenario.sweep_journal`'s.
+  are :mod:`relaysim.batch.journal`'s.
 """
 
 from __future__ import annotations
@@ -35,8 +35,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
-from relaysim.scenario.overrides import parse_value
-from relaysim.scenario.sweep_journal import (
+from relaysim.batch.journal import (
     FIXED_COLUMNS,
     CsvJournal,
     format_value,
@@ -46,6 +45,7 @@ from relaysim.scenario.sweep_journal import (
     resume_problems,
     write_sidecar,
 )
+from relaysim.scenario.overrides import parse_value
 
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*(\.([A-Za-z_][A-Za-z0-9_-]*|\d+))*$")
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -254,7 +254,7 @@ def run_sweep(
     "tcp://127.0.0.1:8786", or a distributed.Client) runs on that Dask cluster instead;
     an address is connected to (``connect_timeout_s`` [s]) before any work.
     ``validate_point`` (overrides -> error strings) is called for every point first.
-    ``fingerprint`` (see :func:`~relaysim.scenario.sweep_journal.sweep_fingerprint`), when
+    ``fingerprint`` (see :func:`~relaysim.batch.journal.sweep_fingerprint`), when
     given, is written to the sidecar ``<csv>.json`` before the first row, and on
     ``resume`` must equal the sidecar's. Every such problem raises :class:`SweepError`
     before work starts or any file is touched. A worker exception is recorded as status

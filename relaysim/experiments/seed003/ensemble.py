@@ -26,7 +26,7 @@ from relaysim.physics.propagate import propagate
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.windows import find_windows_many
 
-from .load import load_scenario_path
+from ...scenario.load import load_scenario_path
 
 N_MEMBERS = 20
 REL_MIN, REL_MAX = 1e-6, 1e-4

@@ -2,7 +2,7 @@
 
 The physics and network layers do the work; this module only sequences them and hands
 the records to ``output`` for tables. Files are written into a staging directory that is
-renamed into place at the end (:mod:`relaysim.scenario.outdir`), so a directory with a
+renamed into place at the end (:mod:`relaysim.runner.outdir`), so a directory with a
 ``run.json`` is a complete run, and ``run.json`` says how it was made (provenance).
 """
 
@@ -27,7 +27,7 @@ from ..physics.gravity import gravity_model
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
-from .model import Scenario
+from ..scenario.model import Scenario
 from .outdir import OutputWriteError, check_output_dir, clean_stale, install, new_staging
 from .stages import SKIPPED, STAGES
 
@@ -194,7 +194,7 @@ def write_result(
     into a staging directory, then put it in place of ``out_dir`` atomically.
 
     An existing ``out_dir`` is replaced only if relaysim wrote it (see
-    :mod:`relaysim.scenario.outdir`); otherwise :class:`OutputDirError` and nothing is
+    :mod:`relaysim.runner.outdir`); otherwise :class:`OutputDirError` and nothing is
     touched. ``provenance``: extra ``run.json`` fields (``overrides``, ``command``, ...).
     A write failure (disk full, permissions) raises :class:`OutputWriteError` naming
     ``option``; the staging directory is removed and the previous output is untouched.

@@ -1,0 +1,1 @@
+"""The papers' experiments, one subpackage per seed; `relaysim reproduce` runs them all."""

@@ -1,0 +1,2 @@
+"""Seed 000 (ranging, trilateration): the orbiter and probe passes, the noise levels and
+the delay analysis."""
