@@ -1,5 +1,8 @@
 """What-if sweeps: a grid (or Monte Carlo seeds) of scenario overrides, run in parallel.
 
+The grid is :mod:`relaysim.batch.spec`'s, the executors :mod:`relaysim.batch.executors`',
+the CSV journal :mod:`relaysim.batch.journal`'s; this module runs a sweep end to end.
+
 A sweep is a list of :class:`SweepPoint` (overrides by dotted key path + a seed), a
 picklable ``worker(overrides, seed) -> dict`` of headline figures, and one CSV.
 
@@ -19,22 +22,20 @@ picklable ``worker(overrides, seed) -> dict`` of headline figures, and one CSV.
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
-import itertools
 import os
-import pickle
-import re
-import socket
 import time
 from collections.abc import Callable, Mapping
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from urllib.parse import urlsplit
 
-import numpy as np
-
+from relaysim.batch.executors import (
+    Worker,
+    check_picklable,
+    connect_scheduler,
+    execute,
+    scheduler_address,
+)
 from relaysim.batch.journal import (
     FIXED_COLUMNS,
     CsvJournal,
@@ -45,40 +46,14 @@ from relaysim.batch.journal import (
     resume_problems,
     write_sidecar,
 )
-from relaysim.scenario.overrides import parse_value
-
-_KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*(\.([A-Za-z_][A-Za-z0-9_-]*|\d+))*$")
-_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_LINSPACE_RE = re.compile(rf"^\s*({_NUM})\s*:\s*({_NUM})\s*:\s*(\d+)\s*$")
-
-Worker = Callable[[dict[str, object], int | None], Mapping[str, object]]
-
-
-class SweepError(ValueError):
-    """Bad sweep input; ``errors`` holds one message per problem (for exit status 2)."""
-
-    def __init__(self, errors: list[str]):
-        self.errors = list(errors)
-        super().__init__("; ".join(self.errors))
-
-
-class SweepSpecError(SweepError):
-    """A bad ``--vary`` spec; ``key`` names the key path (or the raw spec if no key)."""
-
-    def __init__(self, key: str, message: str):
-        self.key = key
-        self.message = message
-        super().__init__([f"--vary {key}: {message}"])
-
-
-@dataclass(frozen=True)
-class SweepPoint:
-    """One sweep point: ``index`` in grid order, ``overrides`` {key path: value}, ``seed``."""
-
-    index: int
-    point_id: str
-    overrides: dict[str, object]
-    seed: int | None
+from relaysim.batch.spec import (
+    SweepError,
+    SweepPoint,
+    SweepSpecError,
+    grid_points,
+    parse_vary,
+    validate_points,
+)
 
 
 @dataclass
@@ -101,136 +76,6 @@ class SweepResult:
     elapsed_s: float
     columns: list[str]
     failures: list[tuple[str, str]] = field(default_factory=list)
-
-
-# --------------------------------------------------------------------------- specs
-
-
-def _split_top_level(text: str) -> list[str]:
-    """Split on commas outside brackets and quotes: ``[1,2],[3,4]`` -> 2 items."""
-    items, depth, quote, start = [], 0, "", 0
-    for i, ch in enumerate(text):
-        if quote:
-            quote = "" if ch == quote else quote
-        elif ch in "\"'":
-            quote = ch
-        elif ch in "[{":
-            depth += 1
-        elif ch in "]}":
-            depth -= 1
-        elif ch == "," and depth == 0:
-            items.append(text[start:i])
-            start = i + 1
-    items.append(text[start:])
-    return items
-
-
-def parse_vary(specs: list[str]) -> dict[str, list[object]]:
-    """Parse ``key.path=v1,v2,...`` specs into {key path: [values]} (spec order kept).
-
-    An item ``start:stop:num`` expands to ``numpy.linspace(start, stop, num)`` floats.
-    Raises :class:`SweepSpecError` naming the key for: no '=', a malformed key path, an
-    empty value list or item, num < 1, a duplicate value, a key given twice, ``seed``.
-    """
-    vary: dict[str, list[object]] = {}
-    for spec in specs:
-        if "=" not in spec:
-            raise SweepSpecError(spec, "expected key.path=v1,v2,... (no '=' sign)")
-        key, _, text = spec.partition("=")
-        key = key.strip()
-        if not _KEY_RE.match(key):
-            raise SweepSpecError(key or spec, "malformed key path (want e.g. traffic.alpha)")
-        if key in vary:
-            raise SweepSpecError(key, "key given twice; put all its values in one --vary")
-        if key in FIXED_COLUMNS:
-            raise SweepSpecError(key, "is a column of every sweep; for seeds give --samples N")
-        if not text.strip():
-            raise SweepSpecError(key, "empty value list")
-        values: list[object] = []
-        for item in _split_top_level(text):
-            if not item.strip():
-                raise SweepSpecError(key, f"empty value in {text!r}")
-            m = _LINSPACE_RE.match(item)
-            if m:
-                num = int(m.group(3))
-                if num < 1:
-                    raise SweepSpecError(key, f"linspace {item.strip()!r} needs num >= 1")
-                grid = np.linspace(float(m.group(1)), float(m.group(2)), num)
-                values.extend(float(v) for v in grid)
-            else:
-                values.append(parse_value(item.strip()))
-        seen: set[str] = set()
-        for v in values:
-            numeric = isinstance(v, int | float) and not isinstance(v, bool)
-            token = f"num:{float(v)!r}" if numeric else f"{type(v).__name__}:{format_value(v)}"
-            if token in seen:
-                raise SweepSpecError(key, f"duplicate value {format_value(v)}")
-            seen.add(token)
-        vary[key] = values
-    return vary
-
-
-def grid_points(
-    vary: Mapping[str, list[object]], samples: int | None = None, base_seed: int | None = None
-) -> list[SweepPoint]:
-    """Cartesian product of ``vary`` (first key outermost), times ``samples`` Monte Carlo
-    seeds ``base_seed + k`` (k = 0..samples-1, innermost; base_seed None -> 0). Without
-    ``samples`` every point has seed ``base_seed`` (None: the scenario's own seed)."""
-    if samples is not None and samples < 1:
-        raise SweepError([f"--samples: must be >= 1, got {samples}"])
-    keys = list(vary)
-    if samples is None:
-        seeds: list[int | None] = [base_seed]
-    else:
-        seeds = [(base_seed or 0) + k for k in range(samples)]
-    points = []
-    for combo in itertools.product(*(vary[k] for k in keys)):
-        overrides = dict(zip(keys, combo, strict=True))
-        for seed in seeds:
-            points.append(SweepPoint(len(points), point_id(overrides, seed), overrides, seed))
-    return points
-
-
-def validate_points(
-    points: list[SweepPoint], validate_point: Callable[[dict[str, object]], list[str]]
-) -> list[str]:
-    """All distinct errors ``validate_point(overrides)`` reports over ``points`` (each
-    distinct override set is checked once), in grid order."""
-    errors: list[str] = []
-    checked: set[str] = set()
-    for p in points:
-        pid = point_id(p.overrides, None)
-        if pid in checked:
-            continue
-        checked.add(pid)
-        for e in validate_point(dict(p.overrides)):
-            if e not in errors:
-                errors.append(e)
-    return errors
-
-
-# ------------------------------------------------------------------------- running
-
-
-def _run_point(worker: Worker, overrides: dict[str, object], seed: int | None):
-    """Run one point where the work happens (child process or Dask worker); never raises.
-    Returns ("ok", {figure: formatted}, "") or ("error", {}, message)."""
-    try:
-        figures = worker(dict(overrides), seed)
-        if not isinstance(figures, Mapping):
-            raise TypeError(f"worker returned {type(figures).__name__}, not a dict")
-        out = {}
-        for k, v in figures.items():
-            if not isinstance(k, str) or k in FIXED_COLUMNS or k in overrides:
-                raise ValueError(f"worker returned a reserved or non-string column {k!r}")
-            out[k] = format_value(v)
-        return "ok", out, ""
-    except Exception as exc:  # a failed point is recorded, the sweep goes on
-        return "error", {}, _one_line(f"{type(exc).__name__}: {exc}")
-
-
-def _one_line(text: str) -> str:
-    return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
 def run_sweep(
@@ -277,7 +122,7 @@ def run_sweep(
         address = scheduler_address(scheduler)
         client = connect_scheduler(address, connect_timeout_s) if todo else None
     elif todo and scheduler is None and workers != 0:
-        _check_picklable(worker)
+        check_picklable(worker)
     status = "ok"
     try:
         if fingerprint is not None:
@@ -285,7 +130,7 @@ def run_sweep(
         journal = CsvJournal(path, list(FIXED_COLUMNS) + varied, kept)
         bar = _progress_bar(len(points), len(done), progress)
         try:
-            with contextlib.closing(_execute(todo, worker, workers, client)) as finished:
+            with contextlib.closing(execute(todo, worker, workers, client)) as finished:
                 for point, (st, figures, err) in finished:
                     journal.append(journal_row(point, st, figures, err))
                     bar.update(1)
@@ -332,118 +177,10 @@ def _resume_rows(path: Path, points, retry_errors: bool, fingerprint) -> list[di
     return rows
 
 
-def scheduler_address(address: str) -> str:
-    """Normalise a Dask scheduler address (``host:port``, ``tcp://host:port``, ``tls://``;
-    no port: 8786) to ``scheme://host:port``; SweepError if it cannot be parsed."""
-    text = str(address).strip()
-    url = urlsplit(text if "://" in text else f"tcp://{text}")
-    try:
-        port = url.port or 8786
-    except ValueError:  # not a number, or out of range
-        port = None
-    bad = url.scheme not in ("tcp", "tls") or not url.hostname or port is None
-    if bad or url.path not in ("", "/") or url.query or url.fragment or url.username:
-        raise SweepError(
-            [f"--scheduler: cannot parse {address!r} as a Dask scheduler address "
-             f"(want tcp://host:port)"]
-        )  # fmt: skip
-    host = f"[{url.hostname}]" if ":" in url.hostname else url.hostname
-    return f"{url.scheme}://{host}:{port}"
-
-
-def connect_scheduler(address: str, timeout_s: float = 5.0):
-    """A ``distributed.Client`` of the scheduler at ``address`` (as normalised by
-    :func:`scheduler_address`), or SweepError naming ``--scheduler`` if nothing answers
-    within ``timeout_s`` [s] (a TCP connect first, so a closed port fails at once)."""
-    url = urlsplit(address)
-    try:
-        with socket.create_connection((url.hostname, url.port), timeout=timeout_s):
-            pass
-    except OSError as exc:
-        reason = exc.strerror or str(exc) or type(exc).__name__
-        raise SweepError(
-            [f"--scheduler {address}: cannot connect within {timeout_s:g} s ({reason})"]
-        ) from None
-    try:
-        from distributed import Client
-        from distributed.comm import connect
-    except ImportError:
-        raise SweepError(
-            ["--scheduler: needs the 'distributed' package (pip install distributed)"]
-        ) from None
-
-    async def handshake():  # bounded: a Client on a silent peer can hang for minutes
-        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
-        await comm.close()
-
-    try:
-        with ThreadPoolExecutor(1) as one:  # its own event loop, even inside a running one
-            one.submit(asyncio.run, handshake()).result()
-        return Client(address, timeout=timeout_s)
-    except Exception as exc:  # whatever the peer did, it is not a usable scheduler
-        raise SweepError(
-            [f"--scheduler {address}: no Dask scheduler answered within {timeout_s:g} s "
-             f"({type(exc).__name__}: {_one_line(exc)})"]
-        ) from None  # fmt: skip
-
-
-def _check_picklable(worker: Worker) -> None:
-    try:
-        pickle.dumps(worker)
-    except Exception as exc:
-        raise SweepError(
-            [
-                f"the sweep worker {worker!r} cannot be sent to worker processes ({exc}); "
-                "use a top-level function or a functools.partial of one, or workers=0"
-            ]
-        ) from None
-
-
 def _progress_bar(total: int, initial: int, enabled: bool):
     from tqdm.auto import tqdm
 
     return tqdm(total=total, initial=initial, disable=not enabled, desc="sweep", unit="pt")
-
-
-def _execute(todo: list[SweepPoint], worker: Worker, workers: int | None, scheduler):
-    """Yield (point, (status, figures, error)) as points finish, on the chosen executor."""
-    if not todo:
-        return
-    if scheduler is not None:
-        yield from _execute_dask(todo, worker, scheduler)
-    elif workers == 0:
-        for p in todo:
-            yield p, _run_point(worker, p.overrides, p.seed)
-    else:
-        yield from _execute_pool(todo, worker, workers or os.cpu_count() or 1)
-
-
-def _execute_pool(todo, worker, n_workers: int):
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    pool = ProcessPoolExecutor(max_workers=min(n_workers, len(todo)))
-    try:
-        futures = {pool.submit(_run_point, worker, p.overrides, p.seed): p for p in todo}
-        for fut in as_completed(futures):
-            yield futures[fut], _future_outcome(fut)
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _execute_dask(todo, worker, client):
-    """On a connected ``distributed.Client`` (closed by the caller)."""
-    from distributed import as_completed
-
-    futures = {client.submit(_run_point, worker, p.overrides, p.seed, pure=False): p for p in todo}
-    for fut in as_completed(list(futures)):
-        yield futures[fut], _future_outcome(fut)
-
-
-def _future_outcome(fut):
-    try:
-        return fut.result()
-    except Exception as exc:  # the worker process died, e.g. BrokenProcessPool
-        return "error", {}, _one_line(f"worker process failed: {type(exc).__name__}: {exc}")
 
 
 def read_sweep_csv(path: str | os.PathLike):

@@ -1,0 +1,153 @@
+"""Where sweep points run: in this process, on a local process pool or on a Dask cluster.
+
+Every executor yields ``(point, (status, figures, error))`` as points finish; a worker
+exception or a dead worker process is an "error" outcome, never an exception.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import pickle
+import socket
+from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
+from urllib.parse import urlsplit
+
+from relaysim.batch.journal import FIXED_COLUMNS, format_value
+from relaysim.batch.spec import SweepError, SweepPoint
+
+Worker = Callable[[dict[str, object], int | None], Mapping[str, object]]
+
+
+def run_point(worker: Worker, overrides: dict[str, object], seed: int | None):
+    """Run one point where the work happens (child process or Dask worker); never raises.
+    Returns ("ok", {figure: formatted}, "") or ("error", {}, message)."""
+    try:
+        figures = worker(dict(overrides), seed)
+        if not isinstance(figures, Mapping):
+            raise TypeError(f"worker returned {type(figures).__name__}, not a dict")
+        out = {}
+        for k, v in figures.items():
+            if not isinstance(k, str) or k in FIXED_COLUMNS or k in overrides:
+                raise ValueError(f"worker returned a reserved or non-string column {k!r}")
+            out[k] = format_value(v)
+        return "ok", out, ""
+    except Exception as exc:  # a failed point is recorded, the sweep goes on
+        return "error", {}, one_line(f"{type(exc).__name__}: {exc}")
+
+
+def one_line(text: str) -> str:
+    return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+def scheduler_address(address: str) -> str:
+    """Normalise a Dask scheduler address (``host:port``, ``tcp://host:port``, ``tls://``;
+    no port: 8786) to ``scheme://host:port``; SweepError if it cannot be parsed."""
+    text = str(address).strip()
+    url = urlsplit(text if "://" in text else f"tcp://{text}")
+    try:
+        port = url.port or 8786
+    except ValueError:  # not a number, or out of range
+        port = None
+    bad = url.scheme not in ("tcp", "tls") or not url.hostname or port is None
+    if bad or url.path not in ("", "/") or url.query or url.fragment or url.username:
+        raise SweepError(
+            [f"--scheduler: cannot parse {address!r} as a Dask scheduler address "
+             f"(want tcp://host:port)"]
+        )  # fmt: skip
+    host = f"[{url.hostname}]" if ":" in url.hostname else url.hostname
+    return f"{url.scheme}://{host}:{port}"
+
+
+def connect_scheduler(address: str, timeout_s: float = 5.0):
+    """A ``distributed.Client`` of the scheduler at ``address`` (as normalised by
+    :func:`scheduler_address`), or SweepError naming ``--scheduler`` if nothing answers
+    within ``timeout_s`` [s] (a TCP connect first, so a closed port fails at once)."""
+    url = urlsplit(address)
+    try:
+        with socket.create_connection((url.hostname, url.port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise SweepError(
+            [f"--scheduler {address}: cannot connect within {timeout_s:g} s ({reason})"]
+        ) from None
+    try:
+        from distributed import Client
+        from distributed.comm import connect
+    except ImportError:
+        raise SweepError(
+            ["--scheduler: needs the 'distributed' package (pip install distributed)"]
+        ) from None
+
+    async def handshake():  # bounded: a Client on a silent peer can hang for minutes
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        await comm.close()
+
+    try:
+        with ThreadPoolExecutor(1) as one:  # its own event loop, even inside a running one
+            one.submit(asyncio.run, handshake()).result()
+        return Client(address, timeout=timeout_s)
+    except Exception as exc:  # whatever the peer did, it is not a usable scheduler
+        raise SweepError(
+            [f"--scheduler {address}: no Dask scheduler answered within {timeout_s:g} s "
+             f"({type(exc).__name__}: {one_line(exc)})"]
+        ) from None  # fmt: skip
+
+
+def check_picklable(worker: Worker) -> None:
+    try:
+        pickle.dumps(worker)
+    except Exception as exc:
+        raise SweepError(
+            [
+                f"the sweep worker {worker!r} cannot be sent to worker processes ({exc}); "
+                "use a top-level function or a functools.partial of one, or workers=0"
+            ]
+        ) from None
+
+
+def execute(todo: list[SweepPoint], worker: Worker, workers: int | None, scheduler):
+    """Yield (point, (status, figures, error)) as points finish, on the chosen executor."""
+    if not todo:
+        return
+    if scheduler is not None:
+        yield from _execute_dask(todo, worker, scheduler)
+    elif workers == 0:
+        for p in todo:
+            yield p, run_point(worker, p.overrides, p.seed)
+    else:
+        yield from _execute_pool(todo, worker, workers or os.cpu_count() or 1)
+
+
+def _execute_pool(todo, worker, n_workers: int):
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    pool = ProcessPoolExecutor(max_workers=min(n_workers, len(todo)))
+    try:
+        futures = {pool.submit(run_point, worker, p.overrides, p.seed): p for p in todo}
+        for fut in as_completed(futures):
+            yield futures[fut], _future_outcome(fut)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _execute_dask(todo, worker, client):
+    """On a connected ``distributed.Client`` (closed by the caller)."""
+    from distributed import as_completed
+
+    futures = {client.submit(run_point, worker, p.overrides, p.seed, pure=False): p for p in todo}
+    for fut in as_completed(list(futures)):
+        yield futures[fut], _future_outcome(fut)
+
+
+def _future_outcome(fut):
+    try:
+        return fut.result()
+    except Exception as exc:  # the worker process died, e.g. BrokenProcessPool
+        return "error", {}, one_line(f"worker process failed: {type(exc).__name__}: {exc}")
+
+
+__all__ = ["Worker", "check_picklable", "connect_scheduler", "execute", "one_line", "run_point",
+           "scheduler_address"]  # fmt: skip
