@@ -221,7 +221,7 @@ def cmd_bench(args) -> int:
 
 
 def cmd_keys(_args) -> int:
-    from .scenario.keys import keys_markdown
+    from .scenario.keys_doc import keys_markdown
 
     print(keys_markdown(), end="")
     return 0

@@ -2,7 +2,8 @@
 
 from pathlib import Path
 
-from relaysim.scenario.keys import all_key_paths, keys_markdown
+from relaysim.scenario.keys import all_key_paths
+from relaysim.scenario.keys_doc import keys_markdown
 
 README = Path(__file__).parents[1] / "scenarios" / "README.md"
 

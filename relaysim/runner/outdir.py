@@ -26,7 +26,7 @@ import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from ..scenario.keys import scenario_name_problem
+from ..scenario.names import scenario_name_problem
 
 MARKER = "relaysim_output"
 """The ``run.json`` key that says relaysim wrote the directory (value: manifest version)."""

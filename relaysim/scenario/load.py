@@ -15,35 +15,26 @@ import tomllib
 from collections.abc import Mapping
 from typing import IO, Any
 
-import numpy as np
-
-from ..physics.body import CATALOGUE, Ellipsoid
-from ..physics.propagate import normalized_to_si, osculating_period_s
+from ..physics.propagate import osculating_period_s
 from .cost import cost_problems, estimate_cost
 from .keys import (
-    ARRAYS,
     DURATION_KEYS,
     DURATION_MAX_S,
     TABLES,
     TOP,
-    node_name_problem,
-    scenario_name_problem,
 )
 from .model import (
     EarthSpec,
-    OrbiterSpec,
-    ProbeSpec,
     PropagationSpec,
     RangingSpec,
     RelaySpec,
     Scenario,
     TrafficSpec,
 )
+from .names import scenario_name_problem
+from .nodes import body_from_table, check_unique_nodes, orbiters_from_tables, probes_from_tables
 from .overrides import apply_overrides, set_path
 from .values import Problems, show, table
-
-FLATTEST_C_OVER_A = 0.01
-"""Smallest c/a of a body (a thinner ellipsoid is a plate, not a small body)."""
 
 
 class ScenarioError(Exception):
@@ -132,13 +123,15 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
         if name == "body":
             continue
         tables[name] = table(raw.get(name, {}), spec, name, problems, required=name in raw)
-    body, gravity = _body(raw.get("body"), problems)
+    body, gravity = body_from_table(raw.get("body"), problems)
     prop = tables["propagation"]
     nodes: list[tuple[str, str]] = []  # (key path, name) of every node named in the file
-    orbiters = _orbiters(raw.get("orbiters"), body, prop["escape_radius_a"], problems, nodes)
+    orbiters = orbiters_from_tables(
+        raw.get("orbiters"), body, prop["escape_radius_a"], problems, nodes
+    )
     layout = tables["probe_layout"] if "probe_layout" in raw else None
-    probes = _probes(raw, layout, top["seed"], body, problems, nodes)
-    _unique_nodes(nodes, problems)
+    probes = probes_from_tables(raw, layout, top["seed"], body, problems, nodes)
+    check_unique_nodes(nodes, problems)
     name = _scenario_name(top["name"], "name" in raw, source, problems)
     duration_key, duration_s, period_s = _duration(raw, top, body, orbiters, problems)
     rg = tables["ranging"]
@@ -264,148 +257,6 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
 def _stem(source: str) -> str:
     base = source.replace("\\", "/").rsplit("/", 1)[-1]
     return base[:-5] if base.endswith(".toml") else base
-
-
-def _body(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str]:
-    """The body (None if invalid) and the gravity model name."""
-    if raw is None:
-        problems.add("body", "missing required table [body]")
-        return None, "c20c22"
-    if not isinstance(raw, dict):
-        problems.add("body", f"expected a table, got {show(raw)}")
-        return None, "c20c22"
-    spec = TABLES["body"]
-    vals = table(raw, spec, "body", problems, required="catalogue" not in raw)
-    gravity = vals["gravity"] or "c20c22"
-    if any(vals[k] is None and k in raw for k in spec):
-        return None, gravity
-    base = CATALOGUE.get(vals["catalogue"]) if vals["catalogue"] else None
-    if base is None and any(
-        vals[k] is None for k in ("semi_axes_km", "density_g_cm3", "spin_period_h")
-    ):
-        return None, gravity
-    axes = vals["semi_axes_km"]
-    a, b, c = (np.array(axes) * 1e3) if axes else (base.a_m, base.b_m, base.c_m)
-    if not a >= b >= c:
-        problems.add(
-            "body.semi_axes_km",
-            f"semi-axes must be ordered a >= b >= c (spin about the shortest), got {axes}",
-        )
-        return None, gravity
-    if c < FLATTEST_C_OVER_A * a:
-        problems.add(
-            "body.semi_axes_km",
-            f"c/a = {c / a:.3g} is flatter than {FLATTEST_C_OVER_A:g} (a plate, not a body)",
-        )
-        return None, gravity
-    rho = vals["density_g_cm3"] * 1e3 if vals["density_g_cm3"] else base.density_kg_m3
-    per = vals["spin_period_h"] * 3600.0 if vals["spin_period_h"] else base.spin_period_s
-    return Ellipsoid(
-        vals["catalogue"] or "body", float(a), float(b), float(c), float(rho), float(per)
-    ), gravity
-
-
-def _orbiters(
-    raw: Any, body: Ellipsoid | None, escape_a: float | None, problems: Problems, nodes: list
-) -> list[OrbiterSpec]:
-    """Valid orbiters; every valid name goes to ``nodes`` as (key path, name)."""
-    if raw is None:
-        problems.add("orbiters", "missing required array [[orbiters]]")
-        return []
-    if not isinstance(raw, list) or not raw:
-        problems.add("orbiters", "expected one or more [[orbiters]] tables")
-        return []
-    out = []
-    for i, item in enumerate(raw):
-        where = f"orbiters.{i}"
-        vals = table(item, ARRAYS["orbiters"], where, problems)
-        if vals["name"] is not None:
-            nodes.append((f"{where}.name", vals["name"]))
-        if not isinstance(item, dict):
-            continue
-        has_n = "state_normalized" in item
-        has_pv = "position_km" in item or "velocity_m_s" in item
-        if has_n == has_pv:
-            problems.add(where, "give either state_normalized or position_km + velocity_m_s")
-            continue
-        if has_pv and (vals["position_km"] is None or vals["velocity_m_s"] is None):
-            if "position_km" not in item or "velocity_m_s" not in item:
-                problems.add(where, "position_km and velocity_m_s go together")
-            continue
-        if body is None or (has_n and vals["state_normalized"] is None):
-            continue
-        if has_n:
-            state = normalized_to_si(vals["state_normalized"], body)
-            key = f"{where}.state_normalized"
-        else:
-            state = np.concatenate([np.array(vals["position_km"]) * 1e3, vals["velocity_m_s"]])
-            key = f"{where}.position_km"
-        if body.shape_function(state[:3]) <= 0.0:
-            problems.add(
-                key,
-                f"initial position {np.round(state[:3] / 1e3, 3).tolist()} km is inside the body",
-            )
-            continue
-        if escape_a and np.linalg.norm(state[:3]) >= escape_a * body.a_m:
-            problems.add(key, f"initial position is outside the escape sphere ({escape_a} a)")
-            continue
-        if vals["name"] is not None:
-            out.append(OrbiterSpec(vals["name"], tuple(float(v) for v in state)))
-    return out
-
-
-def _probes(
-    raw: dict,
-    layout: dict | None,
-    seed: int | None,
-    body: Ellipsoid | None,
-    problems: Problems,
-    nodes: list,
-) -> list[ProbeSpec]:
-    """Explicit and laid-out probes; every name goes to ``nodes`` as (key path, name)."""
-    out: list[ProbeSpec] = []
-    items = raw.get("probes", [])
-    if not isinstance(items, list):
-        problems.add("probes", "expected [[probes]] tables")
-        items = []
-    for i, item in enumerate(items):
-        vals = table(item, ARRAYS["probes"], f"probes.{i}", problems)
-        if vals["name"] is not None:
-            nodes.append((f"probes.{i}.name", vals["name"]))
-        if None not in (vals["name"], vals["lat_deg"], vals["lon_deg"]):
-            out.append(
-                ProbeSpec(
-                    vals["name"], math.radians(vals["lat_deg"]), math.radians(vals["lon_deg"])
-                )
-            )
-    if not items and layout is None:
-        problems.add("probes", "no probes: give [[probes]] tables or a [probe_layout] table")
-    if layout is None or None in (layout["latitudes_deg"], layout["name_prefix"]):
-        return out
-    names = [f"{layout['name_prefix']}{k + 1}" for k in range(6)]
-    nodes += [("probe_layout.name_prefix", n) for n in names]
-    bad = [(n, node_name_problem(n)) for n in names if node_name_problem(n)]
-    if bad:
-        problems.add("probe_layout.name_prefix", f"makes the probe name {bad[0][0]!r}: {bad[0][1]}")
-    elif body is not None:
-        from ..physics.surface import paper_layout
-
-        lseed = layout["seed"] if layout["seed"] is not None else (seed or 0)
-        sites = paper_layout(
-            body, np.radians(layout["latitudes_deg"]), np.random.default_rng(lseed), names
-        )
-        out += [ProbeSpec(s.name, float(s.lat_rad), float(s.lon_rad)) for s in sites]
-    return out
-
-
-def _unique_nodes(nodes: list[tuple[str, str]], problems: Problems) -> None:
-    """Every probe and orbiter name once (rows of the outputs are keyed by node name)."""
-    first: dict[str, str] = {}
-    for path, name in nodes:
-        if name in first:
-            problems.add(path, f"duplicate node name {name!r} (also {first[name]})")
-        else:
-            first[name] = path
 
 
 __all__ = ["ScenarioError", "load_scenario", "load_scenario_path"]

@@ -12,7 +12,8 @@ import math
 import reprlib
 from typing import Any
 
-from .keys import ARRAYS, NAME_RULES, REQUIRED, TABLES, Key, all_key_paths
+from .keys import ARRAYS, REQUIRED, TABLES, Key, all_key_paths
+from .names import NAME_RULES
 
 _REPR = reprlib.Repr()  # keyword arguments need Python 3.12
 _REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxlong = 2, 4, 4, 30
