@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..physics.registry import lookup
 from .bounds import DEFAULT_MAX_CONDITION, _inverse_trace_sym
 
 FIX_STATUSES = ("ok", "degenerate", "not-converged", "too-few-anchors")
@@ -545,12 +546,7 @@ def trilaterate(
     Gauss-Newton fix that did not converge is redone by Levenberg-Marquardt from the
     same start.
     """
-    try:
-        fn = FIX_METHODS[method]
-    except KeyError:
-        raise ValueError(
-            f"unknown fix method {method!r}; valid: {', '.join(sorted(FIX_METHODS))}"
-        ) from None
+    fn = lookup(FIX_METHODS, method, "fix method")
     p = np.asarray(anchors_m, dtype=float)[None]
     r = np.asarray(ranges_m, dtype=float)[None]
     if method == "lls":  # a direct method: no initial guess or iteration settings
@@ -576,12 +572,7 @@ def trilaterate_batch(
     anchors_m: np.ndarray, ranges_m: np.ndarray, method: str = "gauss-newton", **kwargs
 ) -> BatchFixResult:
     """B fixes from anchors (B, M, 3) and ranges (B, M) [m] by ``method``."""
-    try:
-        fn = FIX_METHODS[method]
-    except KeyError:
-        raise ValueError(
-            f"unknown fix method {method!r}; valid: {', '.join(sorted(FIX_METHODS))}"
-        ) from None
+    fn = lookup(FIX_METHODS, method, "fix method")
     return fn(anchors_m, ranges_m, **kwargs)
 
 

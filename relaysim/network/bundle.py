@@ -20,7 +20,8 @@ from collections import deque
 from dataclasses import dataclass
 
 from relaysim.network.buffers import Buffer, Link
-from relaysim.network.policies import DROP_POLICIES, lookup
+from relaysim.network.policies import DROP_POLICIES
+from relaysim.physics.registry import lookup
 
 
 @dataclass(frozen=True, slots=True)

@@ -25,9 +25,10 @@ import simpy
 
 from relaysim.network.bundle import BundleBuffer, BundleLink, BundleSource
 from relaysim.network.fluid import FluidBuffer, FluidLink
-from relaysim.network.policies import SCHEDULING_POLICIES, lookup
+from relaysim.network.policies import SCHEDULING_POLICIES
 from relaysim.network.records import EventRecord, LevelRecorder
 from relaysim.network.routing import ROUTE_CHOICES
+from relaysim.physics.registry import lookup
 
 FIDELITIES = {"fluid": (FluidBuffer, FluidLink), "bundle": (BundleBuffer, BundleLink)}
 

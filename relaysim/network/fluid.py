@@ -24,7 +24,8 @@ import numpy as np
 from relaysim.network.ages import FifoAges
 from relaysim.network.buffers import Buffer, Link
 from relaysim.network.contacts import contact_time_s, validate_windows
-from relaysim.network.policies import DROP_POLICIES, lookup
+from relaysim.network.policies import DROP_POLICIES
+from relaysim.physics.registry import lookup
 
 _SNAP_S = 1e-6  # a level within (1 us x its net rate) of 0 or capacity is at that bound
 

@@ -30,16 +30,6 @@ import numpy as np
 
 from relaysim.network.contacts import union_windows, visible_fraction
 
-
-def lookup(registry: Mapping[str, object], name: str, what: str):
-    """registry[name], or ValueError listing the valid names of ``what``."""
-    try:
-        return registry[name]
-    except (KeyError, TypeError):
-        valid = ", ".join(sorted(registry))
-        raise ValueError(f"unknown {what} {name!r}; valid: {valid}") from None
-
-
 # --- drop policies ------------------------------------------------------------------
 
 

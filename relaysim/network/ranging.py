@@ -33,6 +33,7 @@ from relaysim.estimation.bounds import range_crlb
 from relaysim.estimation.trilateration import FIX_METHODS, trilaterate
 from relaysim.physics.constants import C_M_S
 from relaysim.physics.lighttime import TIME_TAGS, two_way_light_time
+from relaysim.physics.registry import lookup
 from relaysim.physics.trajectory import Trajectory
 
 
@@ -88,11 +89,7 @@ class RangingConfig:
             ("time_tag", TIME_TAGS),
             ("fix_method", FIX_METHODS),
         ):
-            if getattr(self, key) not in reg:
-                raise ValueError(
-                    f"ranging.{key}: unknown {getattr(self, key)!r}; valid: "
-                    f"{', '.join(sorted(reg))}"
-                )
+            lookup(reg, getattr(self, key), f"ranging.{key}")
         for key in ("interval_s", "range_sigma_m", "reply_guard_s"):
             if not getattr(self, key) > 0.0:
                 raise ValueError(f"ranging.{key} must be > 0, got {getattr(self, key)!r}")

@@ -32,9 +32,9 @@ import numpy as np
 
 from relaysim.network.contacts import contact_time_s, union_windows, visible_fraction
 from relaysim.network.engine import EngineSpec, NetworkEngine, SourceSpec
-from relaysim.network.policies import lookup
 from relaysim.network.records import PairRate, RelayMatrix
 from relaysim.network.routing import cgr_delivered_bits, orbiters_of, probes_of
+from relaysim.physics.registry import lookup
 
 
 def as_pair_windows(windows: Mapping, orbiter: str = "relay") -> dict[tuple[str, str], np.ndarray]:

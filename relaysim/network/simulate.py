@@ -21,7 +21,6 @@ from relaysim.network.policies import (
     DROP_POLICIES,
     SCHEDULING_POLICIES,
     VISIBILITY_BASES,
-    lookup,
     send_rate_eq7_bps,
 )
 from relaysim.network.records import (
@@ -33,6 +32,7 @@ from relaysim.network.records import (
 )
 from relaysim.network.relay import RELAY_METHODS, relay_matrix
 from relaysim.network.routing import ROUTE_CHOICES, orbiters_of, probes_of
+from relaysim.physics.registry import lookup
 
 PerProbe = float | Mapping[str, float]
 

@@ -63,6 +63,7 @@ from ccsds_ndm.models.ndmxml4.ndmxml_4_0_0_tdm_2_0 import (
 )
 from ccsds_ndm.ndm_io import NdmIo
 
+from relaysim.physics.registry import lookup
 from relaysim.physics.trajectory import Trajectory
 
 DEFAULT_EPOCH = "2026-01-01T00:00:00"
@@ -149,14 +150,11 @@ def seconds_since(stamps: Iterable[str], epoch: str | np.datetime64 = DEFAULT_EP
 
 
 def _format(fmt: str) -> NDMFileFormats:
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown CCSDS format {fmt!r}; valid: {', '.join(FORMATS)}")
-    return FORMATS[fmt]
+    return lookup(FORMATS, fmt, "CCSDS format")
 
 
 def _check_time_system(time_system: str) -> None:
-    if time_system not in TIME_SYSTEMS:
-        raise ValueError(f"unknown TIME_SYSTEM {time_system!r}; valid: {', '.join(TIME_SYSTEMS)}")
+    lookup(dict.fromkeys(TIME_SYSTEMS), time_system, "TIME_SYSTEM")
 
 
 def _emit(dest, text: str) -> None:

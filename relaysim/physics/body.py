@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constants import G_M3_KG_S2
+from .registry import lookup
 
 
 @dataclass(frozen=True)
@@ -126,10 +127,7 @@ CATALOGUE: dict[str, Ellipsoid] = {
 
 def catalogue_body(name: str) -> Ellipsoid:
     """The catalogue body called ``name``; an unknown name lists the valid ones."""
-    try:
-        return CATALOGUE[name]
-    except KeyError:
-        raise KeyError(f"unknown body {name!r}; valid: {', '.join(sorted(CATALOGUE))}") from None
+    return lookup(CATALOGUE, name, "body")
 
 
 __all__ = ["Ellipsoid", "CATALOGUE", "catalogue_body"]

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.special import elliprd, elliprf
 
 from .body import Ellipsoid
+from .registry import lookup
 
 
 class GravityModel:
@@ -186,13 +187,7 @@ GRAVITY_MODELS: dict[str, type[GravityModel]] = {
 
 def gravity_model(name: str, body: Ellipsoid) -> GravityModel:
     """The model called ``name`` for ``body``; an unknown name lists the valid ones."""
-    try:
-        cls = GRAVITY_MODELS[name]
-    except KeyError:
-        raise KeyError(
-            f"unknown gravity model {name!r}; valid: {', '.join(GRAVITY_MODELS)}"
-        ) from None
-    return cls(body)
+    return lookup(GRAVITY_MODELS, name, "gravity model")(body)
 
 
 __all__ = [

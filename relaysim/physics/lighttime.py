@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constants import C_M_S
+from .registry import lookup
 from .trajectory import Trajectory, rotate_z
 
 
@@ -57,12 +58,7 @@ def time_tag_offset_s(
     time_tag: str, dt_up_s: np.ndarray, delay_s: np.ndarray, dt_down_s: np.ndarray
 ) -> np.ndarray:
     """Offset of the tag epoch from t_tx [s] (N,); an unknown tag lists the valid ones."""
-    try:
-        rule = TIME_TAGS[time_tag]
-    except KeyError:
-        raise ValueError(
-            f"unknown time tag {time_tag!r}; valid: {', '.join(sorted(TIME_TAGS))}"
-        ) from None
+    rule = lookup(TIME_TAGS, time_tag, "time tag")
     return rule(np.asarray(dt_up_s), np.asarray(delay_s), np.asarray(dt_down_s))
 
 

@@ -22,6 +22,7 @@ from scipy.optimize import brentq
 
 from .body import Ellipsoid
 from .gravity import GravityModel
+from .registry import lookup
 from .trajectory import QuinticHermite, StackedDop853, Trajectory, body_to_inertial
 
 
@@ -84,12 +85,7 @@ def propagate(
     ``settings.method`` picks the integrator from :data:`INTEGRATORS`.
     """
     settings = settings or PropagationSettings()
-    try:
-        integrate = INTEGRATORS[settings.method]
-    except KeyError:
-        raise KeyError(
-            f"unknown integrator {settings.method!r}; valid: {', '.join(INTEGRATORS)}"
-        ) from None
+    integrate = lookup(INTEGRATORS, settings.method, "integrator")
     y0 = np.asarray(state0, dtype=float)
     w = body.omega_rad_s
     r_esc = settings.escape_radius_factor * body.a_m

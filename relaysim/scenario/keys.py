@@ -9,7 +9,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..estimation.trilateration import FIX_METHODS
+from ..network.engine import FIDELITIES
+from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
+from ..network.ranging import SCHEDULES
 from ..physics.body import CATALOGUE
+from ..physics.gravity import GRAVITY_MODELS
+from ..physics.lighttime import TIME_TAGS
+from ..physics.propagate import INTEGRATORS
 from .names import NAME_RULES
 
 INF = math.inf
@@ -126,7 +133,7 @@ BODY = {
         "spin in under a minute, the slowest in months",
         (0.005, 1e5),
     ),
-    "gravity": Key("str", "c20c22", "gravity model", choices=("point", "c20c22", "ellipsoid")),
+    "gravity": Key("str", "c20c22", "gravity model", choices=tuple(GRAVITY_MODELS)),
 }
 
 ORBITER = {
@@ -201,9 +208,9 @@ TRAFFIC = {
         "str",
         "drop-tail",
         "what a full buffer loses: drop-tail the arrivals, drop-oldest the oldest queued data",
-        choices=("drop-tail", "drop-oldest"),
+        choices=tuple(DROP_POLICIES),
     ),
-    "fidelity": Key("str", "fluid", "network model", choices=("fluid", "bundle")),
+    "fidelity": Key("str", "fluid", "network model", choices=tuple(FIDELITIES)),
     "bundle_kbit": Key(
         "float", 1.0, "bundle size in bundle fidelity [kbit] (1 bit to 1 Gbit)", (1e-3, 1e6)
     ),
@@ -221,7 +228,7 @@ RELAY = {
         "str",
         "independent",
         "orbiter receiver: a channel per probe (seed 003), or one shared by this policy",
-        choices=("independent", "largest-buffer-first", "round-robin"),
+        choices=tuple(SCHEDULING_POLICIES),
     ),
 }
 
@@ -251,17 +258,15 @@ RANGING = {
         "simultaneous",
         "which probes an exchange interrogates: all in view (snapshot orbiter fixes), or one "
         "per exchange in turn (round-robin ranges of different epochs give no snapshot fix)",
-        choices=("simultaneous", "round-robin"),
+        choices=tuple(SCHEDULES),
     ),
     "time_tag": Key(
         "str",
         "midpoint",
         "epoch a range is tagged with",
-        choices=("transmit", "midpoint", "receive"),
+        choices=tuple(TIME_TAGS),
     ),
-    "fix_method": Key(
-        "str", "gauss-newton", "orbiter fix estimator", choices=("lls", "gauss-newton")
-    ),
+    "fix_method": Key("str", "gauss-newton", "orbiter fix estimator", choices=tuple(FIX_METHODS)),
     "gn_iterations": Key("int", 0, "Gauss-Newton iterations (0: to convergence)", (0, 1000)),
     "min_anchors": Key(
         "int",
@@ -285,7 +290,7 @@ PROPAGATION = {
         "str",
         "dop853",
         "integrator: Fortran DOP853 + quintic Hermite, or solve_ivp DOP853 + its dense output",
-        choices=("dop853", "dop853-dense"),
+        choices=tuple(INTEGRATORS),
     ),
     "rtol": Key(
         "float",
