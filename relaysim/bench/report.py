@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..experiments.reproduce import SEED_003_SCENARIOS, default_scenarios_dir
+from ..experiments.bundled import default_scenarios_dir
+from ..experiments.reproduce import SEED_003_SCENARIOS
 from ..output.tables import markdown
 from ..physics.gravity import gravity_model
 from ..physics.surface import site_from_latlon

@@ -17,6 +17,9 @@ from .sections import (
     relay_claims,
     send_rate_claim,
 )
+from .seed000.delay import PAPER_TABLE1
+
+_T1_SPEED = PAPER_TABLE1[("speed_rotating_m_s", "mean")]
 
 
 def _cols(df: pd.DataFrame, cols: list[str]) -> pd.DataFrame:
@@ -79,7 +82,8 @@ def index_markdown(rep, runs: dict) -> str:
         "",
         "### Orbits (`orbit_statistics.csv`)",
         "",
-        "Seed 000 Table 1's 'average velocity' (Vesta 329.99 m/s, Gaspra 7.605 m/s) is the "
+        "Seed 000 Table 1's 'average velocity' (Vesta "
+        f"{_T1_SPEED['vesta']:g} m/s, Gaspra {_T1_SPEED['gaspra']:g} m/s) is the "
         "mean *rotating-frame* speed; for Vesta it is Table 1's orbit (2). Its 'distance to "
         "surface' is compared with the orbiter-probe range while visible (min over probes of "
         "the minimum, max of the maximum) and with the radial altitude; the delay analysis "

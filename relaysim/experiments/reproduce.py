@@ -22,6 +22,7 @@ from ..output.tables import markdown, write_csv
 from ..runner.run import run_scenario, write_result
 from ..scenario.load import load_scenario_path
 from . import paper_data
+from .bundled import default_scenarios_dir
 from .seed000.delay import delay_experiment, range_visible_summary
 from .seed000.ranging import run_ranging_experiments
 from .seed003.ensemble import ensemble_tables, submit_ensemble
@@ -39,14 +40,6 @@ class Reproduction:
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
     figures: list[str] = field(default_factory=list)
-
-
-def default_scenarios_dir() -> Path:
-    """``scenarios/`` of the working directory, else the one beside the package source."""
-    here = Path("scenarios")
-    if (here / "gaspra.toml").exists():
-        return here
-    return Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dict[str, float]]:
@@ -187,7 +180,9 @@ def reproduce(
         ensemble = submit_ensemble(pool, str(sdir / "tempel2.toml"), ensemble_members)
         site_fits = [pool.submit(fit_scenario, p) for p in paths]  # sites fitted to Table 2
         with tqdm(total=len(paths) + 1, desc="reproduce", unit="exp", disable=not progress) as bar:
-            ranging = run_ranging_experiments(n_runs=n_runs, delay=False)  # meanwhile
+            ranging = run_ranging_experiments(
+                n_runs=n_runs, delay=False, scenarios_dir=sdir
+            )  # meanwhile
             bar.update()
             for f in futures:
                 name, tables, timings = f.result()

@@ -15,6 +15,7 @@ orbiter, with the scenario's own probes.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -27,28 +28,54 @@ from relaysim.physics.visibility import elevation_many_rad
 from relaysim.physics.windows import find_windows_many, window_stats_many
 
 from ...scenario.load import load_scenario_path
+from .. import paper_data
 
 DELAY_SCENARIOS = {"vesta": "vesta2", "gaspra": "gaspra"}
 """Seed 000's bodies -> the seed 003 scenario whose orbit its Table 1 uses."""
 
 # Seed 000 Tables 1-2: (quantity, statistic) -> {body: value}, SI units.
-PAPER_TABLE1 = {
-    ("speed_rotating_m_s", "mean"): {"vesta": 329.99, "gaspra": 7.605},
-    ("distance_to_surface_m", "mean"): {"vesta": 496e3, "gaspra": 13.3e3},
-    ("distance_to_surface_m", "min"): {"vesta": 223e3, "gaspra": 4.79e3},
-    ("distance_to_surface_m", "max"): {"vesta": 754e3, "gaspra": 22.4e3},
-    ("paper_round_trip_s", "mean"): {"vesta": 1.655e-3, "gaspra": 0.0447e-3},
-    ("paper_round_trip_s", "min"): {"vesta": 0.747e-3, "gaspra": 0.01599e-3},
-    ("paper_round_trip_s", "max"): {"vesta": 2.518e-3, "gaspra": 0.07498e-3},
-}
-PAPER_TABLE2 = {  # delay_ms -> statistic -> {body: distance moved [m]}
-    0.0: {"mean": (0.5464, 0.00034), "min": (0.24635, 0.00012), "max": (0.830928, 0.00057)},
-    0.1: {"mean": (0.579399, 0.00110), "min": (0.279349, 0.00088), "max": (0.863927, 0.00133)},
-    1.0: {"mean": (0.87639, 0.00795), "min": (0.57634, 0.00773), "max": (1.16092, 0.00818)},
-    10.0: {"mean": (3.8463, 0.07639), "min": (3.54625, 0.07617), "max": (4.13083, 0.07662)},
-    100.0: {"mean": (33.5454, 0.7609), "min": (33.2454, 0.7606), "max": (33.8299, 0.7611)},
-}
 STATS = ("mean", "min", "max")
+_STAT_WORD = {"Average": "mean", "Minimum": "min", "Maximum": "max"}
+_TO_SI = {"m/s": 1.0, "km": 1e3, "ms": 1e-3, "m": 1.0}
+_TABLE1_QUANTITY = {  # the paper's words -> our column
+    "Velocity": "speed_rotating_m_s",
+    "distance to surface": "distance_to_surface_m",
+    "round trip time delay": "paper_round_trip_s",
+}
+_MOVED = re.compile(r"^distance moved in orbit with ([0-9.]+) ms delay$")
+
+
+def _paper_tables() -> tuple[dict, dict]:
+    """Seed 000 Tables 1 and 2 from ``relaysim/data/seed000_tables1to2_delay.csv`` (the one
+    place they are kept), in SI units.
+
+    Returns
+    -------
+    table1 : dict
+        ``(quantity, statistic) -> {body: value}``: quantity ``speed_rotating_m_s`` [m/s],
+        ``distance_to_surface_m`` [m] or ``paper_round_trip_s`` [s].
+    table2 : dict
+        ``delay_ms -> statistic -> (vesta, gaspra)`` distance moved [m].
+    """
+    table1: dict = {}
+    moved: dict = {}
+    for row in paper_data.load("seed000_tables1to2_delay.csv").itertuples(index=False):
+        word, rest = row.quantity.split(" ", 1)
+        stat, value = _STAT_WORD[word], float(row.value) * _TO_SI[row.unit]
+        if rest in _TABLE1_QUANTITY:
+            table1.setdefault((_TABLE1_QUANTITY[rest], stat), {})[row.body] = value
+        elif m := _MOVED.match(rest):
+            moved.setdefault(float(m[1]), {}).setdefault(stat, {})[row.body] = value
+        else:
+            raise ValueError(f"seed000_tables1to2_delay.csv: unexpected quantity {row.quantity!r}")
+    table2 = {
+        d: {st: (by[st]["vesta"], by[st]["gaspra"]) for st in STATS} for d, by in moved.items()
+    }
+    return table1, table2
+
+
+PAPER_TABLE1, PAPER_TABLE2 = _paper_tables()
+"""Seed 000 Tables 1-2, read from the package data (see :func:`_paper_tables`)."""
 
 
 def range_visible_summary(vis: pd.DataFrame) -> pd.DataFrame:
@@ -130,7 +157,7 @@ def delay_experiment(
     (|r_o(midpoint) - r_o(t_tx)|).
     """
     from ...runner.run import propagate_all
-    from ..reproduce import default_scenarios_dir
+    from ..bundled import default_scenarios_dir
 
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
     sets = [f"duration_orbits={n_orbits!r}"] if n_orbits is not None else None

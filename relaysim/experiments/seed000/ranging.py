@@ -1,8 +1,8 @@
 """Seed 000's ranging experiments (Nelson, Creusere, Butcher), reproduced.
 
 Choices the paper leaves open, made here:
-- Orbiter-fix and probe-fix passes: body Eros, seed 003's Eros orbit
-  [0, 1.5, 0, 1.95, 0, 0.65] (normalised rotating state), c20c22 gravity. Four probes:
+- Orbiter-fix and probe-fix passes: seed 003's Eros scenario (``scenarios/eros.toml``:
+  its body, gravity model and orbiter's initial state). Four probes:
   a triangle of radius ~``spread_m`` around a sub-orbiter point on the broad (+-y) face
   of the body, plus one probe at its centre (the 3-probe
   cases drop the centre one). The pass is the interval around that epoch in which all
@@ -27,17 +27,19 @@ from relaysim.estimation.trilateration import (
     gauss_newton_batch,
     lls_batch,
 )
-from relaysim.physics.body import CATALOGUE, Ellipsoid
+from relaysim.physics.body import Ellipsoid
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import two_way_light_time
-from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
+from relaysim.physics.propagate import osculating_period_s, propagate
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.trajectory import Trajectory
 from relaysim.physics.visibility import elevation_many_rad
 
+from ..bundled import bundled_scenario
 from .delay import PAPER_TABLE1, PAPER_TABLE2, delay_experiment
 
-EROS_STATE_N = (0.0, 1.5, 0.0, 1.95, 0.0, 0.65)
+PASS_SCENARIO = "eros"
+"""The bundled scenario whose body, gravity and orbit the passes use."""
 PAPER_SIGMA_M = math.sqrt(0.1)
 
 
@@ -61,8 +63,7 @@ def pass_geometry(
     n_epochs: int = 101,
     spread_m: float = 3000.0,
     mask_deg: float = 0.0,
-    body_name: str = "eros",
-    state_n: tuple = EROS_STATE_N,
+    scenarios_dir: str | None = None,
     step_s: float = 5.0,
 ) -> PassGeometry:
     """Propagate 1.2 orbits; lay out the four probes and find the pass (see top).
@@ -72,10 +73,10 @@ def pass_geometry(
     of the body, where a triangle of radius ``spread_m`` (along the surface, roughly) is
     nearly flat; on the tip of the long axis the normals would diverge.
     """
-    body = CATALOGUE[body_name]
-    y0 = normalized_to_si(state_n, body)
+    sc = bundled_scenario(PASS_SCENARIO, scenarios_dir)
+    body, y0 = sc.body, sc.orbiters[0].state0_array
     period = osculating_period_s(y0, body)
-    traj = propagate("orbiter", body, gravity_model("c20c22", body), y0, 1.2 * period)
+    traj = propagate("orbiter", body, gravity_model(sc.gravity, body), y0, 1.2 * period)
     t = np.arange(0.0, period, step_s)
     r = traj.position(t)
     lat = np.arctan2(r[:, 2], np.hypot(r[:, 0], r[:, 1]))
@@ -295,14 +296,15 @@ def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def run_ranging_experiments(
-    seed: int = 0, n_runs: int = 100, delay: bool = True
+    seed: int = 0, n_runs: int = 100, delay: bool = True, scenarios_dir: str | None = None
 ) -> dict[str, pd.DataFrame]:
     """All of seed 000's experiments: name -> DataFrame (for ``relaysim reproduce``).
 
     ``delay=False`` leaves out the delay analysis ("delay"): ``relaysim reproduce`` runs
-    it after the seed 003 scenarios, on their orbit statistics.
+    it after the seed 003 scenarios, on their orbit statistics. ``scenarios_dir``: where
+    the bundled scenarios are (default :func:`~relaysim.experiments.bundled.default_scenarios_dir`).
     """
-    g = pass_geometry()
+    g = pass_geometry(scenarios_dir=scenarios_dir)
     orb = orbiter_pass_experiment(n_runs=n_runs, seed=seed, geometry=g)
     noise = noise_level_experiment(n_runs=n_runs, seed=seed + 1, geometry=g)
     out = {
@@ -313,7 +315,7 @@ def run_ranging_experiments(
         "probe_pass": probe_pass_experiment(n_runs=n_runs, seed=seed + 2, geometry=g),
     }
     if delay:
-        out["delay"] = delay_experiment()
+        out["delay"] = delay_experiment(scenarios_dir=scenarios_dir)
     return out
 
 
