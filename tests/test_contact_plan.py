@@ -133,7 +133,8 @@ def test_run_export_plan_has_a_contact_to_earth_from_every_orbiter(tmp_path):
     """The plan written by ``relaysim run --export ion``: Earth (node 1) is reached."""
     from types import SimpleNamespace
 
-    from relaysim.runner.run import RunResult, write_exports
+    from relaysim.runner.result import RunState
+    from relaysim.runner.run import write_exports
     from relaysim.scenario.load import load_scenario_path
 
     root = Path(__file__).resolve().parents[1]
@@ -141,7 +142,7 @@ def test_run_export_plan_has_a_contact_to_earth_from_every_orbiter(tmp_path):
     ends = {"relay": 5000.5, "relay2": 7000.0}
     trajs = {n: SimpleNamespace(name=n, t_end_s=t, duration_s=t) for n, t in ends.items()}
     windows = {(o, p.name): np.array([[100.0, 900.0]]) for o in ends for p in sc.probes}
-    result = RunResult(sc, trajs, [], windows=windows)
+    result = RunState(sc, trajs, [], windows=windows).freeze()
     write_exports(result, tmp_path, ["ion"])
     with open(tmp_path / "contact_plan.ion") as fh:
         plan = read_ion_contact_plan(fh)

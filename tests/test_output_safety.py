@@ -16,7 +16,8 @@ import pytest
 import relaysim.runner.run as run_mod
 from relaysim.cli import main
 from relaysim.runner.outdir import OutputDirError
-from relaysim.runner.run import RunResult, write_result
+from relaysim.runner.result import RunResult, RunState
+from relaysim.runner.run import write_result
 from relaysim.scenario.load import load_scenario_path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +27,7 @@ GASPRA = ROOT / "scenarios" / "gaspra.toml"
 def _result(value: float, sc=None) -> RunResult:
     """A small in-memory result (no simulation): one table whose value tells runs apart."""
     sc = sc or load_scenario_path(str(GASPRA))
-    return RunResult(sc, {}, [], tables={"orbit": pd.DataFrame({"value": [value]})})
+    return RunState(sc, {}, [], tables={"orbit": pd.DataFrame({"value": [value]})}).freeze()
 
 
 def _value(out: Path) -> float:

@@ -16,7 +16,8 @@ import pandas as pd
 import relaysim.runner.run as run_mod
 from relaysim.cli import main
 from relaysim.output.tables import write_csv
-from relaysim.runner.run import RunResult, run_scenario, write_result
+from relaysim.runner.result import RunState
+from relaysim.runner.run import run_scenario, write_result
 from relaysim.scenario.load import load_scenario_path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,7 +26,7 @@ GASPRA = ROOT / "scenarios" / "gaspra.toml"
 
 def _fake_run(monkeypatch):
     def fake(sc, *a, **k):
-        return RunResult(sc, {}, [], tables={"orbit": pd.DataFrame({"seed": [sc.seed]})})
+        return RunState(sc, {}, [], tables={"orbit": pd.DataFrame({"seed": [sc.seed]})}).freeze()
 
     monkeypatch.setattr(run_mod, "run_scenario", fake)
 

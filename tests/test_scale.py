@@ -25,7 +25,8 @@ from relaysim.physics.windows import (
     window_stats,
     window_stats_many,
 )
-from relaysim.runner.run import RunResult, propagate_all
+from relaysim.runner.result import RunState
+from relaysim.runner.run import propagate_all
 from relaysim.runner.stages import stage_visibility
 from relaysim.scenario.load import load_scenario
 
@@ -131,8 +132,7 @@ def many_probes(tmp_path_factory):
 
 def test_visibility_stage_with_600_probes_is_fast_and_counts_line_of_sight(many_probes):
     sc, trajs, stats = many_probes
-    result = RunResult(sc, trajs, stats)
-    result.make_plots = False
+    result = RunState(sc, trajs, stats, make_plots=False)
     stage_visibility(result)
     sites = result.tables["sites"].set_index("probe")
     assert len(sites) == 602 and len(result.tables["visibility"]) == 602

@@ -47,17 +47,14 @@ def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dic
     t0 = time.perf_counter()
     sc = load_scenario_path(path)
     res = run_scenario(sc)
-    tables = dict(res.tables)
-    for bulky in BULKY_TABLES:  # `relaysim run` regenerates them; keep reports/ small
-        res.tables.pop(bulky, None)
-    res.notes.append(
+    kept = {k: v for k, v in res.tables.items() if k not in BULKY_TABLES}
+    note = (  # `relaysim run` regenerates the bulky tables; keep reports/ small
         "written by `relaysim reproduce`, without the bulky tables "
         f"({', '.join(BULKY_TABLES)}): `relaysim run {path}` writes them"
     )
-    write_result(res, Path(out_dir) / sc.name)
-    res.tables = tables
-    res.timings_s["total"] = time.perf_counter() - t0
-    return sc.name, res.tables, res.timings_s
+    write_result(res.replace(tables=kept, notes=res.notes + (note,)), Path(out_dir) / sc.name)
+    timings = {**res.timings_s, "total": time.perf_counter() - t0}
+    return sc.name, dict(res.tables), timings
 
 
 def _with_paper(

@@ -15,11 +15,8 @@ import os
 import shutil
 import sys
 import time
-from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-
-import pandas as pd
 
 from ..output.summary import Summary
 from ..output.tables import markdown, orbit_frame, write_csv
@@ -29,25 +26,8 @@ from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
 from ..scenario.model import Scenario
 from .outdir import OutputWriteError, check_output_dir, clean_stale, install, new_staging
+from .result import RunResult, RunState
 from .stages import SKIPPED, STAGES
-
-
-@dataclass
-class RunResult:
-    """Everything a run produced: trajectories, tables (DataFrames) and timings [s]."""
-
-    scenario: Scenario
-    trajectories: dict[str, Trajectory]
-    orbit_stats: list[OrbitStats]
-    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
-    figures: dict[str, object] = field(default_factory=dict)
-    timings_s: dict[str, float] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-    sites: list = field(default_factory=list)
-    windows: dict = field(default_factory=dict)
-    ranging: object = None
-    network: object = None
-    make_plots: bool = True
 
 
 def propagate_all(
@@ -95,21 +75,31 @@ def run_scenario(
     with bar:
         t0 = time.perf_counter()
         trajs, stats = propagate_all(scenario, on_orbiter=lambda n: start(f"propagate {n}"))
-        result = RunResult(scenario, trajs, stats)
-        result.make_plots = scenario.plots if plots is None else plots
-        result.timings_s["propagation"] = time.perf_counter() - t0
-        result.tables["orbit"] = orbit_frame(stats)
-        for tr in trajs.values():
-            if tr.status != "ok":
-                result.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
-        for stage in STAGES:
-            name = stage.__name__.removeprefix("stage_")
-            start(name)
-            t1 = time.perf_counter()
-            if stage(result) is not SKIPPED:
-                result.timings_s[name] = time.perf_counter() - t1
+        state = RunState(scenario, trajs, stats, scenario.plots if plots is None else plots)
+        state.timings_s["propagation"] = time.perf_counter() - t0
+        result = run_stages(state, on_stage=start)
         bar.update(bar.total - bar.n)
     return result
+
+
+def run_stages(state: RunState, on_stage=None) -> RunResult:
+    """The stages after propagation (:data:`~relaysim.runner.stages.STAGES`) on ``state``,
+    which holds the scenario, trajectories and orbit statistics; returns the frozen result.
+
+    ``on_stage(name)`` is called before each stage (progress).
+    """
+    state.tables["orbit"] = orbit_frame(state.orbit_stats)
+    for tr in state.trajectories.values():
+        if tr.status != "ok":
+            state.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
+    for stage in STAGES:
+        name = stage.__name__.removeprefix("stage_")
+        if on_stage is not None:
+            on_stage(name)
+        t1 = time.perf_counter()
+        if stage(state) is not SKIPPED:
+            state.timings_s[name] = time.perf_counter() - t1
+    return state.freeze()
 
 
 EXPORTS = ("ion", "oem", "tdm")
@@ -145,7 +135,6 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
         write_ion_contact_plan,
         write_ion_earth_links,
     )
-    from ..physics.constants import C_M_S
 
     notes = []
     sc = result.scenario
@@ -154,11 +143,7 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
             (o, p, float(a), float(b)) for (o, p), w in result.windows.items() for a, b in w
         ]
         contacts.sort(key=lambda c: c[2])
-        vis = result.tables.get("visibility")
-        owlt = {}
-        if vis is not None:
-            for row in vis.itertuples():
-                owlt[(row.orbiter, row.probe)] = float(row.max_range_visible_m) / C_M_S
+        owlt = dict(result.light_time_s)  # the network's light times, the one definition
         nodes = ion_node_numbers([o.name for o in sc.orbiters], [p.name for p in sc.probes])
         # the network model's orbiter -> Earth link: always up over each trajectory, with
         # the light time the simulation gives it (0 s: Earth's distance is not an input)
@@ -230,7 +215,7 @@ def _write_files(result: RunResult, stage: Path, exports: list[str], prov: dict)
         write_csv(df, stage / f"{name}.csv")
     for name, fig in result.figures.items():
         fig.savefig(stage / f"{name}.png", dpi=110, bbox_inches="tight")
-    result.notes += write_exports(result, stage, exports)
+    result = result.replace(notes=result.notes + tuple(write_exports(result, stage, exports)))
     (stage / "summary.md").write_text(render_summary(result, prov.get("overrides", ())))
     manifest = provenance_record(result.scenario, prov)
     manifest["files"] = sorted(p.name for p in stage.iterdir())
@@ -303,4 +288,4 @@ def render_summary(result: RunResult, overrides=()) -> str:
 SUMMARY_SKIP = {"contacts", "buffer_timeseries", "ranges", "fixes"}
 """Tables too long for summary.md (they stay in their CSV files)."""
 
-__all__ = ["RunResult", "run_scenario", "write_result", "propagate_all", "markdown"]
+__all__ = ["RunResult", "markdown", "propagate_all", "run_scenario", "run_stages", "write_result"]

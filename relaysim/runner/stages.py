@@ -1,16 +1,19 @@
 """The stages of a run after propagation: visibility, network, ranging.
 
-Each stage takes the :class:`~relaysim.runner.run.RunResult`, calls the pure functions
-of the lower layers and stores tables (DataFrames) and figures on it.
+Each stage takes the run's :class:`~relaysim.runner.result.RunState`, calls the pure
+functions of the lower layers and stores its products, tables (DataFrames) and figures
+there; the runner freezes the state into a :class:`~relaysim.runner.result.RunResult`.
 """
 
 from __future__ import annotations
 
 from ..output.visibility_plot import MAX_ROWS, plot_visibility_timeline
 from ..output.visibility_tables import contacts_frame, sites_frame, visibility_frame
+from ..physics.constants import C_M_S
 from ..physics.surface import site_arrays, site_from_latlon
 from ..physics.visibility import visible_site_pairs
 from ..physics.windows import find_windows_many, window_stats_many
+from .result import RunState
 
 SKIPPED = object()
 """What a stage returns when the scenario does not ask for it (no timing is recorded)."""
@@ -23,8 +26,9 @@ def _figure(height_in: float = 4.0):
     return fig, fig.add_subplot(1, 1, 1)
 
 
-def stage_visibility(result) -> None:
-    """Sites, contact windows of every (orbiter, probe), their statistics and the timeline."""
+def stage_visibility(result: RunState) -> None:
+    """Sites, contact windows of every (orbiter, probe), their statistics, each link's
+    light time (mean range while visible / c) and the timeline."""
     sc = result.scenario
     sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
     result.sites = sites
@@ -39,6 +43,8 @@ def stage_visibility(result) -> None:
         for s, w, st in zip(sites, found, stats, strict=True):
             windows[(name, s.name)] = w
             rows.append((name, s, st))
+            if st.mean_range_visible_m == st.mean_range_visible_m:  # not NaN: in contact
+                result.light_time_s[(name, s.name)] = float(st.mean_range_visible_m) / C_M_S
     result.windows = windows
     pairs = visible_site_pairs(sc.body, site_arrays(sites)[0])  # no N x N table
     result.tables["sites"] = sites_frame(sites, pairs)
@@ -60,7 +66,7 @@ def _empty():
     return np.empty((0, 2))
 
 
-def stage_ranging(result) -> None:
+def stage_ranging(result: RunState) -> None:
     """Two-way ranging exchanges over the contact windows, and the fixes they give."""
     sc = result.scenario
     rg = sc.ranging
@@ -68,30 +74,15 @@ def stage_ranging(result) -> None:
         return SKIPPED
     import numpy as np
 
-    from ..network.ranging import RangingConfig, ranging_notes, simulate_ranging
+    from ..network.ranging import ranging_notes, simulate_ranging
     from ..output.ranging_tables import fixes_frame, ranges_frame
 
-    cfg = RangingConfig(
-        interval_s=rg.interval_s,
-        processing_delay_s=rg.processing_delay_s,
-        processing_jitter_s=rg.processing_jitter_s,
-        range_sigma_m=rg.range_sigma_m,
-        schedule=rg.schedule,
-        time_tag=rg.time_tag,
-        fix_method=rg.fix_method,
-        gn_iterations=rg.gn_iterations or None,
-        min_anchors=rg.min_anchors,
-        fix_window_s=rg.fix_window_s or None,
-        probe_fix_downsample=rg.probe_fix_downsample,
-        orbiter_fixes=rg.orbiter_fixes,
-        probe_fixes=rg.probe_fixes,
-    )
     trajs = {n: t for n, t in result.trajectories.items() if t.duration_s > 0}
     if not trajs:
         result.notes.append("ranging skipped: no orbiter trajectory has a positive duration")
         return SKIPPED
     res = simulate_ranging(
-        cfg,
+        rg,
         trajs,
         {s.name: s.r_m for s in result.sites},
         result.windows,
@@ -101,7 +92,7 @@ def stage_ranging(result) -> None:
     )
     result.ranging = res
     speed = [st.mean_speed_rotating_m_s for st in result.orbit_stats if st.orbiter in trajs]
-    result.notes += ranging_notes(cfg, res, len(result.sites), max(speed, default=None))
+    result.notes += ranging_notes(rg, res, len(result.sites), max(speed, default=None))
     result.tables["ranges"] = ranges_frame(res)
     result.tables["fixes"] = fixes_frame(res)
     result.tables["fix_summary"] = fix_summary(result.tables["fixes"])
@@ -134,7 +125,7 @@ def fix_summary(fixes):
     return pd.DataFrame(rows, columns=cols)
 
 
-def stage_network(result) -> None:
+def stage_network(result: RunState) -> None:
     """Probe buffers (eq. 7 send rates), the relay to Earth, the probe-to-probe matrix."""
     sc = result.scenario
     trajs = [t for t in result.trajectories.values() if t.duration_s > 0]
@@ -152,7 +143,6 @@ def stage_network(result) -> None:
         network_table,
         rates_table,
     )
-    from ..physics.constants import C_M_S
 
     tr, rl, ea = sc.traffic, sc.relay, sc.earth
     cfg = NetworkConfig(
@@ -172,12 +162,7 @@ def stage_network(result) -> None:
     )
     duration = min(t.t_end_s for t in trajs)
     windows = {k: clip_windows(w, duration) for k, w in result.windows.items()}
-    vis = result.tables.get("visibility")
-    owlt = {}
-    if vis is not None:  # mean range while visible / c: the link's light time
-        for row in vis.itertuples():
-            if row.mean_range_visible_m == row.mean_range_visible_m:  # not NaN
-                owlt[(row.orbiter, row.probe)] = float(row.mean_range_visible_m) / C_M_S
+    owlt = dict(result.light_time_s)
     res = simulate_network(cfg, windows, owlt, duration)
     result.network = res
     if res.message:

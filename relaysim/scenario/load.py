@@ -15,6 +15,7 @@ import tomllib
 from collections.abc import Mapping
 from typing import IO, Any
 
+from ..network.ranging import RangingConfig
 from ..physics.propagate import osculating_period_s
 from .cost import cost_problems, estimate_cost
 from .keys import (
@@ -26,7 +27,6 @@ from .keys import (
 from .model import (
     EarthSpec,
     PropagationSpec,
-    RangingSpec,
     RelaySpec,
     Scenario,
     TrafficSpec,
@@ -232,7 +232,7 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
         earth=EarthSpec(ea["link_rate_kbps"] * 1e3, ea["orbiter_buffer_capacity_kbit"] * 1e3),
         ranging=None
         if "ranging" not in raw
-        else RangingSpec(
+        else RangingConfig(
             interval_s=rg["interval_s"],
             processing_delay_s=rg["processing_delay_ms"] * 1e-3,
             processing_jitter_s=rg["processing_jitter_ms"] * 1e-3,
@@ -240,9 +240,9 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
             schedule=rg["schedule"],
             time_tag=rg["time_tag"],
             fix_method=rg["fix_method"],
-            gn_iterations=rg["gn_iterations"],
+            gn_iterations=rg["gn_iterations"] or None,  # 0: to convergence
             min_anchors=rg["min_anchors"],
-            fix_window_s=rg["fix_window_s"],
+            fix_window_s=rg["fix_window_s"] or None,  # 0: the schedule's default
             probe_fix_downsample=rg["probe_fix_downsample"],
             orbiter_fixes=rg["orbiter_fixes"],
             probe_fixes=rg["probe_fixes"],

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..network.ranging import RangingConfig
 from ..physics.body import Ellipsoid
 from ..physics.propagate import PropagationSettings
 
@@ -61,23 +62,6 @@ class EarthSpec:
 
 
 @dataclass(frozen=True)
-class RangingSpec:
-    interval_s: float
-    processing_delay_s: float
-    processing_jitter_s: float
-    range_sigma_m: float
-    schedule: str
-    time_tag: str
-    fix_method: str
-    gn_iterations: int
-    min_anchors: int
-    fix_window_s: float
-    probe_fix_downsample: int
-    orbiter_fixes: bool = True
-    probe_fixes: bool = True
-
-
-@dataclass(frozen=True)
 class PropagationSpec:
     rtol: float
     escape_radius_a: float
@@ -111,7 +95,7 @@ class Scenario:
     traffic: TrafficSpec
     relay: RelaySpec
     earth: EarthSpec
-    ranging: RangingSpec | None
+    ranging: RangingConfig | None
     propagation: PropagationSpec
     plots: bool
     cost: CostEstimate | None = None
@@ -125,6 +109,5 @@ __all__ = [
     "TrafficSpec",
     "RelaySpec",
     "EarthSpec",
-    "RangingSpec",
     "PropagationSpec",
 ]

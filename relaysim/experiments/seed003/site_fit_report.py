@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 
 from ...output.tables import markdown
-from ...runner.run import RunResult, propagate_all
-from ...runner.stages import STAGES
+from ...runner.result import RunState
+from ...runner.run import propagate_all, run_stages
 from ...scenario.load import load_scenario
 from .. import paper_data
 from . import site_fit as sf
@@ -69,10 +69,7 @@ def fit_scenario(path: str, **options) -> dict:
     x, _, map_err = sf.refine_exact(traj, sc.body, vmap, fits[0].params_deg, target,
                                     sc.elevation_mask_rad)  # fmt: skip
     fitted = _load(raw_bytes, path, fitted_values(x, [p.name for p in sc.probes]))
-    result = RunResult(fitted, trajs, stats)
-    result.make_plots = False
-    for stage in STAGES:
-        stage(result)
+    result = run_stages(RunState(fitted, trajs, stats, make_plots=False))
     out = {"scenario": sc.name, "params_deg": x, "fits": fits, "uniqueness": uniq}
     out["map_error"] = -map_err
     for name in ("visibility", "rates", "network", "buffers"):
