@@ -55,105 +55,17 @@ def run_benchmarks(
 ) -> Path:
     """Run every benchmark; write ``out_dir/benchmarks.md``; return its path."""
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
+    scen = {n: load_scenario_path(str(sdir / f"{n}.toml")) for n in SEED_003_SCENARIOS}
     sections: list[str] = []
     t_all = time.perf_counter()
 
-    progress("propagation ...")
-    rows = []
-    scen = {n: load_scenario_path(str(sdir / f"{n}.toml")) for n in SEED_003_SCENARIOS}
-    for name, sc in scen.items():
-        grav = gravity_model(sc.gravity, sc.body)
-        b = benchmark_propagation(
-            sc.body,
-            grav,
-            sc.orbiters[0].state0_array,
-            n_orbits=100.0,
-            baseline_orbits=2.0 if name == "tempel2" else 10.0,
-        )
-        rows.append({"scenario": name, **b})
-    sections.append(
-        _section(
-            "Propagation: 100 orbits, Hairer's DOP853 (Fortran, via scipy.integrate.ode) with a "
-            "scalar right-hand side vs scipy solve_ivp's DOP853 and vs RK45 with a numpy "
-            "right-hand side (same tolerances; RK45 timed on 10 orbits, 2 for tempel2, and "
-            "scaled; ratio = RK45 / ours; end_state_difference_m: ours vs RK45)",
-            pd.DataFrame(rows),
-        )
-    )
-
-    progress("contact windows ...")
-    rows, trajs = [], {}
-    for name, sc in scen.items():
-        tr, _ = propagate_all(sc)
-        traj = tr[sc.orbiters[0].name]
-        trajs[name] = (sc, traj)
-        sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
-        b = benchmark_windows(
-            traj,
-            sites,
-            sc.elevation_mask_rad,
-            max_sample_duration_s=min(traj.duration_s, 40 * 86400.0) if name == "tempel2" else None,
-        )
-        rows.append({"scenario": name, "probes": len(sites), **b})
-    sections.append(
-        _section(
-            "Contact windows of 6 probes over 100 orbits: root finding vs a 1 s brute-force "
-            "sampler on the same trajectory (tempel2's sampler timed on 40 days and scaled)",
-            pd.DataFrame(rows),
-        )
-    )
-
-    progress("network ...")
-    sc, traj = trajs["gaspra"]
-    sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
-    wins = find_windows_many(traj, sites, sc.elevation_mask_rad)
-    plan = {(sc.orbiters[0].name, s.name): w for s, w in zip(sites, wins, strict=True)}
-    b = benchmark_network(plan, traj.duration_s)
-    sections.append(
-        _section(
-            "Network, gaspra, 6 probes x 100 orbits: fluid (events only at contact edges and "
-            "buffer empty/full) vs bundle mode at 1 kbit bundles (run on 0.2 % of the plan and "
-            "extrapolated); the 30-pair relay matrix and the probe-buffer run",
-            pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
-        )
-    )
-    t0 = time.perf_counter()
-    run_scenario(sc, plots=False)
-    sections.append(
-        f"Whole `relaysim run scenarios/gaspra.toml` (propagation, windows, buffers, "
-        f"30-pair relay matrix, no plots): {time.perf_counter() - t0:.2f} s.\n"
-    )
-
-    progress("trilateration ...")
-    b = benchmark_trilateration()
-    sections.append(
-        _section(
-            "Trilateration: batch Gauss-Newton (4 anchors, 4 iterations, vectorised numpy) vs "
-            "scipy.optimize.least_squares per fix",
-            pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
-        )
-    )
-
+    sections += _propagation(scen, progress)
+    windows, trajs = _windows(scen, progress)
+    sections += windows
+    sections += _network(trajs, progress)
+    sections += _trilateration(progress)
     if full_reproduce:
-        progress("reproduce ...")
-        import tempfile
-
-        from ..experiments.reproduce import reproduce
-
-        with tempfile.TemporaryDirectory() as tmp:
-            rep = reproduce(Path(tmp), sdir)
-        sections.append(
-            "## Full `relaysim reproduce`\n\n"
-            f"{rep.timings_s['seed003_and_000_wall']:.1f} s wall for the six seed 003 "
-            "scenarios x 100 orbits (buffers, relay matrices), their site fits to Table 2, "
-            "the fixed-site regression and the 20-member Tempel 2 ensemble on a process pool, "
-            "and the seed 000 experiments (100 Monte Carlo runs each); per scenario: "
-            + ", ".join(
-                f"{k} {v:.1f} s" for k, v in rep.timings_s.items() if k in SEED_003_SCENARIOS
-            )
-            + ".\n"
-        )
-
+        sections += _reproduce(sdir, progress)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     text = "\n".join(
@@ -173,6 +85,118 @@ def run_benchmarks(
     path = out_dir / "benchmarks.md"
     path.write_text(text)
     return path
+
+
+def _propagation(scen: dict, progress) -> list[str]:
+    out: list[str] = []
+    rows = []
+    progress("propagation ...")
+    for name, sc in scen.items():
+        grav = gravity_model(sc.gravity, sc.body)
+        b = benchmark_propagation(
+            sc.body,
+            grav,
+            sc.orbiters[0].state0_array,
+            n_orbits=100.0,
+            baseline_orbits=2.0 if name == "tempel2" else 10.0,
+        )
+        rows.append({"scenario": name, **b})
+    out.append(
+        _section(
+            "Propagation: 100 orbits, Hairer's DOP853 (Fortran, via scipy.integrate.ode) with a "
+            "scalar right-hand side vs scipy solve_ivp's DOP853 and vs RK45 with a numpy "
+            "right-hand side (same tolerances; RK45 timed on 10 orbits, 2 for tempel2, and "
+            "scaled; ratio = RK45 / ours; end_state_difference_m: ours vs RK45)",
+            pd.DataFrame(rows),
+        )
+    )
+    return out
+
+
+def _windows(scen: dict, progress) -> tuple[list[str], dict]:
+    out: list[str] = []
+    progress("contact windows ...")
+    rows, trajs = [], {}
+    for name, sc in scen.items():
+        tr, _ = propagate_all(sc)
+        traj = tr[sc.orbiters[0].name]
+        trajs[name] = (sc, traj)
+        sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
+        b = benchmark_windows(
+            traj,
+            sites,
+            sc.elevation_mask_rad,
+            max_sample_duration_s=min(traj.duration_s, 40 * 86400.0) if name == "tempel2" else None,
+        )
+        rows.append({"scenario": name, "probes": len(sites), **b})
+    out.append(
+        _section(
+            "Contact windows of 6 probes over 100 orbits: root finding vs a 1 s brute-force "
+            "sampler on the same trajectory (tempel2's sampler timed on 40 days and scaled)",
+            pd.DataFrame(rows),
+        )
+    )
+    return out, trajs
+
+
+def _network(trajs: dict, progress) -> list[str]:
+    out: list[str] = []
+    progress("network ...")
+    sc, traj = trajs["gaspra"]
+    sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
+    wins = find_windows_many(traj, sites, sc.elevation_mask_rad)
+    plan = {(sc.orbiters[0].name, s.name): w for s, w in zip(sites, wins, strict=True)}
+    b = benchmark_network(plan, traj.duration_s)
+    out.append(
+        _section(
+            "Network, gaspra, 6 probes x 100 orbits: fluid (events only at contact edges and "
+            "buffer empty/full) vs bundle mode at 1 kbit bundles (run on 0.2 % of the plan and "
+            "extrapolated); the 30-pair relay matrix and the probe-buffer run",
+            pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
+        )
+    )
+    t0 = time.perf_counter()
+    run_scenario(sc, plots=False)
+    out.append(
+        f"Whole `relaysim run scenarios/gaspra.toml` (propagation, windows, buffers, "
+        f"30-pair relay matrix, no plots): {time.perf_counter() - t0:.2f} s.\n"
+    )
+    return out
+
+
+def _trilateration(progress) -> list[str]:
+    out: list[str] = []
+    progress("trilateration ...")
+    b = benchmark_trilateration()
+    out.append(
+        _section(
+            "Trilateration: batch Gauss-Newton (4 anchors, 4 iterations, vectorised numpy) vs "
+            "scipy.optimize.least_squares per fix",
+            pd.DataFrame([{"quantity": k, "value": v} for k, v in b.items()]),
+        )
+    )
+    return out
+
+
+def _reproduce(sdir: Path, progress) -> list[str]:
+    out: list[str] = []
+    progress("reproduce ...")
+    import tempfile
+
+    from ..experiments.reproduce import reproduce
+
+    with tempfile.TemporaryDirectory() as tmp:
+        rep = reproduce(Path(tmp), sdir)
+    out.append(
+        "## Full `relaysim reproduce`\n\n"
+        f"{rep.timings_s['seed003_and_000_wall']:.1f} s wall for the six seed 003 "
+        "scenarios x 100 orbits (buffers, relay matrices), their site fits to Table 2, "
+        "the fixed-site regression and the 20-member Tempel 2 ensemble on a process pool, "
+        "and the seed 000 experiments (100 Monte Carlo runs each); per scenario: "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in rep.timings_s.items() if k in SEED_003_SCENARIOS)
+        + ".\n"
+    )
+    return out
 
 
 def _section(title: str, df: pd.DataFrame) -> str:

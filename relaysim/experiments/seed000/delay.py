@@ -132,6 +132,70 @@ def _visible_pairs(traj, sites, mask_rad, n_samples):
     return t[i], r_sites[k]
 
 
+class _Rows:
+    """Rows of the delay table for one scenario: ``row`` one value per statistic,
+    ``samples`` the mean, min and max of samples."""
+
+    def __init__(self, rows: list, scen: str, body: str):
+        self.rows, self.scen, self.body = rows, scen, body
+
+    def row(self, q, d_ms, values, note="", stats=STATS):
+        for stat, v in zip(stats, values, strict=True):
+            self.rows.append(
+                {
+                    "scenario": f"delay {self.scen}",
+                    "body": self.body,
+                    "delay_ms": d_ms,
+                    "quantity": q,
+                    "statistic": stat,
+                    "value": float(v),
+                    "paper_value": _paper_value(q, stat, d_ms, self.body),
+                    "note": note,
+                }
+            )
+
+    def samples(self, q, d_ms, x, note=""):
+        self.row(q, d_ms, (np.mean(x), np.min(x), np.max(x)), note)
+
+
+def _one_delay(add: _Rows, traj, probes, t, d: float, speed: float, dist: np.ndarray) -> None:
+    """The rows of one processing delay ``d`` [s] over the visible (epoch, probe) pairs."""
+    d_ms = round(d * 1e3, 6)
+    m = two_way_light_time(traj, probes, t, d, "midpoint")
+    add.samples("true_round_trip_s", d_ms, m.t_rx_s - m.t_tx_s, "2 distance/c + d")
+    add.row(
+        "distance_moved_paper_m",
+        d_ms,
+        speed * (dist / C_M_S + d),
+        "mean speed x (distance/c + d), the paper's formula",
+    )
+    add.samples(
+        "distance_moved_true_m",
+        d_ms,
+        np.linalg.norm(m.r_orbiter_rx_b_m - m.r_orbiter_tx_b_m, axis=1),
+        "body frame, over the true round trip",
+    )
+    tags = {
+        "transmit": np.linalg.norm(m.r_orbiter_tx_b_m - probes, axis=1),
+        "midpoint": m.true_range_m,
+        "receive": np.linalg.norm(m.r_orbiter_rx_b_m - probes, axis=1),
+    }
+    for tag, true_m in tags.items():
+        add.samples(f"range_error_{tag}_tag_m", d_ms, np.abs(m.two_way_range_m - true_m))
+    add.row(
+        "range_error_delay_unmodelled_m",
+        d_ms,
+        [0.5 * C_M_S * d] * 3,
+        "if the processing delay is not subtracted",
+    )
+    add.samples(
+        "position_offset_transmit_tag_m",
+        d_ms,
+        np.linalg.norm(m.r_orbiter_tag_b_m - m.r_orbiter_tx_b_m, axis=1),
+        "fix tagged at t_tx instead of the midpoint",
+    )
+
+
 def delay_experiment(
     delays_s: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1),
     n_samples: int = 5000,
@@ -172,66 +236,17 @@ def delay_experiment(
         else:
             st = _own_statistics(sc, traj, sites, stats[0])
 
-        def add(q, d_ms, values, note="", stats=STATS, body=body, scen=scen):
-            for stat, v in zip(stats, values, strict=True):
-                rows.append(
-                    {
-                        "scenario": f"delay {scen}",
-                        "body": body,
-                        "delay_ms": d_ms,
-                        "quantity": q,
-                        "statistic": stat,
-                        "value": float(v),
-                        "paper_value": _paper_value(q, stat, d_ms, body),
-                        "note": note,
-                    }
-                )
-
-        def add_samples(q, d_ms, x, note=""):
-            add(q, d_ms, (np.mean(x), np.min(x), np.max(x)), note)
+        add = _Rows(rows, scen, body)
 
         speed = float(st["mean_speed_rotating_m_s"])
         dist = np.array([st[f"{s}_range_visible_m"] for s in STATS])
-        add("speed_rotating_m_s", 0.0, [speed], "time mean, rotating frame", ("mean",))
-        add("distance_to_surface_m", 0.0, dist, "orbiter-probe range while visible")
-        add("radial_altitude_m", 0.0, [st[f"{s}_altitude_m"] for s in STATS], "for comparison")
-        add("paper_round_trip_s", 0.0, dist / C_M_S, "paper's convention: distance/c (one way)")
+        add.row("speed_rotating_m_s", 0.0, [speed], "time mean, rotating frame", ("mean",))
+        add.row("distance_to_surface_m", 0.0, dist, "orbiter-probe range while visible")
+        add.row("radial_altitude_m", 0.0, [st[f"{s}_altitude_m"] for s in STATS], "for comparison")
+        add.row("paper_round_trip_s", 0.0, dist / C_M_S, "paper's convention: distance/c (one way)")
         t, probes = _visible_pairs(traj, sites, sc.elevation_mask_rad, n_samples)
         for d in delays_s:
-            d_ms = round(d * 1e3, 6)
-            m = two_way_light_time(traj, probes, t, d, "midpoint")
-            add_samples("true_round_trip_s", d_ms, m.t_rx_s - m.t_tx_s, "2 distance/c + d")
-            add(
-                "distance_moved_paper_m",
-                d_ms,
-                speed * (dist / C_M_S + d),
-                "mean speed x (distance/c + d), the paper's formula",
-            )
-            add_samples(
-                "distance_moved_true_m",
-                d_ms,
-                np.linalg.norm(m.r_orbiter_rx_b_m - m.r_orbiter_tx_b_m, axis=1),
-                "body frame, over the true round trip",
-            )
-            tags = {
-                "transmit": np.linalg.norm(m.r_orbiter_tx_b_m - probes, axis=1),
-                "midpoint": m.true_range_m,
-                "receive": np.linalg.norm(m.r_orbiter_rx_b_m - probes, axis=1),
-            }
-            for tag, true_m in tags.items():
-                add_samples(f"range_error_{tag}_tag_m", d_ms, np.abs(m.two_way_range_m - true_m))
-            add(
-                "range_error_delay_unmodelled_m",
-                d_ms,
-                [0.5 * C_M_S * d] * 3,
-                "if the processing delay is not subtracted",
-            )
-            add_samples(
-                "position_offset_transmit_tag_m",
-                d_ms,
-                np.linalg.norm(m.r_orbiter_tag_b_m - m.r_orbiter_tx_b_m, axis=1),
-                "fix tagged at t_tx instead of the midpoint",
-            )
+            _one_delay(add, traj, probes, t, d, speed, dist)
     return pd.DataFrame(rows)
 
 
