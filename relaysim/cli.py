@@ -228,6 +228,13 @@ def cmd_keys(_args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``relaysim``, one subcommand each with its handler as ``func``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Subcommands run, validate, info, keys, sweep, reproduce and bench.
+    """
     p = argparse.ArgumentParser(prog="relaysim", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -312,6 +319,20 @@ class _BadInput(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``relaysim`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        Exit status: 0, 2 (``EXIT_BAD_INPUT``: bad arguments, scenario, output directory or
+        sweep, one ``error:`` line per problem on stderr) or 1 (``EXIT_WRITE_FAILED``: the
+        outputs could not be written after the work). ``--help`` returns 0.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

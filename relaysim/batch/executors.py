@@ -22,7 +22,27 @@ Worker = Callable[[dict[str, object], int | None], Mapping[str, object]]
 
 def run_point(worker: Worker, overrides: dict[str, object], seed: int | None):
     """Run one point where the work happens (child process or Dask worker); never raises.
-    Returns ("ok", {figure: formatted}, "") or ("error", {}, message)."""
+
+    Parameters
+    ----------
+    worker : Worker
+        ``worker(overrides, seed) -> {figure: value}``; it gets a copy of ``overrides``.
+    overrides : dict of str to object
+        The point's key path -> value.
+    seed : int or None
+        The point's seed.
+
+    Returns
+    -------
+    status : str
+        "ok", or "error" when the worker raised or returned something other than a
+        mapping of new string columns (not a fixed column, not an override key).
+    figures : dict of str to str
+        Figure -> value formatted by :func:`~relaysim.batch.journal.format_value`; empty
+        on error.
+    error : str
+        "" if ok, else the exception type and message on one line.
+    """
     try:
         figures = worker(dict(overrides), seed)
         if not isinstance(figures, Mapping):
@@ -38,12 +58,40 @@ def run_point(worker: Worker, overrides: dict[str, object], seed: int | None):
 
 
 def one_line(text: str) -> str:
+    """The non-blank lines of ``text``, stripped and joined by " | " (a CSV cell).
+
+    Parameters
+    ----------
+    text : str
+        Any text (or an object, taken as ``str``).
+
+    Returns
+    -------
+    str
+        One line.
+    """
     return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
 def scheduler_address(address: str) -> str:
-    """Normalise a Dask scheduler address (``host:port``, ``tcp://host:port``, ``tls://``;
-    no port: 8786) to ``scheme://host:port``; SweepError if it cannot be parsed."""
+    """Normalise a Dask scheduler address to ``scheme://host:port``.
+
+    Parameters
+    ----------
+    address : str
+        ``host:port``, ``tcp://host:port`` or ``tls://host:port``; no port: 8786.
+
+    Returns
+    -------
+    str
+        ``scheme://host:port``, an IPv6 host in brackets.
+
+    Raises
+    ------
+    SweepError
+        If it cannot be parsed (another scheme, no host, a bad port, a path, query,
+        fragment or user name).
+    """
     text = str(address).strip()
     url = urlsplit(text if "://" in text else f"tcp://{text}")
     try:
@@ -61,9 +109,28 @@ def scheduler_address(address: str) -> str:
 
 
 def connect_scheduler(address: str, timeout_s: float = 5.0):
-    """A ``distributed.Client`` of the scheduler at ``address`` (as normalised by
-    :func:`scheduler_address`), or SweepError naming ``--scheduler`` if nothing answers
-    within ``timeout_s`` [s] (a TCP connect first, so a closed port fails at once)."""
+    """A ``distributed.Client`` of the scheduler at ``address``.
+
+    A TCP connect comes first, so a closed port fails at once, then a bounded handshake.
+
+    Parameters
+    ----------
+    address : str
+        As normalised by :func:`scheduler_address`.
+    timeout_s : float, default 5.0
+        How long the connect and the handshake may each take [s].
+
+    Returns
+    -------
+    distributed.Client
+        Connected; the caller closes it.
+
+    Raises
+    ------
+    SweepError
+        Naming ``--scheduler``, if nothing answers within ``timeout_s``, the peer is not a
+        Dask scheduler, or ``distributed`` is not installed.
+    """
     url = urlsplit(address)
     try:
         with socket.create_connection((url.hostname, url.port), timeout=timeout_s):
@@ -97,6 +164,18 @@ def connect_scheduler(address: str, timeout_s: float = 5.0):
 
 
 def check_picklable(worker: Worker) -> None:
+    """Check that ``worker`` can be sent to worker processes.
+
+    Parameters
+    ----------
+    worker : Worker
+        The sweep worker.
+
+    Raises
+    ------
+    SweepError
+        If it cannot be pickled (a lambda or a local function).
+    """
     try:
         pickle.dumps(worker)
     except Exception as exc:
@@ -109,7 +188,26 @@ def check_picklable(worker: Worker) -> None:
 
 
 def execute(todo: list[SweepPoint], worker: Worker, workers: int | None, scheduler):
-    """Yield (point, (status, figures, error)) as points finish, on the chosen executor."""
+    """Yield (point, (status, figures, error)) as points finish, on the chosen executor.
+
+    Parameters
+    ----------
+    todo : list of SweepPoint
+        The points to run.
+    worker : Worker
+        ``worker(overrides, seed) -> {figure: value}``, picklable unless run inline.
+    workers : int or None
+        Local processes (None: os.cpu_count()); 0 runs the points in this process.
+    scheduler : distributed.Client or None
+        A connected Dask client; used instead of ``workers`` when given.
+
+    Yields
+    ------
+    point : SweepPoint
+        A finished point, in order of completion.
+    outcome : tuple of (str, dict of str to str, str)
+        As :func:`run_point` returns; a dead worker process is an "error" outcome.
+    """
     if not todo:
         return
     if scheduler is not None:

@@ -45,8 +45,20 @@ FINGERPRINT_LABELS = {
 
 
 def format_value(value: object) -> str:
-    """A value as written in the CSV (and hashed into point ids): TOML-like, floats in
-    shortest round-trip form, NaN/inf as nan/inf, None as ''."""
+    """A value as written in the CSV (and hashed into point ids).
+
+    Parameters
+    ----------
+    value : object
+        None, a bool, int, float (numpy scalars too), a list, tuple or array of those, or
+        anything else (taken as ``str``).
+
+    Returns
+    -------
+    str
+        TOML-like: true/false, floats in shortest round-trip form, NaN/inf as nan/inf,
+        sequences as ``[a, b]``, None as ''.
+    """
     if value is None:
         return ""
     if isinstance(value, bool | np.bool_):
@@ -62,7 +74,20 @@ def format_value(value: object) -> str:
 
 
 def point_id(overrides: Mapping[str, object], seed: int | None) -> str:
-    """Stable 12-hex id: SHA-1 of the sorted, formatted overrides and the seed."""
+    """Stable 12-hex id: SHA-1 of the sorted, formatted overrides and the seed.
+
+    Parameters
+    ----------
+    overrides : mapping of str to object
+        Key path -> value; each value's type name is hashed with it (1 and 1.0 differ).
+    seed : int or None
+        The point's seed.
+
+    Returns
+    -------
+    str
+        12 lowercase hex digits.
+    """
     canon = json.dumps(
         {
             "o": sorted((k, type(v).__name__, format_value(v)) for k, v in overrides.items()),
@@ -74,8 +99,25 @@ def point_id(overrides: Mapping[str, object], seed: int | None) -> str:
 
 
 def journal_row(point, status: str, figures: Mapping[str, str], error: str) -> dict[str, str]:
-    """One CSV row of a finished ``point`` (a SweepPoint): the fixed columns, its
-    overrides formatted, then its figures (already formatted)."""
+    """One CSV row of a finished ``point``: the fixed columns, its overrides formatted,
+    then its figures (already formatted).
+
+    Parameters
+    ----------
+    point : SweepPoint
+        The finished point.
+    status : str
+        "ok" or "error".
+    figures : mapping of str to str
+        Figure -> formatted value.
+    error : str
+        The error message ("" if ok).
+
+    Returns
+    -------
+    dict of str to str
+        Column -> cell.
+    """
     row = {"point_id": point.point_id, "status": status, "error": error}
     row["seed"] = format_value(point.seed)
     row.update({k: format_value(v) for k, v in point.overrides.items()})
@@ -96,6 +138,24 @@ def sweep_fingerprint(
     the base ``--seed`` and ``--samples`` (None when not given) and the varied keys in
     order. The varied values are not in it: each row's point id already encodes them, and
     a resume may add values to a key (a larger grid).
+
+    Parameters
+    ----------
+    scenario_bytes : bytes
+        The scenario file's contents.
+    sets : iterable of str
+        The ``--set`` strings, in order.
+    seed : int or None
+        The base ``--seed``.
+    samples : int or None
+        ``--samples``.
+    vary_keys : iterable of str
+        The varied key paths, in order.
+
+    Returns
+    -------
+    dict of str to object
+        The fields of :data:`FINGERPRINT_LABELS`, JSON-serialisable.
     """
     return {
         "scenario_sha256": hashlib.sha256(scenario_bytes).hexdigest(),
@@ -107,7 +167,18 @@ def sweep_fingerprint(
 
 
 def sidecar_path(csv_path: str | os.PathLike) -> Path:
-    """The settings sidecar of a sweep CSV: ``sweep.csv`` -> ``sweep.json``."""
+    """The settings sidecar of a sweep CSV: ``sweep.csv`` -> ``sweep.json``.
+
+    Parameters
+    ----------
+    csv_path : str or os.PathLike
+        The sweep CSV.
+
+    Returns
+    -------
+    pathlib.Path
+        The same path with suffix ``.json``.
+    """
     return Path(csv_path).with_suffix(".json")
 
 
@@ -127,7 +198,20 @@ def _atomic_write(path: Path, text: str) -> None:
 
 
 def write_sidecar(csv_path: str | os.PathLike, fingerprint: Mapping[str, object]) -> Path:
-    """Write the sidecar of ``csv_path`` atomically; returns its path."""
+    """Write the sidecar of ``csv_path`` atomically; returns its path.
+
+    Parameters
+    ----------
+    csv_path : str or os.PathLike
+        The sweep CSV.
+    fingerprint : mapping of str to object
+        From :func:`sweep_fingerprint`.
+
+    Returns
+    -------
+    pathlib.Path
+        The sidecar (:func:`sidecar_path`).
+    """
     path = sidecar_path(csv_path)
     doc = {"format": SIDECAR_FORMAT, "csv": Path(csv_path).name, "fingerprint": fingerprint}
     _atomic_write(path, json.dumps(doc, indent=1, sort_keys=True) + "\n")
@@ -145,6 +229,18 @@ def resume_problems(csv_path: str | os.PathLike, fingerprint: Mapping[str, objec
 
     No CSV: nothing to resume, no problem. A CSV without a readable sidecar, or a sidecar
     whose fingerprint differs: one message per differing field, naming it and both values.
+
+    Parameters
+    ----------
+    csv_path : str or os.PathLike
+        The sweep CSV.
+    fingerprint : mapping of str to object
+        The new command's :func:`sweep_fingerprint`.
+
+    Returns
+    -------
+    list of str
+        One message per problem, each naming the sidecar.
     """
     csv_path = Path(csv_path)
     side = sidecar_path(csv_path)
@@ -178,7 +274,19 @@ def resume_problems(csv_path: str | os.PathLike, fingerprint: Mapping[str, objec
 
 class CsvJournal:
     """The sweep CSV: one header row, rows appended with flush + fsync; rewritten
-    atomically (temp file + os.replace) when a row brings new columns, and at the end."""
+    atomically (temp file + os.replace) when a row brings new columns, and at the end.
+
+    The file is written (header and ``rows``) and opened for appending on construction.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The CSV file.
+    base_columns : list of str
+        The first columns (fixed columns, then the varied keys).
+    rows : list of dict of str to str
+        Rows already finished (kept on resume); the journal appends to this list.
+    """
 
     def __init__(self, path: Path, base_columns: list[str], rows: list[dict[str, str]]):
         self.path = path
@@ -205,11 +313,19 @@ class CsvJournal:
         return buf.getvalue()
 
     def rewrite(self) -> None:
+        """Write the header and every row atomically, then reopen the file for appending."""
         self.close()
         _atomic_write(self.path, self._text(self.rows, header=True))
         self._file = open(self.path, "a", newline="", encoding="utf-8")
 
     def append(self, row: dict[str, str]) -> None:
+        """Add one row: appended with flush + fsync, or a rewrite if it brings new columns.
+
+        Parameters
+        ----------
+        row : dict of str to str
+            Column -> cell (:func:`journal_row`); empty cells add no column.
+        """
         self.rows.append(row)
         if any(k not in self.columns and v != "" for k, v in row.items()):
             self.columns = self._columns(self.rows)
@@ -220,12 +336,20 @@ class CsvJournal:
         os.fsync(self._file.fileno())
 
     def finish(self, order: dict[str, int]) -> None:
+        """Sort the rows into grid order, rewrite the file and close it.
+
+        Parameters
+        ----------
+        order : dict of str to int
+            Point id -> grid index; every row's id must be in it.
+        """
         self.rows.sort(key=lambda r: order[r["point_id"]])
         self.columns = self._columns(self.rows)
         self.rewrite()
         self.close()
 
     def close(self) -> None:
+        """Close the file if it is open (idempotent)."""
         if self._file is not None:
             self._file.close()
             self._file = None
@@ -239,6 +363,22 @@ def read_finished(
     A torn last line (a kill mid-row) and rows with the wrong field count are dropped, so
     their points run again. Rows of points not in ``known_ids`` are a problem (another
     grid); so is a file without the fixed columns.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The sweep CSV; missing or empty: nothing to keep, no problem.
+    known_ids : set of str
+        The point ids of the new sweep.
+    retry_errors : bool
+        Drop "error" rows too, so that those points run again.
+
+    Returns
+    -------
+    rows : list of dict of str to str
+        The rows to keep (non-empty cells and the fixed columns), one per point id.
+    problems : list of str
+        One message per problem; with problems no row is kept.
     """
     if not path.exists():
         return [], []

@@ -25,7 +25,13 @@ _LINSPACE_RE = re.compile(rf"^\s*({_NUM})\s*:\s*({_NUM})\s*:\s*(\d+)\s*$")
 
 
 class SweepError(ValueError):
-    """Bad sweep input; ``errors`` holds one message per problem (for exit status 2)."""
+    """Bad sweep input (exit status 2).
+
+    Parameters
+    ----------
+    errors : list of str
+        One message per problem; kept as ``errors``, joined by "; " as the text.
+    """
 
     def __init__(self, errors: list[str]):
         self.errors = list(errors)
@@ -33,7 +39,15 @@ class SweepError(ValueError):
 
 
 class SweepSpecError(SweepError):
-    """A bad ``--vary`` spec; ``key`` names the key path (or the raw spec if no key)."""
+    """A bad ``--vary`` spec; its one error is ``--vary <key>: <message>``.
+
+    Parameters
+    ----------
+    key : str
+        The key path (or the raw spec if it has no key).
+    message : str
+        What is wrong with it.
+    """
 
     def __init__(self, key: str, message: str):
         self.key = key
@@ -43,7 +57,19 @@ class SweepSpecError(SweepError):
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """One sweep point: ``index`` in grid order, ``overrides`` {key path: value}, ``seed``."""
+    """One sweep point.
+
+    Parameters
+    ----------
+    index : int
+        Position in grid order (0-based).
+    point_id : str
+        Stable 12-hex id of the overrides and seed (:func:`~relaysim.batch.journal.point_id`).
+    overrides : dict of str to object
+        Key path -> value.
+    seed : int or None
+        The point's seed; None keeps the scenario's.
+    """
 
     index: int
     point_id: str
@@ -73,9 +99,24 @@ def _split_top_level(text: str) -> list[str]:
 def parse_vary(specs: list[str]) -> dict[str, list[object]]:
     """Parse ``key.path=v1,v2,...`` specs into {key path: [values]} (spec order kept).
 
-    An item ``start:stop:num`` expands to ``numpy.linspace(start, stop, num)`` floats.
-    Raises :class:`SweepSpecError` naming the key for: no '=', a malformed key path, an
-    empty value list or item, num < 1, a duplicate value, a key given twice, ``seed``.
+    An item ``start:stop:num`` expands to ``numpy.linspace(start, stop, num)`` floats;
+    any other item is parsed as by ``--set``.
+
+    Parameters
+    ----------
+    specs : list of str
+        The ``--vary`` strings.
+
+    Returns
+    -------
+    dict of str to list
+        Key path -> its values, in spec order.
+
+    Raises
+    ------
+    SweepSpecError
+        Naming the key, for: no '=', a malformed key path, an empty value list or item,
+        num < 1, a duplicate value, a key given twice, a fixed column (``seed``).
     """
     vary: dict[str, list[object]] = {}
     for spec in specs:
@@ -119,8 +160,28 @@ def grid_points(
     vary: Mapping[str, list[object]], samples: int | None = None, base_seed: int | None = None
 ) -> list[SweepPoint]:
     """Cartesian product of ``vary`` (first key outermost), times ``samples`` Monte Carlo
-    seeds ``base_seed + k`` (k = 0..samples-1, innermost; base_seed None -> 0). Without
-    ``samples`` every point has seed ``base_seed`` (None: the scenario's own seed)."""
+    seeds ``base_seed + k`` (k = 0..samples-1, innermost).
+
+    Parameters
+    ----------
+    vary : mapping of str to list
+        Key path -> values, as from :func:`parse_vary`.
+    samples : int, optional
+        Seeds per grid point (>= 1). Without it every point has seed ``base_seed``.
+    base_seed : int, optional
+        First seed; with ``samples`` None counts as 0, without it None keeps the
+        scenario's own seed.
+
+    Returns
+    -------
+    list of SweepPoint
+        In grid order, ``index`` 0, 1, ...
+
+    Raises
+    ------
+    SweepError
+        If ``samples`` < 1.
+    """
     if samples is not None and samples < 1:
         raise SweepError([f"--samples: must be >= 1, got {samples}"])
     keys = list(vary)
@@ -139,8 +200,20 @@ def grid_points(
 def validate_points(
     points: list[SweepPoint], validate_point: Callable[[dict[str, object]], list[str]]
 ) -> list[str]:
-    """All distinct errors ``validate_point(overrides)`` reports over ``points`` (each
-    distinct override set is checked once), in grid order."""
+    """All distinct errors ``validate_point(overrides)`` reports over ``points``.
+
+    Parameters
+    ----------
+    points : list of SweepPoint
+        The grid; each distinct override set is checked once (seeds are not).
+    validate_point : callable
+        ``validate_point(overrides) -> list of str`` (empty: the point loads).
+
+    Returns
+    -------
+    list of str
+        The errors in grid order, each once.
+    """
     errors: list[str] = []
     checked: set[str] = set()
     for p in points:

@@ -60,9 +60,30 @@ from relaysim.batch.spec import (
 class SweepResult:
     """Outcome of :func:`run_sweep`.
 
-    ``status`` is "ok" (every point ok), "partial" (some points failed; see ``failures``
-    as (point_id, message) pairs) or "interrupted" (stopped by KeyboardInterrupt; the CSV
-    holds the finished points, in grid order, and a resume completes it).
+    Parameters
+    ----------
+    status : str
+        "ok" (every point ok), "partial" (some points failed; see ``failures``) or
+        "interrupted" (stopped by KeyboardInterrupt; the CSV holds the finished points, in
+        grid order, and a resume completes it).
+    message : str
+        One line: points ok, failed and resumed, and the CSV.
+    csv_path : pathlib.Path
+        The sweep CSV.
+    n_points : int
+        Points in the grid.
+    n_ok, n_error : int
+        Rows in the CSV with status "ok", "error".
+    n_skipped : int
+        Points kept from the journal on resume (not run again).
+    n_run : int
+        Points run by this call.
+    elapsed_s : float
+        Wall time of the call [s].
+    columns : list of str
+        The CSV's columns.
+    failures : list of tuple[str, str]
+        (point_id, message) of every "error" row.
     """
 
     status: str
@@ -105,6 +126,44 @@ def run_sweep(
     before work starts or any file is touched. A worker exception is recorded as status
     "error" with its message and the sweep goes on. ``resume`` keeps the rows already in
     the CSV (ok, and error unless ``retry_errors``).
+
+    Parameters
+    ----------
+    points : list of SweepPoint
+        The grid (:func:`grid_points`); ids must be distinct.
+    worker : Worker
+        ``worker(overrides, seed) -> {figure: value}``.
+    out_csv_path : str or os.PathLike
+        The sweep CSV.
+    workers : int, optional
+        Local processes (>= 0; None: os.cpu_count()); 0 runs in this process.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address or client, used instead of ``workers``; a client given
+        is not closed.
+    resume : bool, default False
+        Keep the rows already in the CSV and run only the other points.
+    progress : bool, default True
+        A tqdm bar.
+    validate_point : callable, optional
+        ``validate_point(overrides) -> list of str``, called for every point first.
+    retry_errors : bool, default False
+        On resume, run the "error" points again.
+    fingerprint : mapping of str to object, optional
+        The settings (:func:`~relaysim.batch.journal.sweep_fingerprint`).
+    connect_timeout_s : float, default 5.0
+        Timeout for connecting to a scheduler address [s].
+
+    Returns
+    -------
+    SweepResult
+        The counts, failures and status; the CSV is complete and in grid order.
+
+    Raises
+    ------
+    SweepError
+        Before any work or file is touched: duplicate point ids, bad ``workers``, a point
+        that does not validate, a journal that cannot be resumed, an unparsable or
+        unreachable scheduler, an unpicklable worker for a process pool.
     """
     t_start = time.perf_counter()
     path = Path(out_csv_path)
@@ -184,7 +243,18 @@ def _progress_bar(total: int, initial: int, enabled: bool):
 
 
 def read_sweep_csv(path: str | os.PathLike):
-    """The sweep CSV as a pandas DataFrame (point_id, seed and error kept as strings)."""
+    """The sweep CSV as a pandas DataFrame.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The sweep CSV.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point; point_id and error as strings, seed as nullable Int64.
+    """
     import pandas as pd
 
     return pd.read_csv(path, dtype={"point_id": str, "error": str, "seed": "Int64"})

@@ -18,7 +18,28 @@ from ..network.simulate import NetworkConfig, simulate_network
 def time_relay_matrix(
     windows, link_rate_bps, duration_s, method, **kw
 ) -> tuple[RelayMatrix, float]:
-    """relay_matrix and its wall time [s] (for the benchmark)."""
+    """relay_matrix and its wall time [s] (for the benchmark).
+
+    Parameters
+    ----------
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> contact windows, (K, 2) [s].
+    link_rate_bps : float
+        Probe<->orbiter link rate [bit/s].
+    duration_s : float
+        Length of the run [s].
+    method : str
+        The relay method ("auto", "fluid", "bundle", ...; see ``RELAY_METHODS``).
+    **kw
+        Passed on to :func:`~relaysim.network.relay.relay_matrix` (``bundle_bits``, ...).
+
+    Returns
+    -------
+    matrix : RelayMatrix
+        The relay matrix.
+    wall_s : float
+        Its wall time [s].
+    """
     t0 = time.perf_counter()
     out = relay_matrix(windows, link_rate_bps, duration_s, method=method, **kw)
     return out, time.perf_counter() - t0
@@ -35,8 +56,26 @@ def benchmark_network(
 
     Fluid (SimPy) and the pure min-plus/CGR computation run on the whole plan; bundle mode
     on its first bundle_duration_s (default 0.2 % of the run: ~1e7 events) and is
-    extrapolated linearly to duration_s. Returns numbers: wall times [s], SimPy event
-    counts, extrapolations and ratios.
+    extrapolated linearly to duration_s.
+
+    Parameters
+    ----------
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> contact windows, (K, 2) [s].
+    duration_s : float
+        Length of the run [s].
+    link_rate_bps : float, default 100e3
+        Probe<->orbiter link rate of the relay matrix [bit/s].
+    bundle_bits : float, default 1000.0
+        Bundle size in bundle mode [bit].
+    bundle_duration_s : float, optional
+        How much of the run bundle mode simulates [s] (default 0.2 % of it).
+
+    Returns
+    -------
+    dict of str to float
+        Wall times [s], SimPy event counts, their extrapolations to ``duration_s``, the
+        largest fluid-vs-pure difference of delivered bits [bit] and the ratios.
     """
     w = {k: validate_windows(v, duration_s) for k, v in windows.items()}
     tb = bundle_duration_s or 0.002 * duration_s

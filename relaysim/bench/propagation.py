@@ -49,6 +49,28 @@ def benchmark_propagation(
     The baseline runs ``baseline_orbits`` and is scaled to ``n_orbits`` (cost is linear in
     time for a bounded orbit); both use the same tolerances. Also reports the two end
     states' difference after ``baseline_orbits`` as an accuracy check [m].
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body.
+    gravity : GravityModel
+        Its gravity model.
+    y0 : numpy.ndarray
+        (6,) initial rotating-frame state [m, m/s] of a bound orbit.
+    n_orbits : float, default 100.0
+        Osculating periods propagated by the production paths.
+    baseline_orbits : float, default 10.0
+        Periods propagated by the RK45 baseline.
+    rtol : float, default 1e-11
+        Relative tolerance of every integrator.
+
+    Returns
+    -------
+    dict of str to float
+        orbits, ours_s, ours_nfev_per_orbit, solve_ivp_dop853_s, solve_ivp_nfev_per_orbit,
+        baseline_s (scaled to ``n_orbits``), baseline_nfev_per_orbit, ratio (baseline /
+        ours), end_state_difference_m, status (of our trajectory, a str).
     """
     period = osculating_period_s(y0, body)
     t0 = time.perf_counter()

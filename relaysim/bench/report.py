@@ -53,7 +53,24 @@ def _machine() -> str:
 def run_benchmarks(
     out_dir: Path, scenarios_dir: Path | None = None, full_reproduce: bool = True, progress=print
 ) -> Path:
-    """Run every benchmark; write ``out_dir/benchmarks.md``; return its path."""
+    """Run every benchmark; write ``out_dir/benchmarks.md``; return its path.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Output directory (created).
+    scenarios_dir : pathlib.Path, optional
+        Directory of the seed scenarios (default :func:`default_scenarios_dir`).
+    full_reproduce : bool, default True
+        Also time a full ``relaysim reproduce``.
+    progress : callable, default print
+        Called with one line of text as each benchmark starts.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_dir/benchmarks.md``.
+    """
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
     scen = {n: load_scenario_path(str(sdir / f"{n}.toml")) for n in SEED_003_SCENARIOS}
     sections: list[str] = []

@@ -18,8 +18,26 @@ def benchmark_trilateration(
 ) -> dict:
     """Batch Gauss-Newton (4 anchors, 4 iterations) vs scipy least_squares per fix.
 
-    Returns fixes/s of each (batch with 1 and ``workers`` threads), their ratio and the
-    largest position difference between the two on the scipy subset [m].
+    Random geometry: anchors and targets uniform in a 10 km cube (targets 20 km above),
+    range noise of seed 000's sigma, initial guesses off by N(0, 30 m) per axis.
+
+    Parameters
+    ----------
+    n_fixes : int, default 200000
+        Fixes of the batch solver.
+    n_scipy : int, default 300
+        Fixes of scipy's least_squares (the first of the same problems).
+    seed : int, default 0
+        Seed of the geometry and the noise.
+    workers : int, default 2
+        Threads of the second batch run (the first uses 1).
+
+    Returns
+    -------
+    dict
+        n_fixes, n_anchors, iterations, batch_fixes_per_s_<w>_threads, scipy_fixes_per_s,
+        speedup (the best batch / scipy) and max_diff_vs_scipy_m, the largest position
+        difference between the two on the scipy subset [m].
     """
     rng = np.random.default_rng(seed)
     p = rng.uniform(-5e3, 5e3, (n_fixes, 4, 3))

@@ -24,9 +24,29 @@ def benchmark_windows(
     """Wall time of :func:`find_windows_many` vs the 1 s sampler on the same trajectory.
 
     The sampler runs over at most ``max_sample_duration_s`` and its time is scaled
-    linearly to the full duration (``sample_extrapolated`` says so). Returns a dict:
-    find_s (best of ``repeats``), sample_s (full-duration estimate), sample_measured_s,
-    sample_fraction, sample_extrapolated, ratio = sample_s / find_s, n_windows.
+    linearly to the full duration (``sample_extrapolated`` says so).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The orbiter's trajectory.
+    sites : sequence of Site
+        The probes.
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+    sample_step_s : float, default 1.0
+        Step of the brute-force sampler [s].
+    max_sample_duration_s : float, optional
+        Longest span the sampler runs over [s] (default: the whole trajectory).
+    repeats : int, default 3
+        Runs of the root finder (the best counts; at least 1).
+
+    Returns
+    -------
+    dict
+        find_s (best of ``repeats``), sample_s (full-duration estimate),
+        sample_measured_s, sample_fraction, sample_extrapolated, ratio = sample_s /
+        find_s, n_windows (all sites).
     """
     best = math.inf
     for _ in range(max(repeats, 1)):

@@ -10,7 +10,14 @@ from ..scenario.model import Scenario
 
 
 def default_scenarios_dir() -> Path:
-    """``scenarios/`` of the working directory, else the one beside the package source."""
+    """``scenarios/`` of the working directory, else the one beside the package source.
+
+    Returns
+    -------
+    pathlib.Path
+        ``scenarios`` if it holds ``gaspra.toml``, else the repository's ``scenarios/``
+        (which need not exist in an installed package).
+    """
     here = Path("scenarios")
     if (here / "gaspra.toml").exists():
         return here
@@ -30,6 +37,16 @@ def bundled_scenario(
         Directory of the scenario files (default :func:`default_scenarios_dir`).
     sets : list of str, optional
         ``--set`` style overrides (``"duration_orbits=2"``).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        If the file is missing or does not validate.
     """
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
     return load_scenario_path(str(sdir / f"{name}.toml"), sets)

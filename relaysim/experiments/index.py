@@ -55,7 +55,20 @@ def _networking_summary(net: pd.DataFrame) -> pd.DataFrame:
 
 
 def index_markdown(rep, runs: dict) -> str:
-    """The README.md of ``reports/paper/``: every experiment's table beside the paper's."""
+    """The README.md of ``reports/paper/``: every experiment's table beside the paper's.
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The reproduction's tables and timings [s].
+    runs : dict
+        Seed 003 scenario name -> its run's tables (the keys name the per-scenario timings).
+
+    Returns
+    -------
+    str
+        Markdown, ending in a newline.
+    """
     L = _header(rep, runs)
     L += _seed003_orbits_and_visibility(rep.tables)
     L += _seed003_rates_and_relay(rep, runs)

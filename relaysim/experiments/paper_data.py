@@ -100,7 +100,20 @@ def _delay(text: str) -> pd.DataFrame:
 
 
 def rebuild(seeds_dir: Path, out_dir: Path | None = None) -> dict[str, pd.DataFrame]:
-    """Parse the seed texts in ``seeds_dir``; write the CSVs into ``out_dir`` if given."""
+    """Parse the seed texts in ``seeds_dir``; write the CSVs into ``out_dir`` if given.
+
+    Parameters
+    ----------
+    seeds_dir : pathlib.Path
+        Directory with the seed texts :data:`SEED_003` and :data:`SEED_000`.
+    out_dir : pathlib.Path, optional
+        Where to write the CSVs (``relaysim/data/`` to update the bundled ones).
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        File name of :data:`FILES` -> table, values as printed (kbit/s, km, ms, m/s).
+    """
     t003 = (Path(seeds_dir) / SEED_003).read_text()
     t000 = (Path(seeds_dir) / SEED_000).read_text()
     frames = dict(
@@ -124,7 +137,18 @@ def rebuild(seeds_dir: Path, out_dir: Path | None = None) -> dict[str, pd.DataFr
 
 
 def load(name: str) -> pd.DataFrame:
-    """One bundled paper table by file name (see :data:`FILES`)."""
+    """One bundled paper table by file name (see :data:`FILES`).
+
+    Parameters
+    ----------
+    name : str
+        A file name of :data:`FILES`, e.g. ``"seed003_table2_visibility.csv"``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table, its unit in each column name.
+    """
     with resources.files("relaysim").joinpath("data", name).open("r") as fh:
         return pd.read_csv(fh)
 

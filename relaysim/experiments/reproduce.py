@@ -36,6 +36,20 @@ BULKY_TABLES = ("contacts", "buffer_timeseries")
 
 @dataclass
 class Reproduction:
+    """What :func:`reproduce` made.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The output directory.
+    tables : dict of str to pandas.DataFrame
+        Table name (the CSV's stem in ``out_dir``) -> table.
+    timings_s : dict of str to float
+        Scenario or experiment -> wall time [s].
+    figures : list of str
+        File names of the figures in ``out_dir``.
+    """
+
     out_dir: Path
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
@@ -74,7 +88,23 @@ def _with_paper(
 
 
 def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame]:
-    """orbit_statistics, visibility_probability, send_rates, networking_rates, buffer_peaks."""
+    """orbit_statistics, visibility_probability, send_rates, networking_rates, buffer_peaks.
+
+    Each of our seed 003 tables, all scenarios stacked, beside the paper's value, the
+    difference and the relative difference.
+
+    Parameters
+    ----------
+    runs : dict of str to dict of str to pandas.DataFrame
+        Scenario name -> its run's tables ("orbit", "visibility", "rates", "network",
+        "buffers").
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Table name -> table; a table whose runs have no input table is left out (but
+        "orbit_statistics" and "visibility_probability" are always there).
+    """
 
     def cat(name):
         parts = [t[name].assign(scenario=s) for s, t in runs.items() if name in t]
@@ -163,7 +193,29 @@ def reproduce(
     progress: bool = False,
     ensemble_members: int = 20,
 ) -> Reproduction:
-    """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``."""
+    """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Output directory (created); each seed 003 scenario's run goes into a subdirectory.
+    scenarios_dir : pathlib.Path, optional
+        Directory of the seed scenarios (default :func:`default_scenarios_dir`).
+    workers : int, optional
+        Processes of the pool for the scenarios, regression, ensemble and site fits
+        (None: the cores).
+    n_runs : int, default 100
+        Monte Carlo runs of each ranging experiment.
+    progress : bool, default False
+        A tqdm bar.
+    ensemble_members : int, default 20
+        Members of the Tempel 2 ensemble.
+
+    Returns
+    -------
+    Reproduction
+        The tables, timings and figures written.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rep = Reproduction(out_dir)

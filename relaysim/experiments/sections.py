@@ -19,7 +19,14 @@ ALPHA_BAND = (0.1, 0.2)
 
 
 def precision_note() -> str:
-    """What the CSVs hold in time: the root finder's tolerance, exact floats."""
+    """What the CSVs hold in time: the root finder's tolerance, exact floats.
+
+    Returns
+    -------
+    str
+        One Markdown paragraph; the tolerance is read from ``find_windows_many``'s
+        ``tol_s`` default.
+    """
     tol = inspect.signature(find_windows_many).parameters["tol_s"].default
     return (
         f"Times: contact-window edges are bisection brackets of width ≤ {tol * 1e3:g} ms "
@@ -39,7 +46,19 @@ def _best_single_alpha(alpha: np.ndarray, half_width: float) -> tuple[float, int
 
 
 def send_rate_claim(sr: pd.DataFrame) -> list[str]:
-    """What the paper's Table 3 says about α (column paper_implied_alpha of send_rates)."""
+    """What the paper's Table 3 says about α (column paper_implied_alpha of send_rates).
+
+    Parameters
+    ----------
+    sr : pandas.DataFrame
+        The send_rates table (columns paper_implied_alpha, paper_value [bit/s], scenario,
+        probe).
+
+    Returns
+    -------
+    list of str
+        Markdown lines: one paragraph and a blank line.
+    """
     a = sr["paper_implied_alpha"].dropna().to_numpy()
     paper_kbps = sr["paper_value"].dropna().to_numpy() / 1e3
     lo, hi = ALPHA_BAND
@@ -67,7 +86,21 @@ def send_rate_claim(sr: pd.DataFrame) -> list[str]:
 
 
 def relay_claims(net: pd.DataFrame, whatif: pd.DataFrame | None) -> list[str]:
-    """The paper's systematic shortfall below link × min p, and the what-if that fits it."""
+    """The paper's systematic shortfall below link × min p, and the what-if that fits it.
+
+    Parameters
+    ----------
+    net : pandas.DataFrame
+        The networking_rates table (paper_value, paper_link_x_min_p_bps,
+        effective_rate_bps, approx_min_p_rate_bps [bit/s]).
+    whatif : pandas.DataFrame or None
+        The relay_loss_whatif table; None or empty leaves out its paragraph.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     paper = (net.paper_value / net.paper_link_x_min_p_bps).dropna()
     ours = net.effective_rate_bps / net.approx_min_p_rate_bps
     L = [
@@ -110,7 +143,21 @@ def relay_claims(net: pd.DataFrame, whatif: pd.DataFrame | None) -> list[str]:
 
 
 def ensemble_section(summary: pd.DataFrame, vis: pd.DataFrame) -> list[str]:
-    """Tempel 2's spread over nearby initial states beside the paper's Table 2."""
+    """Tempel 2's spread over nearby initial states beside the paper's Table 2.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The tempel2_ensemble table (quantity visible_fraction per probe and
+        mean_relay_rate_bps; min, mean, max, std, nominal, n_members, n_not_ok).
+    vis : pandas.DataFrame
+        The visibility_probability table (its tempel2 rows' paper_value).
+
+    Returns
+    -------
+    list of str
+        Markdown lines: a heading, a paragraph and two tables.
+    """
     s = summary[summary.quantity == "visible_fraction"].copy()
     paper = vis[vis.scenario == "tempel2"].set_index("probe")["paper_value"]
     s["paper_value"] = s.probe.map(paper)
@@ -154,9 +201,22 @@ def ensemble_section(summary: pd.DataFrame, vis: pd.DataFrame) -> list[str]:
 
 
 def regression_section(reg: pd.DataFrame, vis: pd.DataFrame | None = None) -> list[str]:
-    """The fixed-site visibility table (committed: a physics change shows as a diff); if
-    ``vis`` (visibility_probability) is given, the cross-check of its sites that coincide
-    with a scenario probe."""
+    """The fixed-site visibility table (committed: a physics change shows as a diff).
+
+    Parameters
+    ----------
+    reg : pandas.DataFrame
+        The visibility_regression table (site, scenario, lat_deg, lon_deg, gravity,
+        n_orbits, visible_fraction).
+    vis : pandas.DataFrame, optional
+        The visibility_probability table; if given, the section cross-checks the sites that
+        coincide with a scenario probe.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: a heading, a paragraph and the table, one column per scenario.
+    """
     wide = reg.pivot_table(
         index="site", columns="scenario", values="visible_fraction", sort=False
     ).reset_index()
@@ -188,7 +248,20 @@ def regression_section(reg: pd.DataFrame, vis: pd.DataFrame | None = None) -> li
 
 
 def delay_claim(delay: pd.DataFrame, orbit: pd.DataFrame) -> list[str]:
-    """The delay table's distance is the orbit table's range while visible; the 100 ms row."""
+    """The delay table's distance is the orbit table's range while visible; the 100 ms row.
+
+    Parameters
+    ----------
+    delay : pandas.DataFrame
+        The delay_analysis table (body, quantity, statistic, delay_ms, value, paper_value).
+    orbit : pandas.DataFrame
+        The orbit_statistics table, with a vesta2 row.
+
+    Returns
+    -------
+    list of str
+        Markdown lines: one paragraph and a blank line.
+    """
     v = delay[(delay.body == "vesta") & (delay.quantity == "distance_moved_paper_m")]
     row = v[(v.delay_ms == 100.0) & (v.statistic == "mean")].iloc[0]
     dist = delay[(delay.quantity == "distance_to_surface_m") & (delay.body == "vesta")]

@@ -30,11 +30,33 @@ def plot_buffers(
 ):
     """Plot breakpoints {node: (M, 2) [t_s, bits]} as kbit vs hours; returns the Axes.
 
-    nodes: which series to draw (default: all). Lines join breakpoints, which is the
-    exact trajectory in fluid mode and the step function in bundle mode. With more than
-    ``max_lines`` nodes: the ``top`` nodes by peak as lines, and a band from the minimum
-    to the maximum over all nodes with their median, interpolated on ``grid_points``
-    times (the band may round a peak between grid times down; the lines are exact).
+    Lines join breakpoints, which is the exact trajectory in fluid mode and the step
+    function in bundle mode. With more than ``max_lines`` nodes: the ``top`` nodes by peak
+    as lines, and a band from the minimum to the maximum over all nodes with their median,
+    interpolated on ``grid_points`` times (the band may round a peak between grid times
+    down; the lines are exact).
+
+    Parameters
+    ----------
+    timeseries : mapping of str to numpy.ndarray
+        Node -> (M, 2) breakpoints [t_s, bits]; empty series are skipped.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new 8 x 4.5 in figure).
+    nodes : list of str, optional
+        Which series to draw (default: all).
+    title : str, optional
+        The Axes title.
+    max_lines : int, default MAX_LINES
+        Most series drawn one line each.
+    top : int, default 5
+        Lines drawn above ``max_lines``.
+    grid_points : int, default 2000
+        Times of the band's grid.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``, or the new Axes.
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(8, 4.5))

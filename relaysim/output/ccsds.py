@@ -76,7 +76,17 @@ FRAME_COMMENT = (
 
 
 class RangeRecord(Protocol):
-    """What :func:`write_tdm` needs of a ranging record (network layer's RangeRecord)."""
+    """What :func:`write_tdm` needs of a ranging record (network layer's RangeRecord).
+
+    Attributes
+    ----------
+    t_tx_s, t_rx_s : float
+        Transmit and receive times at the orbiter [s].
+    orbiter, probe : str
+        The node names.
+    measured_range_m : float
+        One-way-equivalent range c (t_rx - t_tx - d) / 2 [m].
+    """
 
     t_tx_s: float
     t_rx_s: float
@@ -87,8 +97,19 @@ class RangeRecord(Protocol):
 
 @dataclass(frozen=True)
 class EphemerisSegment:
-    """One OEM segment read back: ``t_s`` (N,) seconds since ``epoch``; ``state_m``
-    (N, 6) [m, m/s] in the file's inertial frame; the metadata as strings."""
+    """One OEM segment read back.
+
+    Parameters
+    ----------
+    object_name, center_name, ref_frame, time_system : str
+        The segment's metadata.
+    t_s : numpy.ndarray
+        (N,) seconds since the reader's ``epoch`` [s].
+    state_m : numpy.ndarray
+        (N, 6) states [m, m/s] in the file's inertial frame.
+    comments : list of str
+        The metadata's COMMENT lines.
+    """
 
     object_name: str
     center_name: str
@@ -101,8 +122,21 @@ class EphemerisSegment:
 
 @dataclass(frozen=True)
 class RangeTrack:
-    """One TDM segment read back: ``t_rx_s`` (N,) seconds since ``epoch`` (receive
-    times) and ``range_m`` (N,) one-way-equivalent ranges [m]."""
+    """One TDM segment read back.
+
+    Parameters
+    ----------
+    orbiter, probe : str
+        PARTICIPANT_1 and PARTICIPANT_2 ("" if absent).
+    time_system, mode, path : str
+        The segment's metadata ("" for an absent mode or path).
+    t_rx_s : numpy.ndarray
+        (N,) receive times, seconds since the reader's ``epoch`` [s].
+    range_m : numpy.ndarray
+        (N,) one-way-equivalent ranges [m].
+    comments : list of str
+        The metadata's COMMENT lines.
+    """
 
     orbiter: str
     probe: str
@@ -132,14 +166,50 @@ def _epoch_ns(epoch: str | np.datetime64) -> np.datetime64:
 
 
 def epoch_strings(t_s: np.ndarray, epoch: str | np.datetime64 = DEFAULT_EPOCH) -> list[str]:
-    """Times (N,) [s since epoch] -> CCSDS epoch strings with nanoseconds."""
+    """Times (N,) [s since epoch] -> CCSDS epoch strings with nanoseconds.
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray
+        (N,) times since ``epoch`` [s], rounded to whole nanoseconds.
+    epoch : str or numpy.datetime64, default DEFAULT_EPOCH
+        Calendar instant of t = 0 (YYYY-MM-DDThh:mm:ss[.f][Z] or YYYY-DDDThh:mm:ss[.f]).
+
+    Returns
+    -------
+    list of str
+        N ISO strings with 9 decimals.
+
+    Raises
+    ------
+    ValueError
+        If ``epoch`` is not an ISO date-time.
+    """
     ns = np.rint(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64)
     stamps = _epoch_ns(epoch) + ns.astype("timedelta64[ns]")
     return list(np.datetime_as_string(stamps, unit="ns"))
 
 
 def seconds_since(stamps: Iterable[str], epoch: str | np.datetime64 = DEFAULT_EPOCH):
-    """CCSDS epoch strings -> (N,) float seconds since ``epoch``."""
+    """CCSDS epoch strings -> (N,) float seconds since ``epoch``.
+
+    Parameters
+    ----------
+    stamps : iterable of str
+        Epochs, in either form :func:`epoch_strings` accepts for ``epoch``.
+    epoch : str or numpy.datetime64, default DEFAULT_EPOCH
+        Calendar instant of t = 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) seconds since ``epoch`` [s], from exact nanoseconds with one rounding.
+
+    Raises
+    ------
+    ValueError
+        If a stamp or ``epoch`` is not an ISO date-time.
+    """
     e = _epoch_ns(epoch)
     ns = np.array([(_epoch_ns(s) - e).astype(np.int64) for s in stamps], dtype=np.int64)
     whole, frac = np.divmod(ns, 1_000_000_000)  # exact split, then one rounding
@@ -190,8 +260,41 @@ def write_oem(
     included) as a CCSDS OEM to ``dest`` (open text file or path). CENTER_NAME is
     ``center_name`` (the body), OBJECT_NAME/OBJECT_ID the trajectory name. A trajectory
     that ended early (impact/escape) gets a COMMENT with its status and message.
-    ``creation_date`` defaults to ``epoch`` so output is reproducible. Returns the
-    number of state vectors written."""
+    ``creation_date`` defaults to ``epoch`` so output is reproducible.
+
+    Parameters
+    ----------
+    dest : text file, str or os.PathLike
+        Where to write.
+    trajectories : Trajectory or sequence of Trajectory
+        One segment each.
+    step_s : float
+        Largest sampling step [s] (> 0).
+    center_name : str
+        CENTER_NAME (the body).
+    epoch : str, default DEFAULT_EPOCH
+        Calendar instant of t = 0.
+    time_system : str, default "TDB"
+        TIME_SYSTEM, one of :data:`TIME_SYSTEMS`.
+    ref_frame : str, default "ICRF"
+        REF_FRAME (nominal, see the module docstring).
+    fmt : str, default "kvn"
+        "kvn" or "xml".
+    originator : str, default "relaysim"
+        ORIGINATOR.
+    creation_date : str, optional
+        CREATION_DATE (default ``epoch``).
+
+    Returns
+    -------
+    int
+        State vectors written.
+
+    Raises
+    ------
+    ValueError
+        If ``step_s`` is not > 0, or ``fmt`` or ``time_system`` is unknown.
+    """
     _check_time_system(time_system)
     data_format = _format(fmt)
     if not step_s > 0:
@@ -242,7 +345,25 @@ def write_oem(
 
 def read_oem(src, epoch: str = DEFAULT_EPOCH) -> list[EphemerisSegment]:
     """Parse an OEM (KVN or XML, open file or path) back to SI arrays, times relative
-    to ``epoch``. Positions/velocities without a units attribute are km and km/s."""
+    to ``epoch``. Positions/velocities without a units attribute are km and km/s.
+
+    Parameters
+    ----------
+    src : text file, str or os.PathLike
+        The OEM.
+    epoch : str, default DEFAULT_EPOCH
+        Calendar instant of t = 0.
+
+    Returns
+    -------
+    list of EphemerisSegment
+        One per segment, in file order.
+
+    Raises
+    ------
+    ValueError
+        If the file is not an OEM.
+    """
     oem = _load(src)
     if not isinstance(oem, Oem):
         raise ValueError(f"not an OEM: parsed as {type(oem).__name__}")
@@ -284,8 +405,36 @@ def write_tdm(
 ) -> int:
     """Write two-way ranges as a CCSDS TDM to ``dest`` (open text file or path): one
     segment per (orbiter, probe) in order of first appearance, observations sorted by
-    receive time. Returns the number of RANGE observations written (0 records -> a
-    ValueError, since a TDM needs at least one segment)."""
+    receive time.
+
+    Parameters
+    ----------
+    dest : text file, str or os.PathLike
+        Where to write.
+    records : iterable of RangeRecord
+        The exchanges.
+    epoch : str, default DEFAULT_EPOCH
+        Calendar instant of t = 0.
+    time_system : str, default "TDB"
+        TIME_SYSTEM, one of :data:`TIME_SYSTEMS`.
+    fmt : str, default "kvn"
+        "kvn" or "xml".
+    originator : str, default "relaysim"
+        ORIGINATOR.
+    creation_date : str, optional
+        CREATION_DATE (default ``epoch``).
+
+    Returns
+    -------
+    int
+        RANGE observations written.
+
+    Raises
+    ------
+    ValueError
+        If there are no records (a TDM needs at least one segment), or ``fmt`` or
+        ``time_system`` is unknown.
+    """
     _check_time_system(time_system)
     data_format = _format(fmt)
     tracks: dict[tuple[str, str], list[RangeRecord]] = {}
@@ -334,8 +483,26 @@ _RANGE_TO_M = {"km": 1000.0, "KM": 1000.0}
 
 def read_tdm(src, epoch: str = DEFAULT_EPOCH) -> list[RangeTrack]:
     """Parse a TDM of RANGE observations (KVN or XML, open file or path) back to SI
-    arrays, receive times relative to ``epoch``. Only RANGE_UNITS km is converted
-    (ranges in s or RU raise a ValueError: they need the link's conversion)."""
+    arrays, receive times relative to ``epoch``. Only RANGE_UNITS km is converted.
+
+    Parameters
+    ----------
+    src : text file, str or os.PathLike
+        The TDM.
+    epoch : str, default DEFAULT_EPOCH
+        Calendar instant of t = 0.
+
+    Returns
+    -------
+    list of RangeTrack
+        One per segment, in file order (observations without a RANGE left out).
+
+    Raises
+    ------
+    ValueError
+        If the file is not a TDM, or a segment's ranges are in s or RU (they need the
+        link's conversion).
+    """
     tdm = _load(src)
     if not isinstance(tdm, Tdm):
         raise ValueError(f"not a TDM: parsed as {type(tdm).__name__}")

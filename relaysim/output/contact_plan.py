@@ -41,7 +41,17 @@ Contact = tuple[str, str, float, float]  # (orbiter, probe, start_s, end_s)
 
 @dataclass(frozen=True)
 class IonContact:
-    """One ``a contact`` line: [start_s, stop_s] whole seconds, rate bytes/s."""
+    """One ``a contact`` line (one direction).
+
+    Parameters
+    ----------
+    start_s, stop_s : int
+        Whole seconds after t = 0 [s].
+    from_node, to_node : int
+        ION node numbers, sender first.
+    rate_bytes_s : int
+        Transmission rate [byte/s].
+    """
 
     start_s: int
     stop_s: int
@@ -52,7 +62,17 @@ class IonContact:
 
 @dataclass(frozen=True)
 class IonRange:
-    """One ``a range`` line: [start_s, stop_s] whole seconds, OWLT whole seconds."""
+    """One ``a range`` line.
+
+    Parameters
+    ----------
+    start_s, stop_s : int
+        Whole seconds after t = 0 [s].
+    from_node, to_node : int
+        ION node numbers (written lower first: the range then holds both ways).
+    owlt_s : int
+        One-way light time, whole seconds [s].
+    """
 
     start_s: int
     stop_s: int
@@ -63,7 +83,17 @@ class IonRange:
 
 @dataclass(frozen=True)
 class ContactPlan:
-    """A parsed contact plan; ``skipped`` lists (line number, text) of other commands."""
+    """A parsed contact plan.
+
+    Parameters
+    ----------
+    contacts : list of IonContact
+        The ``a contact`` lines, in file order.
+    ranges : list of IonRange
+        The ``a range`` lines, in file order.
+    skipped : list of tuple[int, str]
+        (line number, text) of the other commands.
+    """
 
     contacts: list[IonContact]
     ranges: list[IonRange]
@@ -73,7 +103,27 @@ class ContactPlan:
 def ion_node_numbers(
     orbiters: Sequence[str], probes: Sequence[str], earth: str | None = "earth"
 ) -> dict[str, int]:
-    """Node numbers: Earth 1, orbiters 10.., probes 100.. (in the given order)."""
+    """Node numbers: Earth 1, orbiters 10.., probes 100.. (in the given order).
+
+    Parameters
+    ----------
+    orbiters : sequence of str
+        Orbiter names (at most 90).
+    probes : sequence of str
+        Probe names.
+    earth : str or None, default "earth"
+        The Earth node's name; None: no Earth node.
+
+    Returns
+    -------
+    dict of str to int
+        Node name -> CBHE ipn node number.
+
+    Raises
+    ------
+    ValueError
+        If the names are not unique or there are more than 90 orbiters.
+    """
     names = ([earth] if earth else []) + list(orbiters) + list(probes)
     if len(set(names)) != len(names):
         raise ValueError(f"node names must be unique, got {names}")
@@ -108,11 +158,34 @@ def write_ion_contact_plan(
 ) -> int:
     """Write ``a contact`` / ``a range`` lines for ``contacts`` to the open text file fh.
 
-    contacts: (orbiter, probe, start_s, end_s) tuples [s after t = 0].
-    rates_bps: link rate [bit/s], one float, a mapping (orbiter, probe) -> rate, or a
-    sequence aligned with contacts (same in both directions).
-    owlt_s: one-way light time [s], same three forms (e.g. max range in the window / c).
-    Returns the number of windows written (each gives 2 contacts and 1 range).
+    Rounding as in the module docstring; a window shorter than a whole second is left out.
+
+    Parameters
+    ----------
+    fh : text file
+        Open for writing.
+    contacts : sequence of tuple[str, str, float, float]
+        (orbiter, probe, start_s, end_s) [s after t = 0].
+    rates_bps : float, mapping or sequence
+        Link rate [bit/s]: one float, a mapping (orbiter, probe) -> rate, or a sequence
+        aligned with ``contacts`` (same in both directions).
+    owlt_s : float, mapping or sequence
+        One-way light time [s], same three forms (``relaysim run`` gives each link's mean
+        range while visible / c).
+    node_numbers : mapping of str to int
+        Node name -> number (:func:`ion_node_numbers`).
+
+    Returns
+    -------
+    int
+        Windows written (each gives 2 contacts and 1 range).
+
+    Raises
+    ------
+    KeyError
+        If a pair has no rate or light time, or a node no number.
+    ValueError
+        If a rate is below 8 bit/s, or a sequence does not match ``contacts``.
     """
     rates = _per_contact(rates_bps, contacts, "rates_bps")
     owlts = _per_contact(owlt_s, contacts, "owlt_s")
@@ -150,11 +223,36 @@ def write_ion_earth_links(
     ``a range`` (Earth's node number first) per orbiter, after a comment line that states
     the OWLT placeholder.
 
-    spans_s: orbiter -> (start_s, end_s) [s after t = 0] when its Earth link is up (the
-    model's link is always up: the orbiter's whole trajectory).
-    rate_bps: downlink rate [bit/s], finite and >= 8. owlt_s: one-way light time to Earth
-    [s], a placeholder (Earth's distance is not a scenario quantity).
-    Rounding as for :func:`write_ion_contact_plan`. Returns the number of contacts written.
+    Rounding as for :func:`write_ion_contact_plan`.
+
+    Parameters
+    ----------
+    fh : text file
+        Open for writing.
+    spans_s : mapping of str to tuple[float, float]
+        Orbiter -> (start_s, end_s) [s after t = 0] when its Earth link is up (the model's
+        link is always up: the orbiter's whole trajectory).
+    rate_bps : float
+        Downlink rate [bit/s], finite and >= 8.
+    owlt_s : float
+        One-way light time to Earth [s], a placeholder (Earth's distance is not a
+        scenario quantity); finite and >= 0.
+    node_numbers : mapping of str to int
+        Node name -> number, Earth's included.
+    earth : str, default "earth"
+        The Earth node's name.
+
+    Returns
+    -------
+    int
+        Contacts written.
+
+    Raises
+    ------
+    ValueError
+        If ``rate_bps`` or ``owlt_s`` is out of range.
+    KeyError
+        If an orbiter (or Earth) has no node number.
     """
     if not (math.isfinite(rate_bps) and rate_bps >= 8.0):
         raise ValueError(f"earth rate {rate_bps} bit/s: must be finite and >= 8 bit/s")
@@ -193,7 +291,22 @@ def read_ion_contact_plan(fh: TextIO) -> ContactPlan:
     """Parse ``a contact`` and ``a range`` lines from the open text file fh.
 
     Comments (#) and blank lines are ignored; other commands are kept in ``skipped``.
-    A malformed contact/range line raises ValueError naming the line number.
+
+    Parameters
+    ----------
+    fh : text file
+        Open for reading.
+
+    Returns
+    -------
+    ContactPlan
+        The contacts, ranges and skipped lines.
+
+    Raises
+    ------
+    ValueError
+        Naming the line number, for a malformed contact/range line, a time that is not
+        relative ("+ss"), or a stop time not later than the start.
     """
     contacts, ranges, skipped = [], [], []
     for line_no, raw in enumerate(fh, start=1):

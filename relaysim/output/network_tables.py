@@ -58,14 +58,37 @@ NETWORK_COLUMNS = [
 
 
 def rates_table(result: NetworkResult) -> pd.DataFrame:
-    """One row per probe: visible fraction, alpha, data and send rates [bit/s]."""
+    """One row per probe: visible fraction, alpha, data and send rates [bit/s].
+
+    Parameters
+    ----------
+    result : NetworkResult
+        The network run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        rates.csv, columns :data:`RATES_COLUMNS`.
+    """
     rows = [[getattr(r, c) for c in RATES_COLUMNS] for r in result.rates]
     return pd.DataFrame(rows, columns=RATES_COLUMNS)
 
 
 def buffers_table(result: NetworkResult) -> pd.DataFrame:
-    """One row per node (probes, orbiters, earth) [bit], [s]; latency columns (end to
-    end, per source probe) in bundle mode."""
+    """One row per node (probes, orbiters, earth) [bit], [s].
+
+    Parameters
+    ----------
+    result : NetworkResult
+        The network run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        buffers.csv: :data:`BUFFERS_COLUMNS`, :data:`BUFFERS_EXTRA_COLUMNS` and, in bundle
+        mode, :data:`LATENCY_COLUMNS` (end to end, per source probe; empty for a node
+        without latencies).
+    """
     bundle = result.fidelity == "bundle"
     rows = []
     for s in result.nodes.values():
@@ -80,7 +103,18 @@ def buffers_table(result: NetworkResult) -> pd.DataFrame:
 
 
 def bit_balance_table(result: NetworkResult) -> pd.DataFrame:
-    """bit_balance.csv: the run's bit balance in one row [bit] (BIT_BALANCE_COLUMNS)."""
+    """bit_balance.csv: the run's bit balance in one row [bit] (BIT_BALANCE_COLUMNS).
+
+    Parameters
+    ----------
+    result : NetworkResult
+        The network run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row; ``residual_bits`` is the balance error (rounding, ~0).
+    """
     row = [
         result.generated_bits,
         result.delivered_bits,
@@ -93,7 +127,18 @@ def bit_balance_table(result: NetworkResult) -> pd.DataFrame:
 
 
 def buffer_timeseries_table(result: NetworkResult) -> pd.DataFrame:
-    """Long format (node, t_s, bits): the breakpoints of every node's buffer level."""
+    """Long format (node, t_s, bits): the breakpoints of every node's buffer level.
+
+    Parameters
+    ----------
+    result : NetworkResult
+        The network run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        buffer_timeseries.csv: node, t_s [s], bits [bit], node by node.
+    """
     frames = [
         pd.DataFrame({"node": node, "t_s": s[:, 0], "bits": s[:, 1]})
         for node, s in result.timeseries.items()
@@ -104,7 +149,19 @@ def buffer_timeseries_table(result: NetworkResult) -> pd.DataFrame:
 
 
 def network_table(relay: RelayMatrix | NetworkResult) -> pd.DataFrame:
-    """One row per ordered probe pair of the §4 relay experiment."""
+    """One row per ordered probe pair of the §4 relay experiment.
+
+    Parameters
+    ----------
+    relay : RelayMatrix or NetworkResult
+        The relay matrix, or a network run (its ``relay``, which may be None).
+
+    Returns
+    -------
+    pandas.DataFrame
+        network.csv, columns :data:`NETWORK_COLUMNS` [bit/s], [bit]; no rows without a
+        matrix.
+    """
     if isinstance(relay, NetworkResult):
         relay = relay.relay
     pairs = relay.pairs if relay is not None else ()
@@ -114,7 +171,19 @@ def network_table(relay: RelayMatrix | NetworkResult) -> pd.DataFrame:
 
 
 def network_matrix(relay: RelayMatrix, unit_bps: float = 1e3) -> pd.DataFrame:
-    """The effective rates as a src x dst matrix in units of unit_bps (kbit/s default),
-    laid out like seed 003 Tables 4-9."""
+    """The effective rates as a src x dst matrix, laid out like seed 003 Tables 4-9.
+
+    Parameters
+    ----------
+    relay : RelayMatrix
+        The relay matrix.
+    unit_bps : float, default 1e3
+        The unit of the entries [bit/s] (default kbit/s).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index src, columns dst; NaN on the diagonal.
+    """
     df = network_table(relay)
     return df.pivot(index="src", columns="dst", values="effective_rate_bps") / unit_bps

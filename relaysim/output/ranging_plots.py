@@ -18,7 +18,22 @@ def _axes(ax, size=(7.0, 4.2)):
 
 def plot_pass_errors(df: pd.DataFrame, iterations: int, ax=None):
     """Figs 2-4: RMS orbiter position error along the pass, LLS 4 probes and Gauss-Newton
-    with 3 and 4 probes at ``iterations``, with the CRLB of 3 and 4 probes (dashed)."""
+    with 3 and 4 probes at ``iterations``, with the CRLB of 3 and 4 probes (dashed).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`~relaysim.experiments.seed000.ranging.orbiter_pass_experiment`.
+    iterations : int
+        The Gauss-Newton iteration count shown.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new Figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     lls = df[df["method"] == "lls"]
     ax.plot(lls["sample"], lls["rms_error_m"], label="LLS 4 probes")
@@ -39,7 +54,20 @@ def plot_pass_errors(df: pd.DataFrame, iterations: int, ax=None):
 
 
 def plot_noise_levels(df: pd.DataFrame, ax=None):
-    """Fig 5: RMS error along the pass, Gauss-Newton 4 probes to convergence, per noise."""
+    """Fig 5: RMS error along the pass, Gauss-Newton 4 probes to convergence, per noise.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`~relaysim.experiments.seed000.ranging.noise_level_experiment`.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new Figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     for var, g in df.groupby("variance_m2"):
         line = ax.plot(g["sample"], g["rms_error_m"], label=f"sigma^2 = {var:g} m^2")[0]
@@ -53,8 +81,22 @@ def plot_noise_levels(df: pd.DataFrame, ax=None):
 
 
 def plot_probe_pass(df: pd.DataFrame, min_samples: int = 3, ax=None):
-    """Figs 6-7: RMS probe position error vs samples along the pass, per rate (Fig 7:
-    min_samples=14)."""
+    """Figs 6-7: RMS probe position error vs samples along the pass, per rate.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`~relaysim.experiments.seed000.ranging.probe_pass_experiment`.
+    min_samples : int, default 3
+        Smallest full-rate sample count shown (Fig 7: 14).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new Figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     for rate, g in df[df["n_samples"] >= min_samples].groupby("rate", sort=False):
         ax.plot(g["n_samples"], g["rms_error_m"], label=f"rate {rate}")
@@ -67,7 +109,21 @@ def plot_probe_pass(df: pd.DataFrame, min_samples: int = 3, ax=None):
 
 
 def save_ranging_figures(frames: dict[str, pd.DataFrame], out_dir) -> list:
-    """Write fig2-fig7 PNGs from run_ranging_experiments' frames; returns the paths."""
+    """Write fig2-fig7 PNGs from run_ranging_experiments' frames; returns the paths.
+
+    Parameters
+    ----------
+    frames : dict of str to pandas.DataFrame
+        From :func:`~relaysim.experiments.seed000.ranging.run_ranging_experiments`
+        ("orbiter_pass", "noise_levels", "probe_pass" are read).
+    out_dir : str or pathlib.Path
+        Output directory (created).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The six PNG files.
+    """
     from pathlib import Path
 
     out = Path(out_dir)

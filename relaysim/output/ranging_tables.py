@@ -11,7 +11,19 @@ FIXES_COLUMNS = ["t_s", "target", "method", "n_anchors", "error_m", "crlb_m"]
 
 
 def ranges_frame(result) -> pd.DataFrame:
-    """ranges.csv rows (one per exchange) from a RangingResult; contract columns first."""
+    """ranges.csv rows (one per exchange) from a RangingResult; contract columns first.
+
+    Parameters
+    ----------
+    result : RangingResult
+        The ranging stage's result.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`RANGES_COLUMNS` then the other fields, each position vector split into
+        ``<name>_x_m``, ``_y_m``, ``_z_m`` columns [m].
+    """
     rows = [asdict(r) for r in result.ranges]
     df = pd.DataFrame(rows, columns=list(rows[0]) if rows else RANGES_COLUMNS)
     for k in ("r_orbiter_tx_m", "r_orbiter_rx_m", "r_probe_m"):
@@ -22,7 +34,19 @@ def ranges_frame(result) -> pd.DataFrame:
 
 
 def fixes_frame(result) -> pd.DataFrame:
-    """fixes.csv rows (one per fix) from a RangingResult; contract columns first."""
+    """fixes.csv rows (one per fix) from a RangingResult; contract columns first.
+
+    Parameters
+    ----------
+    result : RangingResult
+        The ranging stage's result.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`FIXES_COLUMNS` then the other fields, the fix position split into x_m,
+        y_m, z_m [m].
+    """
     rows = [asdict(f) for f in result.fixes]
     df = pd.DataFrame(rows, columns=list(rows[0]) if rows else FIXES_COLUMNS)
     if "position_m" in df:
@@ -33,7 +57,19 @@ def fixes_frame(result) -> pd.DataFrame:
 
 def delay_tables(delay_df: pd.DataFrame) -> pd.DataFrame:
     """Seed 000 Tables 1-2 layout: rows quantity x delay x statistic, columns per body
-    (ours) and per body (paper)."""
+    (ours) and per body (paper).
+
+    Parameters
+    ----------
+    delay_df : pandas.DataFrame
+        From :func:`~relaysim.experiments.seed000.delay.delay_experiment`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns quantity, delay_ms, statistic, one per body (``vesta``, ``gaspra``) and
+        one per body with suffix ``_paper``; rows without any value of ours dropped.
+    """
     df = delay_df.copy()
     ours = df.pivot_table(
         index=["quantity", "delay_ms", "statistic"], columns="body", values="value", sort=False

@@ -16,9 +16,30 @@ import pandas as pd
 def sweep_curves(
     df: pd.DataFrame, x_key: str, y_col: str, group_by: str | Sequence[str] | None = None
 ) -> dict[str, pd.DataFrame]:
-    """{curve label: DataFrame(x, mean, std, n)} sorted by x; label "" without group_by.
+    """The curves of a sweep: ``y_col`` reduced to mean +- std per x value.
 
-    Raises KeyError naming the missing column (listing the available ones)."""
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep CSV (rows with a status other than "ok", and non-numeric y, are left out).
+    x_key : str
+        The varied key on the x axis (a column).
+    y_col : str
+        The headline figure (a column).
+    group_by : str or sequence of str, optional
+        Columns whose values make separate curves.
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Curve label ("key=value, ..."; "" without ``group_by``) -> columns x, mean, std
+        (0 for a single row), n, sorted by x.
+
+    Raises
+    ------
+    KeyError
+        Naming the missing column (listing the available ones).
+    """
     groups = [group_by] if isinstance(group_by, str) else list(group_by or [])
     for col in [x_key, y_col, *groups]:
         if col not in df.columns:
@@ -49,8 +70,32 @@ def plot_sweep(
     ax=None,
     group_by: str | Sequence[str] | None = None,
 ):
-    """Draw ``y_col`` against ``x_key`` (one line per ``group_by`` value, error bars where
-    several rows share an x) on ``ax`` (a new figure if None). Returns the Axes."""
+    """Draw ``y_col`` against ``x_key``: one line per ``group_by`` value, error bars (one
+    std) where several rows share an x.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep CSV.
+    x_key : str
+        The varied key on the x axis.
+    y_col : str
+        The headline figure.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new 6 x 4 in pyplot figure).
+    group_by : str or sequence of str, optional
+        Columns whose values make separate lines.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``, or the new Axes.
+
+    Raises
+    ------
+    KeyError
+        If a named column is missing (see :func:`sweep_curves`).
+    """
     curves = sweep_curves(df, x_key, y_col, group_by)
     if ax is None:
         import matplotlib.pyplot as plt

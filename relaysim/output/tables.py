@@ -14,7 +14,20 @@ import pandas as pd
 
 
 def records_frame(records: Iterable, columns: list[str] | None = None) -> pd.DataFrame:
-    """DataFrame of dataclass records (one row each); ``columns`` selects and orders."""
+    """DataFrame of dataclass records (one row each).
+
+    Parameters
+    ----------
+    records : iterable
+        Dataclass instances or mappings.
+    columns : list of str, optional
+        Selects and orders the columns (a missing one is all NaN).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per record, one column per field.
+    """
     rows = [dataclasses.asdict(r) if dataclasses.is_dataclass(r) else dict(r) for r in records]
     df = pd.DataFrame(rows)
     if columns is not None:
@@ -28,13 +41,38 @@ def write_csv(df: pd.DataFrame, path: Path) -> Path:
     Floats are written by ``repr`` (pandas' default without ``float_format``): the
     shortest text that reads back to the same double, so ``float()`` (and pandas'
     ``read_csv``) gives every value back bit for bit.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table.
+    path : pathlib.Path
+        The CSV file (replaced).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     df.to_csv(path, index=False)
     return path
 
 
 def markdown(df: pd.DataFrame, floatfmt: str = ".6g") -> str:
-    """GitHub-flavoured Markdown table of ``df`` (no index)."""
+    """GitHub-flavoured Markdown table of ``df`` (no index).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table.
+    floatfmt : str, default ".6g"
+        Format of the floats.
+
+    Returns
+    -------
+    str
+        The table, or ``_(no rows)_`` for an empty one.
+    """
     if df.empty:
         return "_(no rows)_"
     return df.to_markdown(index=False, floatfmt=floatfmt)
@@ -62,7 +100,18 @@ ORBIT_COLUMNS = [
 
 
 def orbit_frame(stats: Iterable) -> pd.DataFrame:
-    """orbit.csv rows from :class:`~relaysim.physics.orbit_stats.OrbitStats` records."""
+    """orbit.csv rows from :class:`~relaysim.physics.orbit_stats.OrbitStats` records.
+
+    Parameters
+    ----------
+    stats : iterable of OrbitStats
+        One per orbiter.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`ORBIT_COLUMNS`, SI units as their names say.
+    """
     return records_frame(stats, ORBIT_COLUMNS)
 
 

@@ -19,9 +19,20 @@ MAX_ROWS = 40
 def contacts_in_view(windows: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """How many of the windows' sites are in contact, as a step function of time.
 
-    windows: one (K_m, 2) [start_s, end_s] array per site. Returns (t_s (E,), count (E,)):
-    from t_s[k] to t_s[k+1] there are count[k] sites in contact (count 0 before t_s[0]
-    and after the last edge). Ends are applied before starts at the same instant.
+    Ends are applied before starts at the same instant.
+
+    Parameters
+    ----------
+    windows : list of numpy.ndarray
+        One (K_m, 2) [start_s, end_s] array per site.
+
+    Returns
+    -------
+    t_s : numpy.ndarray
+        (E,) the distinct edge times [s], ascending.
+    count : numpy.ndarray
+        (E,) int: from t_s[k] to t_s[k+1] there are count[k] sites in contact (count 0
+        before t_s[0] and after the last edge).
     """
     w = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 2) for x in windows] or [[]])
     w = w.reshape(-1, 2)
@@ -42,11 +53,28 @@ def plot_visibility_timeline(
 ):
     """Draw contact windows as bars: probe rows x time [h], one colour per orbiter.
 
-    windows_by_pair: (orbiter, probe) -> windows (K, 2) [start_s, end_s]. With several
-    orbiters a row is split into one lane per orbiter. With more than ``max_rows``
-    probes, draws instead the number of probes in contact with each orbiter
-    (:func:`contacts_in_view`). Returns the matplotlib Axes (when ax is None, on a new
-    pyplot-free Figure, which saves through the Agg canvas; nothing is ever shown).
+    With several orbiters a row is split into one lane per orbiter. With more than
+    ``max_rows`` probes, draws instead the number of probes in contact with each orbiter
+    (:func:`contacts_in_view`).
+
+    Parameters
+    ----------
+    windows_by_pair : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> windows (K, 2) [start_s, end_s].
+    duration_s : float
+        Length of the time axis [s].
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; None: a new pyplot-free Figure, which saves through the Agg
+        canvas (nothing is ever shown).
+    row_height : float, default 0.8
+        Height of a probe's row, shared by its lanes [row units].
+    max_rows : int, default MAX_ROWS
+        Most probe rows drawn as bars.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``, or the new Axes.
     """
     orbiters = list(dict.fromkeys(o for o, _ in windows_by_pair))
     probes = list(dict.fromkeys(p for _, p in windows_by_pair))

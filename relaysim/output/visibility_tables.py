@@ -29,7 +29,18 @@ VISIBILITY_COLUMNS = [
 
 
 def visibility_frame(rows: list[tuple[str, object, object]]) -> pd.DataFrame:
-    """Rows of (orbiter, Site, WindowStats) -> the visibility.csv table."""
+    """Rows of (orbiter, Site, WindowStats) -> the visibility.csv table.
+
+    Parameters
+    ----------
+    rows : list of tuple[str, Site, WindowStats]
+        One per (orbiter, probe) with a trajectory of positive duration.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`VISIBILITY_COLUMNS` (SI units as their names say, angles [deg]).
+    """
     out = []
     for orbiter, site, stats in rows:
         d = {
@@ -44,7 +55,18 @@ def visibility_frame(rows: list[tuple[str, object, object]]) -> pd.DataFrame:
 
 
 def contacts_frame(windows: dict[tuple[str, str], np.ndarray]) -> pd.DataFrame:
-    """Every window as a row (orbiter, probe, start_s, end_s, duration_s), by start time."""
+    """Every window as a row (orbiter, probe, start_s, end_s, duration_s), by start time.
+
+    Parameters
+    ----------
+    windows : dict of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> windows (K, 2) [start_s, end_s].
+
+    Returns
+    -------
+    pandas.DataFrame
+        Sorted by start_s, orbiter, probe; times [s]; no rows without windows.
+    """
     cols = ["orbiter", "probe", "start_s", "end_s", "duration_s"]
     keys = [k for k, w in windows.items() if len(w)]
     if not keys:
@@ -71,11 +93,22 @@ def sites_frame(sites: list, pairs: np.ndarray | None = None) -> pd.DataFrame:
     """One row per probe: lat/lon [deg], body-frame position [m], outward normal, and
     the probes it sees directly (line of sight over the body).
 
-    pairs: (K, 2) site indices (i, j) with a clear line of sight
-    (:func:`relaysim.physics.visibility.visible_site_pairs`); None or empty: none.
-    ``n_visible_sites`` counts them per probe; ``direct_line_of_sight_to`` names them
-    ("-" for none), the first :data:`LOS_LIST_MAX` and "+N more" beyond. Time linear in
-    the sites and pairs.
+    Time linear in the sites and pairs.
+
+    Parameters
+    ----------
+    sites : list of Site
+        The probes.
+    pairs : numpy.ndarray, optional
+        (K, 2) site indices (i, j) with a clear line of sight
+        (:func:`relaysim.physics.visibility.visible_site_pairs`); None or empty: none.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns probe, lat_deg, lon_deg, x_m, y_m, z_m, nx, ny, nz, n_visible_sites (the
+        pairs per probe) and direct_line_of_sight_to (their names, "-" for none, the
+        first :data:`LOS_LIST_MAX` and "+N more" beyond).
     """
     r = np.array([s.r_m for s in sites], dtype=float).reshape(-1, 3)
     n = np.array([s.normal for s in sites], dtype=float).reshape(-1, 3)

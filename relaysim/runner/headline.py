@@ -101,7 +101,20 @@ def _fix_figures(result: RunResult) -> dict[str, float]:
 
 
 def headline(result: RunResult) -> dict[str, float | str]:
-    """The figures of :data:`HEADLINE_FIGURES`, in that order, for one run."""
+    """The figures of :data:`HEADLINE_FIGURES`, in that order, for one run.
+
+    Parameters
+    ----------
+    result : RunResult
+        A finished run; its tables "orbit", "visibility", "rates", "network" and "fixes"
+        and its in-memory network result are read.
+
+    Returns
+    -------
+    dict of str to float or str
+        Figure name -> value in the figure's unit; NaN where the stage that makes it did not
+        run, "" for ``orbiters_status`` without an orbit table.
+    """
     t = result.tables
     orbit, vis, rates, net = t.get("orbit"), t.get("visibility"), t.get("rates"), t.get("network")
     out: dict[str, float | str] = {
@@ -128,7 +141,31 @@ def sweep_point(
     seed: int | None,
 ) -> dict[str, float | str]:
     """Run one sweep point: the scenario file's bytes with the command's ``--set`` strings,
-    then the point's ``overrides`` (and ``seed``)."""
+    then the point's ``overrides`` (and ``seed``).
+
+    Parameters
+    ----------
+    scenario_text : bytes
+        The scenario TOML file's contents.
+    scenario_path : str
+        Its path, for messages and the scenario's source.
+    sets : list of str
+        The command's ``KEY.PATH=VALUE`` overrides, applied first.
+    overrides : dict of str to object
+        The point's key path -> value, applied after ``sets``.
+    seed : int or None
+        The point's seed (replaces the scenario's), or None to keep it.
+
+    Returns
+    -------
+    dict of str to float or str
+        The run's :func:`headline` figures (the run makes no plots).
+
+    Raises
+    ------
+    ScenarioError
+        If the scenario with these overrides does not validate.
+    """
     values = dict(overrides)
     if seed is not None:
         values["seed"] = seed
@@ -139,7 +176,24 @@ def sweep_point(
 def point_problems(
     scenario_text: bytes, scenario_path: str, sets: list[str], overrides: dict
 ) -> list[str]:
-    """Validation problems of one sweep point (empty: it loads)."""
+    """Validation problems of one sweep point (empty: it loads).
+
+    Parameters
+    ----------
+    scenario_text : bytes
+        The scenario TOML file's contents.
+    scenario_path : str
+        Its path, for messages.
+    sets : list of str
+        The command's ``KEY.PATH=VALUE`` overrides, applied first.
+    overrides : dict
+        The point's key path -> value.
+
+    Returns
+    -------
+    list of str
+        One message per problem, as :class:`ScenarioError` lists them.
+    """
     from ..scenario.load import ScenarioError
 
     try:

@@ -44,8 +44,14 @@ _STALE = re.compile(r"^\.(?P<name>.+)\.(?P<kind>partial|old)-(?P<pid>\d+)-[0-9a-
 
 
 class OutputDirError(Exception):
-    """An output directory that cannot or may not be written; ``problems`` as for
-    :class:`~relaysim.scenario.load.ScenarioError` (one message per problem)."""
+    """An output directory that cannot or may not be written.
+
+    Parameters
+    ----------
+    problems : list of str
+        One message per problem, as for :class:`~relaysim.scenario.load.ScenarioError`;
+        kept as ``problems``, joined by newlines as the exception's text.
+    """
 
     def __init__(self, problems: list[str]):
         self.problems = list(problems)
@@ -56,8 +62,15 @@ class OutputDirError(Exception):
 
 
 class OutputWriteError(OutputDirError):
-    """Writing failed after the work (disk full, permissions changed): the staging
-    directory is removed and the previous output, if any, is untouched."""
+    """Writing failed after the work (disk full, permissions changed).
+
+    The staging directory is removed and the previous output, if any, is untouched.
+
+    Parameters
+    ----------
+    problems : list of str
+        One message per problem.
+    """
 
 
 def default_out_dir(
@@ -68,8 +81,28 @@ def default_out_dir(
     ``overrides`` are the ``key.path=value`` strings of ``--set`` (and ``seed=N`` of
     ``--seed``), in order; the suffix is the start of the sha256 of them, so a run with
     overrides never replaces the plain run's directory. ``name`` must be one safe path
-    component (no separator, no ``..``, no leading dot), else :class:`OutputDirError`
-    (naming the scenario file ``source`` when given).
+    component (no separator, no ``..``, no leading dot).
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    overrides : sequence of str, default ()
+        The ``--set`` strings, then ``seed=N``, in order.
+    base : str, default "reports"
+        The parent directory.
+    source : str, optional
+        The scenario file, named in the error message.
+
+    Returns
+    -------
+    pathlib.Path
+        The directory (not created, not checked).
+
+    Raises
+    ------
+    OutputDirError
+        If ``name`` is not a safe path component.
     """
     problem = scenario_name_problem(name)
     if problem is not None:
@@ -95,13 +128,33 @@ def check_output_dir(
 ) -> Path:
     """Check that ``path`` can be created (or written into) as an output directory.
 
-    Raises :class:`OutputDirError` naming ``option`` when ``path`` or one of its parents
-    is a file, or a probe directory cannot be created and removed in the nearest existing
-    ancestor (unwritable, read-only, ``/proc``, ``/sys``), or that ancestor is on a
-    pseudo-filesystem. With ``replace`` (a run's directory, replaced as a whole) also when
-    ``path`` is ``/``, the home or the current directory, a symbolic link, an ancestor of
-    a ``protect`` path (the scenario file), or an existing directory that is not a
-    relaysim output (:func:`replace_problems`). Returns ``path``; nothing is left behind.
+    Nothing is left behind: the probe directory is removed again.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output directory.
+    option : str, default "--out"
+        The option or key that gave it, named in the messages.
+    replace : bool, default False
+        The directory is a run's, replaced as a whole: also refuse the places below.
+    protect : iterable of str or os.PathLike, default ()
+        Paths (the scenario file) that a replaced directory must not contain.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    OutputDirError
+        Naming ``option``, when ``path`` or one of its parents is a file, or a probe
+        directory cannot be created and removed in the nearest existing ancestor
+        (unwritable, read-only, ``/proc``, ``/sys``), or that ancestor is on a
+        pseudo-filesystem. With ``replace`` also when ``path`` is ``/``, the home or the
+        current directory, a symbolic link, an ancestor of a ``protect`` path, or an
+        existing directory that is not a relaysim output (:func:`replace_problems`).
     """
     out = Path(path)
     label = f"{option}: {out}"
@@ -152,7 +205,19 @@ def _refuse_special(out: Path, label: str, protect: Iterable) -> None:
 
 
 def filesystem_type(path: str | os.PathLike) -> str | None:
-    """Type of the filesystem that holds ``path`` (Linux ``/proc/self/mounts``), or None."""
+    """Type of the filesystem that holds ``path`` (Linux ``/proc/self/mounts``), or None.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Any path; symbolic links are resolved.
+
+    Returns
+    -------
+    str or None
+        The type of the longest mount point that contains ``path`` ("ext4", "proc", ...),
+        or None when the mounts cannot be read.
+    """
     real = os.path.realpath(path)
     try:
         with open("/proc/self/mounts") as fh:
@@ -169,7 +234,19 @@ def filesystem_type(path: str | os.PathLike) -> str | None:
 
 
 def read_manifest(out: Path) -> dict | None:
-    """The ``run.json`` of ``out`` if relaysim wrote it (marker or legacy keys), else None."""
+    """The ``run.json`` of ``out`` if relaysim wrote it (marker or legacy keys), else None.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        An output directory.
+
+    Returns
+    -------
+    dict or None
+        The manifest (with a ``files`` list), or None if it is missing, unreadable, not a
+        JSON object or not relaysim's.
+    """
     try:
         data = json.loads((out / "run.json").read_text())
     except (OSError, ValueError):
@@ -186,6 +263,16 @@ def replace_problems(out: Path) -> list[str]:
 
     It may when it is empty, or holds a relaysim ``run.json`` and no entry beyond the
     regular files that manifest lists (anything else is a user's file: never deleted).
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        An existing directory.
+
+    Returns
+    -------
+    list of str
+        At most one message, without the directory's name.
     """
     try:
         entries = sorted(os.listdir(out))
@@ -212,8 +299,20 @@ def replace_problems(out: Path) -> list[str]:
 
 
 def new_staging(out: Path) -> Path:
-    """A fresh staging directory ``.<name>.partial-<pid>-<rand>`` beside ``out`` (mode
-    0777 less the umask, as a plain ``mkdir``: the result keeps the usual permissions)."""
+    """A fresh staging directory ``.<name>.partial-<pid>-<rand>`` beside ``out``.
+
+    Mode 0777 less the umask, as a plain ``mkdir``: the result keeps the usual permissions.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output directory the staging directory will be installed as.
+
+    Returns
+    -------
+    pathlib.Path
+        The new, empty directory.
+    """
     while True:
         stage = out.parent / f".{out.name}.partial-{os.getpid()}-{secrets.token_hex(4)}"
         try:
@@ -227,8 +326,21 @@ def install(stage: Path, out: Path, option: str = "out_dir") -> None:
     """Rename the complete directory ``stage`` to ``out``, replacing a relaysim output.
 
     Order: old -> ``.<name>.old-<pid>-<rand>``, stage -> out, remove the old; if the
-    second rename fails the old one is renamed back. Raises :class:`OutputDirError` if
-    ``out`` is not replaceable (checked again here, after the work).
+    second rename fails the old one is renamed back.
+
+    Parameters
+    ----------
+    stage : pathlib.Path
+        The complete new output (from :func:`new_staging`).
+    out : pathlib.Path
+        Where it goes.
+    option : str, default "out_dir"
+        The option or key that gave ``out``, named in the messages.
+
+    Raises
+    ------
+    OutputDirError
+        If ``out`` is not replaceable (checked again here, after the work).
     """
     if not os.path.lexists(out):
         os.replace(stage, out)
@@ -271,6 +383,16 @@ def clean_stale(parent: Path) -> list[str]:
     whose process is dead: a staging directory is removed; an aside directory is renamed
     back to ``<name>`` when that is missing, else removed (both only if it is a relaysim
     output). Errors are ignored: cleaning is best effort.
+
+    Parameters
+    ----------
+    parent : pathlib.Path
+        The directory that holds the outputs.
+
+    Returns
+    -------
+    list of str
+        One line per directory removed or restored.
     """
     done = []
     try:

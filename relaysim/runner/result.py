@@ -36,7 +36,7 @@ Link = tuple[str, str]
 class RunResult:
     """Everything one run of a scenario produced (read-only).
 
-    Attributes
+    Parameters
     ----------
     scenario : Scenario
         The validated scenario that was run.
@@ -83,14 +83,57 @@ class RunResult:
     make_plots: bool
 
     def replace(self, **changes) -> RunResult:
-        """A copy with ``changes`` (field name -> new value); mappings are frozen again."""
+        """A copy with ``changes`` (field name -> new value); mappings are frozen again.
+
+        Parameters
+        ----------
+        **changes
+            Field name -> new value, as for :func:`dataclasses.replace`.
+
+        Returns
+        -------
+        RunResult
+            The new result; the original is unchanged.
+        """
         return _frozen(dataclasses.replace(self, **changes))
 
 
 @dataclass
 class RunState:
-    """What the stages of one run have produced so far (see :class:`RunResult` for the
-    fields); :meth:`freeze` makes the result."""
+    """What the stages of one run have produced so far; :meth:`freeze` makes the result.
+
+    The fields are those of :class:`RunResult` (see there for what each holds and its
+    units), as mutable dicts and lists that the stages fill in.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario being run.
+    trajectories : dict of str to Trajectory
+        Orbiter name -> its trajectory.
+    orbit_stats : list of OrbitStats
+        Per orbiter, in scenario order.
+    make_plots : bool, default True
+        Whether the stages make figures.
+    tables : dict of str to pandas.DataFrame
+        Output table name -> table.
+    figures : dict of str to matplotlib.figure.Figure
+        Figure name -> figure.
+    timings_s : dict of str to float
+        Stage name -> wall time [s].
+    notes : list of str
+        Things the user should know about the run.
+    sites : list of Site
+        The probes' sites, in scenario order.
+    windows : dict of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> contact windows, (K, 2) [s].
+    light_time_s : dict of tuple[str, str] to float
+        (orbiter, probe) -> one-way light time [s].
+    ranging : RangingResult or None
+        Set by the ranging stage.
+    network : NetworkResult or None
+        Set by the network stage.
+    """
 
     scenario: Scenario
     trajectories: dict[str, Trajectory]
@@ -107,7 +150,14 @@ class RunState:
     network: NetworkResult | None = None
 
     def freeze(self) -> RunResult:
-        """The immutable :class:`RunResult` of this state (copies of every container)."""
+        """The immutable :class:`RunResult` of this state (copies of every container).
+
+        Returns
+        -------
+        RunResult
+            Mappings as read-only copies, lists as tuples; later changes to this state do
+            not reach it.
+        """
         return _frozen(
             RunResult(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
         )

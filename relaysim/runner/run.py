@@ -35,7 +35,19 @@ def propagate_all(
 ) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
     """Propagate every orbiter for the scenario's duration; statistics of each.
 
-    ``on_orbiter(name)`` is called before each orbiter is propagated (progress).
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario (body, gravity model, orbiters, propagation settings).
+    on_orbiter : callable, optional
+        ``on_orbiter(name)`` is called before each orbiter is propagated (progress).
+
+    Returns
+    -------
+    trajectories : dict of str to Trajectory
+        Orbiter name -> trajectory (body frame, SI; may end early at an impact or escape).
+    stats : list of OrbitStats
+        Per orbiter, in scenario order, over the scenario's period (else its duration).
     """
     body = scenario.body
     grav = gravity_model(scenario.gravity, body)
@@ -56,8 +68,19 @@ def run_scenario(
 ) -> RunResult:
     """Run every stage the scenario asks for; returns the in-memory result.
 
-    ``plots`` overrides the scenario's ``output.plots`` (sweeps run without figures).
-    ``progress``: a tqdm bar on stderr, one step per orbiter propagated and per stage.
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    plots : bool, optional
+        Overrides the scenario's ``output.plots`` (sweeps run without figures).
+    progress : bool, default False
+        A tqdm bar on stderr, one step per orbiter propagated and per stage.
+
+    Returns
+    -------
+    RunResult
+        The frozen result; nothing is written (see :func:`write_result`).
     """
     from tqdm import tqdm
 
@@ -83,10 +106,20 @@ def run_scenario(
 
 
 def run_stages(state: RunState, on_stage=None) -> RunResult:
-    """The stages after propagation (:data:`~relaysim.runner.stages.STAGES`) on ``state``,
-    which holds the scenario, trajectories and orbit statistics; returns the frozen result.
+    """The stages after propagation (:data:`~relaysim.runner.stages.STAGES`) on ``state``.
 
-    ``on_stage(name)`` is called before each stage (progress).
+    Parameters
+    ----------
+    state : RunState
+        Holds the scenario, trajectories and orbit statistics; the stages fill in the rest
+        (the orbit table, a note per orbiter that did not end "ok", a timing per stage run).
+    on_stage : callable, optional
+        ``on_stage(name)`` is called before each stage (progress).
+
+    Returns
+    -------
+    RunResult
+        ``state`` frozen.
     """
     state.tables["orbit"] = orbit_frame(state.orbit_stats)
     for tr in state.trajectories.values():
@@ -179,10 +212,33 @@ def write_result(
     into a staging directory, then put it in place of ``out_dir`` atomically.
 
     An existing ``out_dir`` is replaced only if relaysim wrote it (see
-    :mod:`relaysim.runner.outdir`); otherwise :class:`OutputDirError` and nothing is
-    touched. ``provenance``: extra ``run.json`` fields (``overrides``, ``command``, ...).
-    A write failure (disk full, permissions) raises :class:`OutputWriteError` naming
-    ``option``; the staging directory is removed and the previous output is untouched.
+    :mod:`relaysim.runner.outdir`).
+
+    Parameters
+    ----------
+    result : RunResult
+        The run to write.
+    out_dir : pathlib.Path
+        The output directory.
+    exports : list of str, optional
+        Formats of ``EXPORTS`` to write as well: "ion", "oem", "tdm".
+    provenance : dict, optional
+        Extra ``run.json`` fields (``overrides``, ``command``, ...); they win.
+    option : str, default "out_dir"
+        The option or key that gave ``out_dir``, named in the messages.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_dir``.
+
+    Raises
+    ------
+    OutputDirError
+        If ``out_dir`` may not be replaced; nothing is touched.
+    OutputWriteError
+        If writing fails (disk full, permissions); the staging directory is removed and
+        the previous output is untouched.
     """
     out = Path(os.path.abspath(out_dir))
     check_output_dir(out, option, replace=True, protect=_protected(result.scenario.source))

@@ -28,7 +28,16 @@ def _figure(height_in: float = 4.0):
 
 def stage_visibility(result: RunState) -> None:
     """Sites, contact windows of every (orbiter, probe), their statistics, each link's
-    light time (mean range while visible / c) and the timeline."""
+    light time (mean range while visible / c) and the timeline.
+
+    Parameters
+    ----------
+    result : RunState
+        The run so far; gets ``sites``, ``windows``, ``light_time_s`` (links with contact
+        only), the tables "sites", "visibility", "contacts" and, with plots, the figure
+        "visibility_timeline". An orbiter whose trajectory has no duration gets empty
+        (0, 2) windows.
+    """
     sc = result.scenario
     sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
     result.sites = sites
@@ -67,7 +76,20 @@ def _empty():
 
 
 def stage_ranging(result: RunState) -> None:
-    """Two-way ranging exchanges over the contact windows, and the fixes they give."""
+    """Two-way ranging exchanges over the contact windows, and the fixes they give.
+
+    Parameters
+    ----------
+    result : RunState
+        The run after the visibility stage; gets ``ranging``, its notes and the tables
+        "ranges", "fixes" and "fix_summary".
+
+    Returns
+    -------
+    object or None
+        :data:`SKIPPED` without a [ranging] table or an orbiter trajectory of positive
+        duration (the latter with a note), else None.
+    """
     sc = result.scenario
     rg = sc.ranging
     if rg is None:
@@ -126,7 +148,22 @@ def fix_summary(fixes):
 
 
 def stage_network(result: RunState) -> None:
-    """Probe buffers (eq. 7 send rates), the relay to Earth, the probe-to-probe matrix."""
+    """Probe buffers (eq. 7 send rates), the relay to Earth, the probe-to-probe matrix.
+
+    Parameters
+    ----------
+    result : RunState
+        The run after the visibility stage; gets ``network``, the tables "rates",
+        "buffers", "bit_balance", "buffer_timeseries", "network" (with a relay matrix:
+        plus each pair's first delivery [s] and route from t = 0) and, with plots, the
+        figure "buffers". Runs until the earliest end of an orbiter trajectory.
+
+    Returns
+    -------
+    object or None
+        :data:`SKIPPED` (with a note) without an orbiter trajectory of positive duration or
+        without windows, else None.
+    """
     sc = result.scenario
     trajs = [t for t in result.trajectories.values() if t.duration_s > 0]
     if not trajs or not result.windows:

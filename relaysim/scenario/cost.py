@@ -110,6 +110,35 @@ class CostEstimate:
     """The estimated cost of one run (all orbiters), upper estimates.
 
     Counts are floats (they may be large); memory in bytes, time in seconds.
+
+    Parameters
+    ----------
+    integrator_steps : float
+        Integrator steps, all orbiters.
+    propagation_s : float
+        Propagation time [s].
+    trajectory_bytes : float
+        Memory of the stored trajectories [B].
+    peak_memory_bytes : float
+        Peak memory of the run, :data:`BASE_MEMORY_BYTES` included [B].
+    statistics_samples : float
+        Orbit statistics samples, all orbiters.
+    visibility_grid_points : float
+        Points of the window finder's bracketing grid, all orbiters.
+    contact_windows : float
+        Contact windows, all (orbiter, probe) pairs.
+    network_events : float
+        Network simulation events.
+    network_s : float
+        Network simulation time [s].
+    relay_pairs : int
+        Ordered probe pairs of the relay matrix (0 without it).
+    relay_events : float
+        Relay-matrix events.
+    ranging_exchanges : float
+        Ranging exchanges (0 without a [ranging] table).
+    site_pairs : int
+        Site pairs N (N - 1) of the line-of-sight table.
     """
 
     integrator_steps: float
@@ -127,7 +156,13 @@ class CostEstimate:
     site_pairs: int
 
     def rows(self) -> list[tuple[str, float, float]]:
-        """(quantity, estimate, limit) for each limited quantity, in pipeline order."""
+        """(quantity, estimate, limit) for each limited quantity, in pipeline order.
+
+        Returns
+        -------
+        list of tuple[str, float, float]
+            Quantity with its unit ("peak memory [B]"), estimate, limit.
+        """
         return [
             ("integrator steps", self.integrator_steps, MAX_INTEGRATOR_STEPS),
             ("propagation time [s]", self.propagation_s, MAX_PROPAGATION_S),
@@ -143,7 +178,22 @@ class CostEstimate:
 
 
 def orbit_shape(state0: np.ndarray, body) -> tuple[float | None, float]:
-    """Osculating (period [s] or None if unbound, eccentricity) of a rotating state (6,)."""
+    """Osculating period and eccentricity of a rotating-frame state.
+
+    Parameters
+    ----------
+    state0 : numpy.ndarray
+        (6,) rotating-frame state [m, m/s] at t = 0.
+    body : Ellipsoid
+        The body (its mu and spin).
+
+    Returns
+    -------
+    period_s : float or None
+        Two-body period [s], None if unbound.
+    eccentricity : float
+        Osculating eccentricity.
+    """
     si = body_to_inertial(np.asarray(state0, dtype=float), 0.0, body.omega_rad_s)
     r, v = si[:3], si[3:]
     mu = body.mu_m3_s2
@@ -179,7 +229,18 @@ def statistics_samples(sc: Scenario) -> float:
 
 
 def estimate_cost(sc: Scenario) -> CostEstimate:
-    """The cost of running ``sc`` (see the module docstring for the model)."""
+    """The cost of running ``sc`` (see the module docstring for the model).
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario (its ``cost`` is not read).
+
+    Returns
+    -------
+    CostEstimate
+        Upper estimates, by arithmetic alone.
+    """
     d, spin = sc.duration_s, sc.body.spin_period_s
     method, n_probes = sc.propagation.method, len(sc.probes)
     step_cost = STEP_OVERHEAD_S.get(method, max(STEP_OVERHEAD_S.values()))
@@ -267,6 +328,18 @@ def cost_problems(sc: Scenario, est: CostEstimate | None = None) -> list[tuple[s
 
     Each message gives the estimate, the limit and what to change, e.g. ``duration_s``:
     "estimated 6.2 GB of memory (limit 4 GB); shorten duration_s".
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    est : CostEstimate, optional
+        Its estimate (default :func:`estimate_cost` of ``sc``).
+
+    Returns
+    -------
+    list of tuple[str, str]
+        (key to change, message), in the order of :meth:`CostEstimate.rows`.
     """
     est = est or estimate_cost(sc)
     dur = sc.duration_key

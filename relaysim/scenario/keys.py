@@ -27,16 +27,35 @@ REQUIRED = object()
 
 @dataclass(frozen=True)
 class Key:
-    """One scenario key. ``kind``: float, int, str, bool, or floatN (a list of N floats).
+    """One scenario key.
 
-    ``bounds``: the plausible range ``(lo, hi)`` of a number (of each element of a floatN),
-    inclusive unless ``open_lo`` / ``open_hi``; every number key has one, chosen far wider
-    than any mission needs and narrow enough that the arithmetic stays finite.
-    ``special``: values accepted outside ``bounds`` (0 meaning "automatic").
-    ``why``: why the bounds lie where they do, where it is not obvious (in the message).
-    ``allow_inf``: the string "inf" (or a TOML inf) is accepted for a float.
-    ``choices``: the valid strings for a str key (or, with ``auto_ok``, a float or "auto").
-    ``rule``: for a str key, the rule of :data:`NAME_RULES` its value obeys.
+    Parameters
+    ----------
+    kind : str
+        float, int, str, bool, or floatN (a list of N floats).
+    default : object, default REQUIRED
+        The value when the key is not given (in the key's unit; "inf" for inf, None for no
+        value); :data:`REQUIRED`: the key must be given.
+    doc : str, default ""
+        What the key means, with its unit (the key table's "meaning").
+    bounds : tuple of (float, float), optional
+        The plausible range ``(lo, hi)`` of a number (of each element of a floatN),
+        inclusive unless ``open_lo`` / ``open_hi``; every number key has one, chosen far
+        wider than any mission needs and narrow enough that the arithmetic stays finite.
+    allow_inf : bool, default False
+        The string "inf" (or a TOML inf) is accepted for a float.
+    choices : tuple of str, optional
+        The valid strings for a str key (or, with ``auto_ok``, a float or "auto").
+    auto_ok : bool, default False
+        The string "auto" is accepted for a float.
+    open_lo, open_hi : bool, default False
+        Exclude the lower, upper bound.
+    special : tuple of float, default ()
+        Values accepted outside ``bounds`` (0 meaning "automatic").
+    why : str, default ""
+        Why the bounds lie where they do, where it is not obvious (in the message).
+    rule : str, optional
+        For a str key, the rule of :data:`NAME_RULES` its value obeys.
     """
 
     kind: str
@@ -53,7 +72,13 @@ class Key:
     rule: str | None = None
 
     def range_text(self) -> str:
-        """The accepted values as text: ``[0.01, 30]``, ``0 or [0.001, 1e+07]``, ..."""
+        """The accepted values as text: ``[0.01, 30]``, ``0 or [0.001, 1e+07]``, ...
+
+        Returns
+        -------
+        str
+            The rule's text for a str key with a rule, "" for a key without bounds.
+        """
         if self.rule is not None:
             return NAME_RULES[self.rule][1]
         if self.bounds is None:
@@ -65,7 +90,18 @@ class Key:
         return " or ".join(extra + [text])
 
     def check(self, value: float) -> str | None:
-        """Why the number ``value`` is out of range, or None when it is accepted."""
+        """Why the number ``value`` is out of range, or None when it is accepted.
+
+        Parameters
+        ----------
+        value : float
+            A converted number (an element, for a floatN).
+
+        Returns
+        -------
+        str or None
+            "must be in <range> (<why>), got <value>", or None.
+        """
         if self.bounds is None or value in self.special or (self.allow_inf and value == INF):
             return None
         lo, hi = self.bounds
@@ -339,7 +375,13 @@ ARRAYS: dict[str, dict[str, Key]] = {"orbiters": ORBITER, "probes": PROBE}
 
 
 def all_key_paths() -> list[str]:
-    """Every documented key as a dotted path (``body.gravity``, ``orbiters.name``, ...)."""
+    """Every documented key as a dotted path (``body.gravity``, ``orbiters.name``, ...).
+
+    Returns
+    -------
+    list of str
+        Top-level keys first, then each table's and array's keys, in schema order.
+    """
     out = list(TOP)
     for t, spec in {**TABLES, **ARRAYS}.items():
         out += [f"{t}.{k}" for k in spec]

@@ -18,7 +18,14 @@ def _default_text(key: Key) -> str:
 
 
 def keys_markdown() -> str:
-    """A Markdown table of every key (for scenarios/README.md: ``relaysim keys``)."""
+    """A Markdown table of every key (for scenarios/README.md: ``relaysim keys``).
+
+    Returns
+    -------
+    str
+        Columns key, type, default, accepted, meaning; one row per key, top level first,
+        then tables, then arrays of tables (``orbiters[].name``); ends in a newline.
+    """
     rows = [
         "| key | type | default | accepted | meaning |",
         "| --- | --- | --- | --- | --- |",

@@ -38,7 +38,14 @@ from .values import Problems, show, table
 
 
 class ScenarioError(Exception):
-    """Bad scenario input; ``problems`` holds one message per problem, each naming its key."""
+    """Bad scenario input (exit status 2).
+
+    Parameters
+    ----------
+    problems : list of str
+        One message per problem, each ``"<file>: <key.path>: <message>"``; kept as
+        ``problems``, joined by newlines as the exception's text.
+    """
 
     def __init__(self, problems: list[str]):
         self.problems = list(problems)
@@ -84,9 +91,28 @@ def load_scenario(
 ) -> Scenario:
     """Parse, override and validate an open binary TOML file.
 
-    ``sets`` are ``key.path=value`` strings (``--set``); ``values`` maps key paths to
-    already-parsed values (sweep points). Both are applied before validation.
-    The result carries its :class:`~relaysim.scenario.cost.CostEstimate` (``cost``).
+    Parameters
+    ----------
+    fh : binary file
+        The TOML file, UTF-8 (a byte-order mark is skipped).
+    source : str, default "<scenario>"
+        The file's name in messages; its stem is the default scenario name.
+    sets : list of str, optional
+        ``key.path=value`` strings (``--set``), applied first.
+    values : mapping of str to Any, optional
+        Key paths -> already-parsed values (sweep points), applied after ``sets``.
+
+    Returns
+    -------
+    Scenario
+        Validated, in SI units, carrying its
+        :class:`~relaysim.scenario.cost.CostEstimate` (``cost``).
+
+    Raises
+    ------
+    ScenarioError
+        With every problem: undecodable, empty or malformed TOML, a bad override, a bad
+        or missing key, a run that would cost too much.
     """
     problems = Problems(source)
     raw = _parse(fh.read(), source)
@@ -108,7 +134,25 @@ def load_scenario(
 
 
 def load_scenario_path(path: str, sets: list[str] | None = None) -> Scenario:
-    """Open ``path`` and :func:`load_scenario` it; a missing file is a ScenarioError."""
+    """Open ``path`` and :func:`load_scenario` it; a missing file is a ScenarioError.
+
+    Parameters
+    ----------
+    path : str
+        The scenario TOML file.
+    sets : list of str, optional
+        ``key.path=value`` overrides.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read or does not validate.
+    """
     try:
         with open(path, "rb") as fh:
             return load_scenario(fh, str(path), sets)

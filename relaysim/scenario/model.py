@@ -21,17 +21,38 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class OrbiterSpec:
+    """One orbiter of a scenario.
+
+    Parameters
+    ----------
+    name : str
+        Node name.
+    state0 : tuple of float
+        Initial rotating-frame state (6,) [m, m/s], body frame.
+    """
+
     name: str
     state0: tuple[float, ...]
     """Initial rotating-frame state (6,) [m, m/s]."""
 
     @property
     def state0_array(self) -> np.ndarray:
+        """The initial state as a new array (6,) [m, m/s]."""
         return np.array(self.state0)
 
 
 @dataclass(frozen=True)
 class ProbeSpec:
+    """One probe (surface site) of a scenario.
+
+    Parameters
+    ----------
+    name : str
+        Node name.
+    lat_rad, lon_rad : float
+        Planetocentric latitude and longitude of the site on the ellipsoid [rad].
+    """
+
     name: str
     lat_rad: float
     lon_rad: float
@@ -39,6 +60,26 @@ class ProbeSpec:
 
 @dataclass(frozen=True)
 class TrafficSpec:
+    """The probes' traffic ([traffic] table), SI units.
+
+    Parameters
+    ----------
+    data_rate_bps : float
+        Data generation rate of each probe [bit/s].
+    alpha : float
+        Margin of seed 003 eq. (7): send = (1/p + alpha) data rate.
+    send_rate_bps : float or None
+        Probe-to-orbiter link rate [bit/s]; None: "auto", eq. (7).
+    buffer_capacity_bits : float
+        Probe buffer capacity [bit] (may be inf).
+    drop_policy : str
+        What a full buffer loses (a name of ``DROP_POLICIES``).
+    fidelity : str
+        Network model, "fluid" or "bundle".
+    bundle_bits : float
+        Bundle size in bundle fidelity [bit].
+    """
+
     data_rate_bps: float
     alpha: float
     send_rate_bps: float | None  # None: "auto", eq. (7)
@@ -50,6 +91,18 @@ class TrafficSpec:
 
 @dataclass(frozen=True)
 class RelaySpec:
+    """The probe-to-probe relay ([relay] table).
+
+    Parameters
+    ----------
+    link_rate_bps : float
+        Probe<->orbiter rate for the relay matrix [bit/s].
+    matrix : bool
+        Compute the effective rate of every ordered probe pair.
+    scheduling : str
+        Orbiter receiver policy (a name of ``SCHEDULING_POLICIES``).
+    """
+
     link_rate_bps: float
     matrix: bool
     scheduling: str
@@ -57,19 +110,49 @@ class RelaySpec:
 
 @dataclass(frozen=True)
 class EarthSpec:
+    """The orbiters' link to Earth ([earth] table).
+
+    Parameters
+    ----------
+    link_rate_bps : float
+        Orbiter-to-Earth rate [bit/s] (may be inf).
+    orbiter_buffer_capacity_bits : float
+        Orbiter store capacity [bit] (may be inf).
+    """
+
     link_rate_bps: float
     orbiter_buffer_capacity_bits: float
 
 
 @dataclass(frozen=True)
 class PropagationSpec:
+    """The integrator settings ([propagation] table).
+
+    Parameters
+    ----------
+    rtol : float
+        Integrator relative tolerance.
+    escape_radius_a : float
+        Escape sphere radius [units of the body's a].
+    sample_step_s : float
+        Step of the orbit statistics sampling [s] (0: period/2000).
+    method : str, default "dop853"
+        Integrator (a name of ``INTEGRATORS``).
+    """
+
     rtol: float
     escape_radius_a: float
     sample_step_s: float
     method: str = "dop853"
 
     def settings(self) -> PropagationSettings:
-        """The integrator settings of :func:`relaysim.physics.propagate.propagate`."""
+        """The integrator settings of :func:`relaysim.physics.propagate.propagate`.
+
+        Returns
+        -------
+        PropagationSettings
+            ``rtol``, ``escape_radius_factor`` = ``escape_radius_a`` and ``method``.
+        """
         return PropagationSettings(
             rtol=self.rtol, escape_radius_factor=self.escape_radius_a, method=self.method
         )
@@ -77,6 +160,54 @@ class PropagationSpec:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A validated scenario, SI floats inside (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Scenario name (one directory component; default: the file stem).
+    source : str
+        The file it was loaded from (or a label such as "<scenario>").
+    description : str
+        Free text.
+    seed : int
+        Seed of every random draw (probe layout, noise).
+    duration_s : float
+        Run length [s].
+    duration_key : str
+        Which of ``duration_orbits``, ``duration_days``, ``duration_s`` gave it.
+    duration_value : float
+        The value given, in that key's unit.
+    period_s : float or None
+        Osculating two-body period of the first orbiter [s] (None if unbound).
+    body : Ellipsoid
+        The body.
+    gravity : str
+        Gravity model name.
+    orbiters : tuple of OrbiterSpec
+        In file order.
+    probes : tuple of ProbeSpec
+        Explicit probes, then the laid-out ones.
+    probe_layout : dict or None
+        The validated [probe_layout] table (key -> value), if the file has one.
+    elevation_mask_rad : float
+        Minimum elevation above the local tangent plane [rad].
+    traffic : TrafficSpec
+        Probe traffic.
+    relay : RelaySpec
+        Probe-to-probe relay.
+    earth : EarthSpec
+        Orbiter-to-Earth link.
+    ranging : RangingConfig or None
+        Ranging settings, if the file has a [ranging] table.
+    propagation : PropagationSpec
+        Integrator settings.
+    plots : bool
+        Write PNG plots.
+    cost : CostEstimate, optional
+        What the run will cost, set by the loader.
+    """
+
     name: str
     source: str
     description: str

@@ -32,6 +32,16 @@ def scenario_name_problem(name: str) -> str | None:
 
     A name is non-empty, at most :data:`SCENARIO_NAME_MAX` characters, not ``.`` or ``..``,
     without a path separator, a leading dot, control characters or outer white space.
+
+    Parameters
+    ----------
+    name : str
+        The candidate name.
+
+    Returns
+    -------
+    str or None
+        The first problem found, as a phrase following the name ("is empty"), or None.
     """
     if not name:
         return "is empty"
@@ -53,7 +63,20 @@ def node_name_problem(name: str, prefix: bool = False) -> str | None:
 
     A node name is one word of at most :data:`NODE_NAME_MAX` characters, without white
     space, control characters or any of :data:`NODE_SEPARATORS`, and not ``earth`` (any
-    case: the Earth node). ``prefix``: check a probe-layout prefix (may be empty, shorter).
+    case: the Earth node).
+
+    Parameters
+    ----------
+    name : str
+        The candidate name.
+    prefix : bool, default False
+        Check a probe-layout prefix instead: may be empty, 8 characters shorter, may be
+        "earth".
+
+    Returns
+    -------
+    str or None
+        The first problem found, as a phrase following the name, or None.
     """
     limit = NODE_NAME_MAX - 8 if prefix else NODE_NAME_MAX
     if not name and not prefix:
@@ -71,7 +94,18 @@ def node_name_problem(name: str, prefix: bool = False) -> str | None:
 
 
 def text_problem(text: str) -> str | None:
-    """Why ``text`` is not acceptable free text (too long), or None."""
+    """Why ``text`` is not acceptable free text (too long), or None.
+
+    Parameters
+    ----------
+    text : str
+        The candidate text.
+
+    Returns
+    -------
+    str or None
+        A phrase following the text, or None if it has at most :data:`TEXT_MAX` characters.
+    """
     return f"is {len(text)} characters long (at most {TEXT_MAX})" if len(text) > TEXT_MAX else None
 
 

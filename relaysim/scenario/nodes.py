@@ -20,7 +20,23 @@ FLATTEST_C_OVER_A = 0.01
 
 
 def body_from_table(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str]:
-    """The body (None if invalid) and the gravity model name."""
+    """The body (None if invalid) and the gravity model name.
+
+    Parameters
+    ----------
+    raw : Any
+        The raw [body] table (None: missing).
+    problems : Problems
+        Gets one message per problem (missing table, bad key, unordered or too flat
+        semi-axes).
+
+    Returns
+    -------
+    body : Ellipsoid or None
+        SI units; a catalogue body with the given keys overriding it.
+    gravity : str
+        The gravity model name (default "c20c22").
+    """
     if raw is None:
         problems.add("body", "missing required table [body]")
         return None, "c20c22"
@@ -61,7 +77,27 @@ def body_from_table(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str
 def orbiters_from_tables(
     raw: Any, body: Ellipsoid | None, escape_a: float | None, problems: Problems, nodes: list
 ) -> list[OrbiterSpec]:
-    """Valid orbiters; every valid name goes to ``nodes`` as (key path, name)."""
+    """Valid orbiters; every valid name goes to ``nodes`` as (key path, name).
+
+    Parameters
+    ----------
+    raw : Any
+        The raw [[orbiters]] array (None: missing).
+    body : Ellipsoid or None
+        The body (None: invalid; states are then not checked or built).
+    escape_a : float or None
+        Escape sphere radius [units of a]; an initial position on or beyond it is a problem.
+    problems : Problems
+        Gets one message per problem (either state_normalized or position_km +
+        velocity_m_s, not inside the body, not outside the escape sphere).
+    nodes : list
+        Gets (key path, name) of every valid name.
+
+    Returns
+    -------
+    list of OrbiterSpec
+        Initial states in SI units [m, m/s], file order; invalid orbiters left out.
+    """
     if raw is None:
         problems.add("orbiters", "missing required array [[orbiters]]")
         return []
@@ -115,7 +151,29 @@ def probes_from_tables(
     problems: Problems,
     nodes: list,
 ) -> list[ProbeSpec]:
-    """Explicit and laid-out probes; every name goes to ``nodes`` as (key path, name)."""
+    """Explicit and laid-out probes; every name goes to ``nodes`` as (key path, name).
+
+    Parameters
+    ----------
+    raw : dict
+        The whole raw scenario mapping (its [[probes]] are read).
+    layout : dict or None
+        The validated [probe_layout] table, or None without one.
+    seed : int or None
+        The scenario seed, for a layout without its own seed.
+    body : Ellipsoid or None
+        The body (None: the layout is not placed).
+    problems : Problems
+        Gets one message per problem (no probes at all, a bad key, a bad name prefix).
+    nodes : list
+        Gets (key path, name) of every name.
+
+    Returns
+    -------
+    list of ProbeSpec
+        The explicit probes (degrees converted to radians), then the six of the layout
+        (:func:`~relaysim.physics.surface.paper_layout`).
+    """
     out: list[ProbeSpec] = []
     items = raw.get("probes", [])
     if not isinstance(items, list):
@@ -152,7 +210,15 @@ def probes_from_tables(
 
 
 def check_unique_nodes(nodes: list[tuple[str, str]], problems: Problems) -> None:
-    """Every probe and orbiter name once (rows of the outputs are keyed by node name)."""
+    """Every probe and orbiter name once (rows of the outputs are keyed by node name).
+
+    Parameters
+    ----------
+    nodes : list of tuple[str, str]
+        (key path, name) of every node, in file order.
+    problems : Problems
+        Gets one message per repeated name, at its later key path.
+    """
     first: dict[str, str] = {}
     for path, name in nodes:
         if name in first:

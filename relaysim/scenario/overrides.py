@@ -12,7 +12,18 @@ from typing import Any
 
 
 def parse_value(text: str) -> Any:
-    """A TOML value from text; bare words that are not TOML become strings."""
+    """A TOML value from text; bare words that are not TOML become strings.
+
+    Parameters
+    ----------
+    text : str
+        ``20``, ``"inf"``, ``[1, 2, 3]``, ``true``, ``fluid``, ...
+
+    Returns
+    -------
+    Any
+        The TOML value, or ``text`` itself if it is not valid TOML.
+    """
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
@@ -20,7 +31,22 @@ def parse_value(text: str) -> Any:
 
 
 def set_path(raw: dict, path: str, value: Any) -> str | None:
-    """Set ``raw[path] = value`` creating tables as needed; returns an error message or None."""
+    """Set ``raw[path] = value`` creating tables as needed; returns an error message or None.
+
+    Parameters
+    ----------
+    raw : dict
+        The raw TOML mapping, changed in place.
+    path : str
+        Dotted key path; a number indexes an existing entry of an array of tables.
+    value : Any
+        The new value.
+
+    Returns
+    -------
+    str or None
+        Why the path cannot be set (empty, no such entry, not a table), or None.
+    """
     parts = path.split(".")
     if not path or any(p == "" for p in parts):
         return "empty key path"
@@ -47,7 +73,20 @@ def set_path(raw: dict, path: str, value: Any) -> str | None:
 
 
 def apply_overrides(raw: dict, sets: list[str]) -> list[tuple[str, str]]:
-    """Apply ``key.path=value`` strings to ``raw`` in place; returns (key, message) problems."""
+    """Apply ``key.path=value`` strings to ``raw`` in place; returns (key, message) problems.
+
+    Parameters
+    ----------
+    raw : dict
+        The raw TOML mapping, changed in place.
+    sets : list of str
+        ``key.path=value`` strings, applied in order; values as by :func:`parse_value`.
+
+    Returns
+    -------
+    list of tuple[str, str]
+        (key path, or the whole string if it has no '=', message) per problem.
+    """
     problems = []
     for item in sets:
         if "=" not in item:

@@ -21,18 +21,44 @@ _REPR.maxstring = _REPR.maxother = 40
 
 
 def show(value: Any) -> str:
-    """A short repr of a user's value (bounded in length and depth)."""
+    """A short repr of a user's value (bounded in length and depth).
+
+    Parameters
+    ----------
+    value : Any
+        Any value from a scenario file or override.
+
+    Returns
+    -------
+    str
+        Its ``reprlib`` repr: strings at most 40 characters, 4 items, 2 levels.
+    """
     return _REPR.repr(value)
 
 
 class Problems(list):
-    """Problems of one source, each ``"<source>: <key.path>: <message>"``."""
+    """Problems of one source, each ``"<source>: <key.path>: <message>"`` (a list of str).
+
+    Parameters
+    ----------
+    source : str
+        The scenario file, the first part of every message.
+    """
 
     def __init__(self, source: str):
         super().__init__()
         self.source = source
 
     def add(self, key: str, message: str) -> None:
+        """Append ``"<source>: <key>: <message>"``.
+
+        Parameters
+        ----------
+        key : str
+            The dotted key path.
+        message : str
+            What is wrong with it.
+        """
         self.append(f"{self.source}: {key}: {message}")
 
 
@@ -111,7 +137,28 @@ def _check(path: str, key: Key, value: Any, problems: Problems) -> Any:
 def table(
     raw: Any, spec: dict[str, Key], where: str, problems: Problems, required: bool = True
 ) -> dict[str, Any]:
-    """Validate one table; returns key -> converted value (defaults filled, None if bad)."""
+    """Validate one table; returns key -> converted value (defaults filled, None if bad).
+
+    Parameters
+    ----------
+    raw : Any
+        The table from the TOML mapping (not a dict: a problem, read as empty).
+    spec : dict of str to Key
+        The table's keys.
+    where : str
+        The table's key path ("" for the top level), the prefix of every message's key.
+    problems : Problems
+        Gets one message per unknown key (with a "did you mean"), missing required key or
+        bad value.
+    required : bool, default True
+        Report missing required keys (False: a table not in the file).
+
+    Returns
+    -------
+    dict of str to Any
+        Every key of ``spec`` -> its converted value, its default (``"inf"`` as inf), or
+        None if it is bad or missing.
+    """
     prefix = f"{where}." if where else ""
     if not isinstance(raw, dict):
         problems.add(where, f"expected a table, got {show(raw)}")

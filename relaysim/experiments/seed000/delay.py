@@ -79,9 +79,23 @@ PAPER_TABLE1, PAPER_TABLE2 = _paper_tables()
 
 
 def range_visible_summary(vis: pd.DataFrame) -> pd.DataFrame:
-    """Per scenario of a ``visibility`` table (columns scenario, mean/min/max_range_visible_m):
-    mean over probes of the mean range while visible, min of the minima, max of the maxima
-    [m]. The one definition of the orbiter-probe distance of the orbit and delay tables."""
+    """Per scenario of a ``visibility`` table: mean over probes of the mean range while
+    visible, min of the minima, max of the maxima [m].
+
+    The one definition of the orbiter-probe distance of the orbit and delay tables.
+
+    Parameters
+    ----------
+    vis : pandas.DataFrame
+        Columns scenario, mean_range_visible_m, min_range_visible_m, max_range_visible_m
+        [m], one row per (orbiter, probe).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per scenario, in order of appearance: scenario, mean_range_visible_m,
+        min_range_visible_m, max_range_visible_m [m].
+    """
     return (
         vis.groupby("scenario", sort=False)
         .agg(
@@ -203,22 +217,39 @@ def delay_experiment(
     scenarios_dir: Path | None = None,
     n_orbits: float | None = None,
 ) -> pd.DataFrame:
-    """Seed 000 Tables 1-2 for Vesta (2) and Gaspra, long format: one row per body x
-    delay x quantity x statistic (mean/min/max), columns scenario, body, delay_ms,
-    quantity, statistic, value, paper_value (NaN where the paper gives none), note.
+    """Seed 000 Tables 1-2 for Vesta (2) and Gaspra, long format.
 
-    Scenarios ``vesta2.toml`` and ``gaspra.toml`` of ``scenarios_dir`` (default: as
-    ``relaysim reproduce``), ``n_orbits`` overriding their duration. From
-    ``orbit_statistics`` (rows of those scenarios; default: computed here by the same
-    functions): speed_rotating_m_s, distance_to_surface_m (the range while visible, see
-    the module docstring), radial_altitude_m, paper_round_trip_s (= distance/c, the
-    paper's convention: a one-way time), distance_moved_paper_m (mean speed x
-    (distance/c + d), statistic by statistic: the paper's Table 2 formula). Over the
-    visible (epoch, probe) pairs: true_round_trip_s (t_rx - t_tx of the light-time
-    solution), distance_moved_true_m (|r_o(t_rx) - r_o(t_tx)|, body frame),
-    range_error_<tag>_m (|two-way range - geometric range at the tag epoch|),
-    range_error_delay_unmodelled_m (c d / 2) and position_offset_transmit_tag_m
-    (|r_o(midpoint) - r_o(t_tx)|).
+    From ``orbit_statistics`` (or computed here by the same functions):
+    speed_rotating_m_s, distance_to_surface_m (the range while visible, see the module
+    docstring), radial_altitude_m, paper_round_trip_s (= distance/c, the paper's
+    convention: a one-way time), distance_moved_paper_m (mean speed x (distance/c + d),
+    statistic by statistic: the paper's Table 2 formula). Over the visible (epoch, probe)
+    pairs: true_round_trip_s (t_rx - t_tx of the light-time solution),
+    distance_moved_true_m (|r_o(t_rx) - r_o(t_tx)|, body frame), range_error_<tag>_m
+    (|two-way range - geometric range at the tag epoch|), range_error_delay_unmodelled_m
+    (c d / 2) and position_offset_transmit_tag_m (|r_o(midpoint) - r_o(t_tx)|).
+
+    Parameters
+    ----------
+    delays_s : tuple of float, default (0, 1e-4, 1e-3, 1e-2, 1e-1)
+        Processing delays d [s].
+    n_samples : int, default 5000
+        Epochs of the uniform time grid; the samples are its visible (epoch, probe) pairs.
+    orbit_statistics : pandas.DataFrame, optional
+        The orbit_statistics table of ``relaysim reproduce`` (rows vesta2 and gaspra);
+        default: computed here from each scenario's own run.
+    scenarios_dir : pathlib.Path, optional
+        Directory of ``vesta2.toml`` and ``gaspra.toml`` (default: as
+        ``relaysim reproduce``).
+    n_orbits : float, optional
+        Overrides the scenarios' duration [orbits].
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per body x delay x quantity x statistic (mean/min/max); columns scenario,
+        body, delay_ms, quantity, statistic, value (SI, the unit in the quantity's name),
+        paper_value (NaN where the paper gives none), note.
     """
     from ...runner.run import propagate_all
     from ..bundled import default_scenarios_dir

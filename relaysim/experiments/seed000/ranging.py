@@ -45,9 +45,27 @@ PAPER_SIGMA_M = math.sqrt(0.1)
 
 @dataclass(frozen=True)
 class PassGeometry:
-    """One pass over four probes. probes_m (4, 3) body frame [m], centre probe last;
-    t_s (N,) fix epochs [s]; orbiter_m (N, 3) truth at the fix epochs; ranges_m (N, 4)
-    noise-free two-way ranges; elevation_min_deg (N,) lowest elevation of the four."""
+    """One pass over four probes (body frame).
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body.
+    traj : Trajectory
+        The orbiter's trajectory (1.2 orbits).
+    probes_m : numpy.ndarray
+        (4, 3) probe positions [m], centre probe last.
+    normals : numpy.ndarray
+        (4, 3) the probes' unit surface normals.
+    t_s : numpy.ndarray
+        (N,) fix epochs [s]: the midpoint tags of the two-way exchanges.
+    orbiter_m : numpy.ndarray
+        (N, 3) the orbiter's true position at the fix epochs [m].
+    ranges_m : numpy.ndarray
+        (N, 4) noise-free two-way ranges [m], one column per probe.
+    elevation_min_deg : numpy.ndarray
+        (N,) lowest elevation of the orbiter seen from the four probes [deg].
+    """
 
     body: Ellipsoid
     traj: Trajectory
@@ -72,6 +90,29 @@ def pass_geometry(
     point is nearest the +-y side (|cos lon| smallest, |lat| < 30 deg): the broad face
     of the body, where a triangle of radius ``spread_m`` (along the surface, roughly) is
     nearly flat; on the tip of the long axis the normals would diverge.
+
+    Parameters
+    ----------
+    n_epochs : int, default 101
+        Fix epochs, evenly over the pass.
+    spread_m : float, default 3000.0
+        Radius of the probe triangle [m].
+    mask_deg : float, default 0.0
+        Elevation mask [deg]: the pass is where all four probes see the orbiter above it.
+    scenarios_dir : str, optional
+        Directory of the bundled scenarios (:data:`PASS_SCENARIO`).
+    step_s : float, default 5.0
+        Time step of the search for the pass and its edges [s].
+
+    Returns
+    -------
+    PassGeometry
+        The probes, the pass epochs and the noise-free ranges.
+
+    Raises
+    ------
+    RuntimeError
+        If the four probes do not all see the orbiter at the chosen epoch.
     """
     sc = bundled_scenario(PASS_SCENARIO, scenarios_dir)
     body, y0 = sc.body, sc.orbiters[0].state0_array
@@ -155,9 +196,26 @@ def orbiter_pass_experiment(
     """Seed 000 Figs 2-4: orbiter fix error along one pass, one row per epoch x case.
 
     Cases: LLS with 4 probes (no iterations) and Gauss-Newton with 3 and 4 probes at each
-    of ``iterations``, previous fix as initial guess. Columns: scenario, sample, t_s,
-    elevation_min_deg, method, n_probes, iterations, sigma_m, rms_error_m, rms_crlb_m,
-    pdop, ok_fraction.
+    of ``iterations``, previous fix as initial guess.
+
+    Parameters
+    ----------
+    n_runs : int, default 100
+        Monte Carlo runs per epoch (RMS over them).
+    range_sigma_m : float, default sqrt(0.1)
+        Range noise sigma [m] (the paper's "variance of 0.1 m").
+    iterations : tuple of int, default (3, 5, 10)
+        Gauss-Newton iteration counts.
+    seed : int, default 0
+        Seed of the noise.
+    geometry : PassGeometry, optional
+        The pass (default :func:`pass_geometry` with its defaults).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: scenario, sample, t_s [s], elevation_min_deg, method, n_probes,
+        iterations, sigma_m, rms_error_m, rms_crlb_m [m], pdop, ok_fraction.
     """
     g = geometry or pass_geometry()
     rng = np.random.default_rng(seed)
@@ -196,7 +254,26 @@ def noise_level_experiment(
     seed: int = 0,
     geometry: PassGeometry | None = None,
 ) -> pd.DataFrame:
-    """Seed 000 Fig 5: Gauss-Newton, 4 probes, to convergence, at several noise levels."""
+    """Seed 000 Fig 5: Gauss-Newton, 4 probes, to convergence, at several noise levels.
+
+    Parameters
+    ----------
+    n_runs : int, default 100
+        Monte Carlo runs per epoch.
+    variances_m2 : tuple of float, default (0.01, 0.1, 1.0, 10.0)
+        Range noise variances sigma^2 [m^2].
+    seed : int, default 0
+        Seed of the noise.
+    geometry : PassGeometry, optional
+        The pass (default :func:`pass_geometry` with its defaults).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per variance x epoch; columns: scenario, sample, t_s [s],
+        elevation_min_deg, method, n_probes, iterations ("converged"), sigma_m,
+        variance_m2, rms_error_m, rms_crlb_m [m], ok_fraction.
+    """
     g = geometry or pass_geometry()
     rng = np.random.default_rng(seed)
     rows = []
@@ -236,8 +313,30 @@ def probe_pass_experiment(
 
     ``n_samples`` epochs evenly over the pass. For each rate 1/k and each n (the first n
     full-rate samples, the time along the pass), every k-th of them is used; Gauss-Newton
-    to convergence from the probe's nominal site. Columns: scenario, rate, n_samples,
-    n_used, rms_error_m, rms_crlb_m, ok_fraction.
+    to convergence from the probe's nominal site.
+
+    Parameters
+    ----------
+    n_runs : int, default 100
+        Monte Carlo runs per case.
+    n_samples : int, default 51
+        Full-rate range epochs over the pass.
+    rates : tuple of int, default (1, 2, 3, 4)
+        The k of each rate 1/k.
+    range_sigma_m : float, default sqrt(0.1)
+        Range noise sigma [m].
+    seed : int, default 0
+        Seed of the noise.
+    geometry : PassGeometry, optional
+        The pass (default :func:`pass_geometry` with its defaults); the centre probe is
+        fixed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per rate x n with at least 3 ranges used; columns: scenario, rate,
+        n_samples, n_used, sigma_m, rms_error_m (of the ok fixes; inf if none),
+        rms_crlb_m [m], ok_fraction.
     """
     g0 = geometry or pass_geometry()
     t = np.linspace(g0.t_s[0], g0.t_s[-1], n_samples)
@@ -275,7 +374,19 @@ def probe_pass_experiment(
 
 def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case of a pass experiment: RMS over the pass of the RMS error and of the CRLB,
-    and the same over the middle half of the pass (away from the low-elevation ends)."""
+    and the same over the middle half of the pass (away from the low-elevation ends).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`orbiter_pass_experiment` or :func:`noise_level_experiment`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (scenario, method, n_probes, iterations, sigma_m): rms_error_m,
+        rms_crlb_m, mid_rms_error_m, mid_rms_crlb_m, max_error_m [m], ok_fraction (mean).
+    """
 
     def agg(g):
         n = g["sample"].max() + 1
@@ -300,9 +411,25 @@ def run_ranging_experiments(
 ) -> dict[str, pd.DataFrame]:
     """All of seed 000's experiments: name -> DataFrame (for ``relaysim reproduce``).
 
-    ``delay=False`` leaves out the delay analysis ("delay"): ``relaysim reproduce`` runs
-    it after the seed 003 scenarios, on their orbit statistics. ``scenarios_dir``: where
-    the bundled scenarios are (default :func:`~relaysim.experiments.bundled.default_scenarios_dir`).
+    Parameters
+    ----------
+    seed : int, default 0
+        Seed of the orbiter pass; the noise-level and probe-pass experiments use seed + 1
+        and seed + 2.
+    n_runs : int, default 100
+        Monte Carlo runs of each experiment.
+    delay : bool, default True
+        False leaves out the delay analysis ("delay"): ``relaysim reproduce`` runs it
+        after the seed 003 scenarios, on their orbit statistics.
+    scenarios_dir : str, optional
+        Where the bundled scenarios are (default
+        :func:`~relaysim.experiments.bundled.default_scenarios_dir`).
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        "orbiter_pass", "orbiter_pass_summary", "noise_levels", "noise_levels_summary",
+        "probe_pass" and, with ``delay``, "delay".
     """
     g = pass_geometry(scenarios_dir=scenarios_dir)
     orb = orbiter_pass_experiment(n_runs=n_runs, seed=seed, geometry=g)

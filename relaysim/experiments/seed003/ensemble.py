@@ -35,7 +35,29 @@ REL_MIN, REL_MAX = 1e-6, 1e-4
 def perturbations(
     n_members: int, seed: int = 0, rel_min: float = REL_MIN, rel_max: float = REL_MAX
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(rel (n+1,), unit directions (n+1, 6)); row 0 is the unperturbed member (rel 0)."""
+    """Relative sizes and unit directions of the members' perturbations.
+
+    Parameters
+    ----------
+    n_members : int
+        Perturbed members (>= 0).
+    seed : int, default 0
+        Seed of ``numpy.random.default_rng``; directions are drawn before sizes.
+    rel_min, rel_max : float, default 1e-6, 1e-4
+        Bounds of the log-uniform relative size (0 < rel_min <= rel_max).
+
+    Returns
+    -------
+    rel : numpy.ndarray
+        (n+1,) relative sizes; row 0 is the unperturbed member (rel 0).
+    directions : numpy.ndarray
+        (n+1, 6) unit vectors in the normalised state space; row 0 is zero.
+
+    Raises
+    ------
+    ValueError
+        If n_members < 0 or not 0 < rel_min <= rel_max.
+    """
     if n_members < 0 or not 0.0 < rel_min <= rel_max:
         raise ValueError(f"need n_members >= 0 and 0 < rel_min <= rel_max, got {n_members}")
     rng = np.random.default_rng(seed)
@@ -48,9 +70,28 @@ def perturbations(
 def ensemble_member(
     path: str, member: int, rel: float, direction: tuple, sets: tuple[str, ...] = ()
 ) -> list[dict]:
-    """Worker: one member's rows (one per probe): status, visible_fraction, n_windows,
-    mean_relay_rate_bps (the same on every row of the member). ``sets``: scenario
-    overrides (``key.path=value``), e.g. a shorter duration in tests."""
+    """Worker: one member's rows, one per probe.
+
+    Parameters
+    ----------
+    path : str
+        The scenario file (its first orbiter is perturbed).
+    member : int
+        Member number (0: unperturbed).
+    rel : float
+        Relative size of the perturbation (of the normalised state's norm).
+    direction : tuple of float
+        6 components of the unit direction, normalised state space.
+    sets : tuple of str, default ()
+        Scenario overrides (``key.path=value``), e.g. a shorter duration in tests.
+
+    Returns
+    -------
+    list of dict
+        Keys scenario, member, relative_perturbation, status, end_s [s], probe,
+        visible_fraction, n_windows, mean_relay_rate_bps [bit/s] (the same on every row
+        of the member).
+    """
     sc = load_scenario_path(path, list(sets) or None)
     orb = sc.orbiters[0]
     body = sc.body
@@ -87,7 +128,26 @@ def submit_ensemble(
     seed: int = 0,
     sets: tuple[str, ...] = (),
 ) -> list[Future]:
-    """Submit member 0 (unperturbed) and ``n_members`` perturbed members to ``pool``."""
+    """Submit member 0 (unperturbed) and ``n_members`` perturbed members to ``pool``.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.Executor
+        Where the members run.
+    path : str
+        The scenario file.
+    n_members : int, default N_MEMBERS
+        Perturbed members.
+    seed : int, default 0
+        Seed of :func:`perturbations`.
+    sets : tuple of str, default ()
+        Scenario overrides for every member.
+
+    Returns
+    -------
+    list of concurrent.futures.Future
+        n_members + 1 futures of :func:`ensemble_member` rows, member 0 first.
+    """
     rel, u = perturbations(n_members, seed)
     return [
         pool.submit(ensemble_member, path, k, float(rel[k]), tuple(u[k]), sets)
@@ -96,9 +156,23 @@ def submit_ensemble(
 
 
 def ensemble_tables(rows: list[dict]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(members: every row, summary: per probe and for the mean relay rate, over the
-    perturbed members that ran the full duration: n, mean, std (ddof 1), min, max, and the
-    unperturbed member's value)."""
+    """The member table and its summary.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Every member's :func:`ensemble_member` rows.
+
+    Returns
+    -------
+    members : pandas.DataFrame
+        Every row, sorted by member and probe.
+    summary : pandas.DataFrame
+        Per probe (quantity visible_fraction) and for the mean relay rate (probe "all
+        pairs", quantity mean_relay_rate_bps), over the perturbed members that ran the full
+        duration: n_members, mean, std (ddof 1), min, max, the unperturbed member's value
+        (nominal), and n_not_ok, the perturbed members that did not.
+    """
     members = pd.DataFrame(rows).sort_values(["member", "probe"], ignore_index=True)
     ok = members[(members.member > 0) & (members.status == "ok")]
     nominal = members[members.member == 0].set_index("probe")

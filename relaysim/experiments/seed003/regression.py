@@ -29,8 +29,19 @@ REGRESSION_GRAVITY = "c20c22"
 
 
 def regression_sites(body) -> list:
-    """The six fixed :class:`~relaysim.physics.surface.Site` of ``body``, named
-    ``lat<deg>_lon<deg>``, latitude-major."""
+    """The six fixed sites of ``body``.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body; the sites are on its surface.
+
+    Returns
+    -------
+    list of Site
+        Named ``lat<deg>_lon<deg>``, latitude-major (:data:`REGRESSION_LATS_DEG` x
+        :data:`REGRESSION_LONS_DEG`).
+    """
     return [
         site_from_latlon(body, f"lat{la:+.0f}_lon{lo:.0f}", math.radians(la), math.radians(lo))
         for la in REGRESSION_LATS_DEG
@@ -39,9 +50,21 @@ def regression_sites(body) -> list:
 
 
 def regression_rows(path: str, n_orbits: float = 100.0) -> list[dict]:
-    """Worker: one row per fixed site of the scenario at ``path`` (see the module
-    docstring): scenario, site, lat_deg, lon_deg, gravity, n_orbits, duration_s,
-    orbit_status, visible_fraction, n_windows, mean_window_s, max_window_s."""
+    """Worker: one row per fixed site of the scenario at ``path`` (see the module docstring).
+
+    Parameters
+    ----------
+    path : str
+        A seed 003 scenario file (its first orbiter).
+    n_orbits : float, default 100.0
+        Duration in the scenario's periods (without one: its duration / 100).
+
+    Returns
+    -------
+    list of dict
+        Keys scenario, site, lat_deg, lon_deg, gravity, n_orbits, duration_s, orbit_status,
+        visible_fraction, n_windows, mean_window_s, max_window_s (NaN without a window).
+    """
     sc = load_scenario_path(path)
     body, orb = sc.body, sc.orbiters[0]
     period = sc.period_s or sc.duration_s / 100.0
@@ -74,7 +97,22 @@ def regression_rows(path: str, n_orbits: float = 100.0) -> list[dict]:
 
 
 def submit_regression(pool: Executor, paths: list[str], n_orbits: float = 100.0) -> list[Future]:
-    """One :func:`regression_rows` job per scenario file on ``pool``."""
+    """One :func:`regression_rows` job per scenario file on ``pool``.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.Executor
+        Where the jobs run.
+    paths : list of str
+        Scenario files.
+    n_orbits : float, default 100.0
+        As for :func:`regression_rows`.
+
+    Returns
+    -------
+    list of concurrent.futures.Future
+        One per path, in order.
+    """
     return [pool.submit(regression_rows, p, n_orbits) for p in paths]
 
 

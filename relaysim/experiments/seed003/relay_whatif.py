@@ -74,12 +74,26 @@ def _fit_t_acq(sc: _Scenario, target: float, xtol_s: float) -> float:
 def relay_loss_whatif(
     runs: dict[str, dict[str, pd.DataFrame]], networking_rates: pd.DataFrame, xtol_s: float = 0.1
 ) -> pd.DataFrame:
-    """One row per scenario: mean_window_s, ours_ratio, paper_ratio, t_acq_fit_s,
-    t_acq_fit_over_mean_window, overhead_fit; the one-value fits common_t_acq_s,
-    ratio_at_common_t_acq, common_overhead, ratio_at_common_overhead.
+    """The per-scenario and the one-value fits of t_acq and η (see the module docstring).
 
-    ``networking_rates``: the reproduce table (src, dst, link_rate_bps, delivered_bits,
-    effective_rate_bps, approx_min_p_rate_bps, paper_value, paper_link_x_min_p_bps).
+    Parameters
+    ----------
+    runs : dict of str to dict of str to pandas.DataFrame
+        Scenario name -> its run's tables ("contacts", "visibility", "orbit"); a scenario
+        without contacts is left out.
+    networking_rates : pandas.DataFrame
+        The reproduce table (scenario, src, dst, link_rate_bps, delivered_bits,
+        effective_rate_bps, approx_min_p_rate_bps, paper_value, paper_link_x_min_p_bps).
+    xtol_s : float, default 0.1
+        Tolerance of the t_acq fits [s].
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per scenario: mean_window_s, ours_ratio, paper_ratio, t_acq_fit_s,
+        t_acq_fit_over_mean_window, overhead_fit; the one-value fits common_t_acq_s,
+        ratio_at_common_t_acq, common_overhead, ratio_at_common_overhead. Empty if no
+        scenario has contacts.
     """
     scen, rows = {}, []
     for name, net in networking_rates.groupby("scenario", sort=False):

@@ -41,10 +41,20 @@ PAD = 3
 
 
 def layout_latlon_deg(params_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sites of seed 003's rule from parameters (..., 6) [deg] (see the module docstring).
+    """Sites of seed 003's rule from parameters (see the module docstring).
 
-    Returns (lat_deg, lon_deg), each (..., 6), probe k in column k (p1 .. p6); the same
-    pairing as :func:`~relaysim.physics.surface.paper_layout`; longitudes in [0, 360).
+    Parameters
+    ----------
+    params_deg : numpy.ndarray
+        (..., 6) [lat_0, lat_1, lat_2, theta_0, theta_1, theta_2] [deg].
+
+    Returns
+    -------
+    lat_deg : numpy.ndarray
+        (..., 6) latitudes [deg], probe k in column k (p1 .. p6); the same pairing as
+        :func:`~relaysim.physics.surface.paper_layout`.
+    lon_deg : numpy.ndarray
+        (..., 6) longitudes [deg] in [0, 360), likewise.
     """
     x = np.asarray(params_deg, dtype=float)
     lat, theta = x[..., :3], x[..., 3:6]
@@ -54,8 +64,23 @@ def layout_latlon_deg(params_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def surface_points(body: Ellipsoid, lat_rad: np.ndarray, lon_rad: np.ndarray):
-    """Body-frame positions (M, 3) [m] and outward unit normals (M, 3) of sites (M,),
-    vectorised :func:`~relaysim.physics.surface.site_from_latlon`."""
+    """Body-frame positions and outward unit normals of surface sites, vectorised
+    :func:`~relaysim.physics.surface.site_from_latlon`.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body.
+    lat_rad, lon_rad : numpy.ndarray
+        Planetocentric latitudes and longitudes [rad], any shape; flattened to (M,).
+
+    Returns
+    -------
+    r_m : numpy.ndarray
+        (M, 3) positions on the ellipsoid [m].
+    normals : numpy.ndarray
+        (M, 3) outward unit normals.
+    """
     lat = np.asarray(lat_rad, dtype=float).ravel()
     lon = np.asarray(lon_rad, dtype=float).ravel()
     u = np.column_stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
@@ -81,6 +106,24 @@ def sampled_fraction(
     BLAS, whose threads oversubscribe the cores under a process pool. Positions are
     scaled by the largest site radius first, so float32 resolves the plane test to about
     1e-7 of the body's size.
+
+    Parameters
+    ----------
+    r_orbiter_m : numpy.ndarray
+        (N, 3) orbiter positions, body frame [m].
+    r_sites_m : numpy.ndarray
+        (M, 3) site positions [m].
+    normals : numpy.ndarray
+        (M, 3) the sites' outward unit normals.
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+    chunk_elements : int, default 500000
+        At most this many sites x samples are evaluated at once.
+
+    Returns
+    -------
+    numpy.ndarray
+        (M,) fraction of the N positions each site sees.
     """
     scale = float(np.max(np.linalg.norm(r_sites_m, axis=1))) if len(r_sites_m) else 1.0
     ro = np.ascontiguousarray((np.asarray(r_orbiter_m, dtype=float) / scale).T, np.float32)
@@ -120,8 +163,21 @@ def sample_positions(traj, n_samples: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class VisibilityMap:
-    """Visible fraction on a grid: ``fraction`` (L, K) at ``lat_deg`` (L,) x ``lon_deg``
-    (K,) (uniform, [0, 360)), from ``n_samples`` time samples; callable on (lat, lon)."""
+    """Visible fraction on a grid; callable on (lat_deg, lon_deg) [deg], broadcast together.
+
+    Parameters
+    ----------
+    lat_deg : numpy.ndarray
+        (L,) grid latitudes [deg].
+    lon_deg : numpy.ndarray
+        (K,) grid longitudes [deg], uniform in [0, 360).
+    fraction : numpy.ndarray
+        (L, K) visible fraction at the grid points.
+    n_samples : int
+        Time samples the fractions were computed from.
+    spline : scipy.interpolate.RectBivariateSpline
+        Bicubic interpolant of ``fraction``, padded in longitude so it is periodic.
+    """
 
     lat_deg: np.ndarray
     lon_deg: np.ndarray
@@ -143,7 +199,26 @@ def visibility_map(
     step_deg: float = 2.0,
     n_samples: int = 16384,
 ) -> VisibilityMap:
-    """The visible fraction on a ``step_deg`` grid (poles included), see :class:`VisibilityMap`."""
+    """The visible fraction on a ``step_deg`` grid (poles included), see :class:`VisibilityMap`.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The orbiter's trajectory.
+    body : Ellipsoid
+        The body.
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+    step_deg : float, default 2.0
+        Grid step in latitude and longitude [deg].
+    n_samples : int, default 16384
+        Orbiter positions, at the midpoints of equal time steps over the trajectory.
+
+    Returns
+    -------
+    VisibilityMap
+        The grid, its fractions and the spline.
+    """
     lat = np.linspace(-90.0, 90.0, int(round(180.0 / step_deg)) + 1)
     lon = np.arange(0.0, 360.0, 360.0 / int(round(360.0 / step_deg)))
     la, lo = np.meshgrid(np.radians(lat), np.radians(lon), indexing="ij")
@@ -159,7 +234,24 @@ def visibility_map(
 
 
 def rms_residual(params_deg: np.ndarray, vmap: VisibilityMap, target: np.ndarray, offset=0.0):
-    """RMS over the six probes of map + offset - target; params (6,) or (6, S) -> () or (S,)."""
+    """RMS over the six probes of map + offset - target (the fits' objective).
+
+    Parameters
+    ----------
+    params_deg : numpy.ndarray
+        (6,) or (6, S) layout parameters [deg] (S: a vectorised population).
+    vmap : VisibilityMap
+        The map.
+    target : numpy.ndarray
+        (6,) target visible fractions, probe k in column k.
+    offset : float or numpy.ndarray, default 0.0
+        Added to the map's fractions ((6,): one per probe).
+
+    Returns
+    -------
+    numpy.ndarray
+        () or (S,) RMS residual.
+    """
     x = np.asarray(params_deg, dtype=float)
     lat, lon = layout_latlon_deg(np.moveaxis(x, 0, -1))
     res = vmap(lat, lon) + offset - np.asarray(target, dtype=float)
@@ -168,8 +260,21 @@ def rms_residual(params_deg: np.ndarray, vmap: VisibilityMap, target: np.ndarray
 
 @dataclass(frozen=True)
 class LayoutFit:
-    """One optimiser answer: parameters (6,) [deg] (thetas in [0, 360)), its map RMS
-    residual, the optimiser's seed, status ("ok" or "not converged") and message."""
+    """One optimiser answer.
+
+    Parameters
+    ----------
+    params_deg : numpy.ndarray
+        (6,) layout parameters [deg], thetas in [0, 360).
+    rms : float
+        Its RMS residual on the map.
+    seed : int
+        The optimiser's seed.
+    status : str
+        "ok" or "not converged".
+    message : str
+        The optimiser's message.
+    """
 
     params_deg: np.ndarray
     rms: float
@@ -193,9 +298,29 @@ def fit_layout(
     bounds=None,
 ) -> list[LayoutFit]:
     """Differential evolution (vectorised over the population, L-BFGS-B polish) of the
-    six parameters against ``target`` (6,) on ``vmap``, once per seed; best first.
-    ``bounds``: six (low, high) pairs [deg], default latitudes in [-90, 90] and thetas in
-    [0, 360] (narrow a pair to a known value to fit fewer parameters)."""
+    six parameters against ``target`` on ``vmap``, once per seed.
+
+    Parameters
+    ----------
+    vmap : VisibilityMap
+        The map.
+    target : numpy.ndarray
+        (6,) target visible fractions.
+    seeds : iterable of int, default range(8)
+        One optimisation per seed.
+    maxiter : int, default 300
+        Generations of differential evolution.
+    popsize : int, default 20
+        Population size multiplier (scipy's ``popsize``).
+    bounds : sequence of (float, float), optional
+        Six (low, high) pairs [deg]; default latitudes in [-90, 90] and thetas in
+        [0, 360] (narrow a pair to a known value to fit fewer parameters).
+
+    Returns
+    -------
+    list of LayoutFit
+        One per seed, best (lowest RMS) first.
+    """
     if bounds is None:
         bounds = [LAT_BOUNDS_DEG] * 3 + [THETA_BOUNDS_DEG] * 3
     out = []
@@ -219,9 +344,26 @@ def fit_layout(
 
 
 def exact_fractions(traj, body: Ellipsoid, params_deg, mask_rad: float = 0.0) -> np.ndarray:
-    """Visible fractions (6,) of the layout ``params_deg`` from root-found windows
-    (:func:`~relaysim.physics.windows.find_windows_many`): the summed window lengths
-    over the trajectory's duration, as ``window_stats_many`` computes ``visible_fraction``."""
+    """Visible fractions of the layout ``params_deg`` from root-found windows
+    (:func:`~relaysim.physics.windows.find_windows_many`).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The orbiter's trajectory.
+    body : Ellipsoid
+        The body.
+    params_deg : numpy.ndarray
+        (6,) layout parameters [deg].
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+
+    Returns
+    -------
+    numpy.ndarray
+        (6,) the summed window lengths over the trajectory's duration, as
+        ``window_stats_many`` computes ``visible_fraction``.
+    """
     lat, lon = layout_latlon_deg(params_deg)
     sites = [
         site_from_latlon(body, f"p{k + 1}", math.radians(a), math.radians(o))
@@ -242,8 +384,34 @@ def refine_exact(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Polish ``params_deg`` against exact windows: the map's error at the current sites
     (exact - map, (6,)) is added to the map as an offset and the RMS re-minimised
-    (Nelder-Mead) ``iterations`` times. Returns (params (6,), exact fractions (6,), the
-    map's error (6,) at the returned sites); the exactly best of the iterates is kept."""
+    (Nelder-Mead) ``iterations`` times; the exactly best of the iterates is kept.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The orbiter's trajectory.
+    body : Ellipsoid
+        The body.
+    vmap : VisibilityMap
+        The map.
+    params_deg : numpy.ndarray
+        (6,) starting parameters [deg] (the best map fit).
+    target : numpy.ndarray
+        (6,) target visible fractions.
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+    iterations : int, default 1
+        Offset-and-polish rounds.
+
+    Returns
+    -------
+    params_deg : numpy.ndarray
+        (6,) the best parameters [deg].
+    exact : numpy.ndarray
+        (6,) their exact visible fractions.
+    map_error : numpy.ndarray
+        (6,) exact - map at the returned sites.
+    """
     x = _canonical(params_deg)
     f = exact_fractions(traj, body, x, mask_rad)
     best = (x, f)
@@ -267,9 +435,21 @@ def refine_exact(
 
 
 def symmetry_images(params_deg: np.ndarray) -> np.ndarray:
-    """The 512 layouts (512, 6) [deg] related to ``params_deg`` (6,) by mirror images that
-    keep the rule: each latitude negated or not, each theta_k mapped to theta_k,
-    theta_k + 180, -theta_k or 180 - theta_k (a pair stays a pair 180 deg apart)."""
+    """The 512 layouts related to ``params_deg`` by mirror images that keep the rule.
+
+    Each latitude negated or not, each theta_k mapped to theta_k, theta_k + 180, -theta_k
+    or 180 - theta_k (a pair stays a pair 180 deg apart).
+
+    Parameters
+    ----------
+    params_deg : numpy.ndarray
+        (6,) layout parameters [deg].
+
+    Returns
+    -------
+    numpy.ndarray
+        (512, 6) [deg], thetas in [0, 360); ``params_deg`` itself among them.
+    """
     x = np.asarray(params_deg, dtype=float)
     signs = np.array(np.meshgrid(*[[1.0, -1.0]] * 3, indexing="ij")).reshape(3, -1).T
     ops = np.array(np.meshgrid(*[range(4)] * 3, indexing="ij")).reshape(3, -1).T
@@ -299,13 +479,25 @@ def _distinct(layouts: np.ndarray, same_deg: float) -> list[np.ndarray]:
 
 @dataclass(frozen=True)
 class Uniqueness:
-    """Is the best fit unique? ``tol``: the RMS margin defining "as good as the best";
-    ``n_images``: symmetry images (:func:`symmetry_images`) of the best within it;
-    ``n_near``: optimiser answers (seeds) within it; ``lat_spread_deg``,
-    ``lon_spread_deg``: the largest parameter distance of those answers from the best,
-    each first mapped to its nearest symmetry image; ``shift_range_deg``: the width of
-    the interval of global theta shifts (all three at once) that stay within ``tol``;
-    ``statement``: the conclusion in words."""
+    """Is the best fit unique?
+
+    Parameters
+    ----------
+    tol : float
+        The RMS margin defining "as good as the best".
+    n_images : int
+        Distinct symmetry images (:func:`symmetry_images`) of the best within it.
+    n_near : int
+        Optimiser answers (seeds) within it.
+    lat_spread_deg, lon_spread_deg : float
+        The largest parameter distance of those answers from the best [deg], each first
+        mapped to its nearest symmetry image.
+    shift_range_deg : float
+        The width of the interval of global theta shifts (all three at once) that stay
+        within ``tol`` [deg].
+    statement : str
+        The conclusion in words.
+    """
 
     tol: float
     n_images: int
@@ -323,8 +515,26 @@ def uniqueness(
     tol: float = 1e-3,
     same_deg: float = 1.0,
 ) -> Uniqueness:
-    """Uniqueness of ``fits[0]`` (the best) against the other answers and its images;
-    answers closer than ``same_deg`` (each parameter) to an image are the same solution."""
+    """Uniqueness of ``fits[0]`` (the best) against the other answers and its images.
+
+    Parameters
+    ----------
+    vmap : VisibilityMap
+        The map the fits were made on.
+    target : numpy.ndarray
+        (6,) target visible fractions.
+    fits : list of LayoutFit
+        From :func:`fit_layout`, best first.
+    tol : float, default 1e-3
+        RMS margin above the best that counts as as good.
+    same_deg : float, default 1.0
+        Answers closer than this to an image (each parameter) [deg] are the same solution.
+
+    Returns
+    -------
+    Uniqueness
+        The counts, spreads and statement.
+    """
     best = fits[0]
     images = symmetry_images(best.params_deg)
     img_rms = rms_residual(images.T, vmap, target)

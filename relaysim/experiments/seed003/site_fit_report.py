@@ -35,8 +35,21 @@ def _target(scenario: str) -> np.ndarray:
 
 
 def fitted_values(params_deg: np.ndarray, probe_names: list[str]) -> dict[str, float]:
-    """Scenario key paths ``probes.<i>.lat_deg`` / ``lon_deg`` [deg] for a layout; probe
-    ``p<k>`` of the rule is the scenario's probe of that name (lon wrapped to (-180, 180])."""
+    """Scenario key paths ``probes.<i>.lat_deg`` / ``lon_deg`` [deg] for a layout.
+
+    Parameters
+    ----------
+    params_deg : numpy.ndarray
+        (6,) layout parameters [deg].
+    probe_names : list of str
+        The scenario's probe names, in order; probe ``p<k>`` of the rule is the scenario's
+        probe of that name (all of p1 .. p6 must be there).
+
+    Returns
+    -------
+    dict of str to float
+        Key path -> value [deg], longitudes wrapped to (-180, 180].
+    """
     lat, lon = sf.layout_latlon_deg(params_deg)
     values = {}
     for k in range(6):
@@ -47,11 +60,22 @@ def fitted_values(params_deg: np.ndarray, probe_names: list[str]) -> dict[str, f
 
 
 def fit_scenario(path: str, **options) -> dict:
-    """Fit one scenario's sites and recompute its tables; options override :data:`DEFAULTS`.
+    """Fit one scenario's sites and recompute its tables.
 
-    Returns a dict: ``scenario``, ``params_deg`` (6,), ``fits`` (every optimiser answer),
-    ``uniqueness``, ``map_error`` (6,) (map - exact at the fitted sites), and the rerun's
-    ``visibility``, ``rates``, ``network``, ``buffers`` tables, ``wall_s``.
+    Parameters
+    ----------
+    path : str
+        A seed 003 scenario file (one orbiter, probes p1 .. p6, a Table 2 row).
+    **options
+        Override :data:`DEFAULTS` (step_deg, n_samples, n_seeds, maxiter, tol).
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``params_deg`` (6,) [deg], ``fits`` (every optimiser answer),
+        ``uniqueness``, ``map_error`` (6,) (map - exact at the fitted sites), the rerun's
+        ``visibility``, ``rates``, ``network``, ``buffers`` tables (with a scenario
+        column) and ``wall_s`` [s].
     """
     opt = {**DEFAULTS, **options}
     t0 = time.perf_counter()
@@ -91,9 +115,20 @@ def _mean_abs(d: pd.Series, by: pd.Series) -> pd.Series:
 def site_fit_tables(fits: list[dict], rule: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
     """site_fit, site_fit_send_rates, site_fit_networking_rates, site_fit_summary.
 
-    ``rule``: the reproduction's tables on the rule-based sites (visibility_probability,
-    send_rates, networking_rates, buffer_peaks), each with ``paper_value`` and
-    ``difference`` columns where the paper has numbers.
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`fit_scenario` answers.
+    rule : dict of str to pandas.DataFrame
+        The reproduction's tables on the rule-based sites (visibility_probability,
+        send_rates, networking_rates, buffer_peaks), each with ``paper_value`` and
+        ``difference`` columns where the paper has numbers.
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        The four tables: fitted sites beside Table 2, send and networking rates of the
+        fitted sites beside the paper's and the rule's, one summary row per scenario.
     """
     order = [f["scenario"] for f in fits]
     vis = pd.concat([f["visibility"] for f in fits], ignore_index=True)
@@ -173,7 +208,20 @@ def _beside(fits, name, rule_df, keys, col) -> pd.DataFrame:
 
 
 def site_fit_markdown(t: dict[str, pd.DataFrame], wall_s: float | None = None) -> list[str]:
-    """The README section, every number taken from the tables ``t`` (site_fit_tables)."""
+    """The README section, every number taken from the tables ``t``.
+
+    Parameters
+    ----------
+    t : dict of str to pandas.DataFrame
+        From :func:`site_fit_tables` (site_fit_summary and site_fit are read).
+    wall_s : float, optional
+        Summed worker time of the fits [s], printed when given.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     s = t["site_fit_summary"]
     n = len(s)
     better3 = int((s.table3_mean_abs_diff_fitted_kbps < s.table3_mean_abs_diff_rule_kbps).sum())
