@@ -121,7 +121,7 @@ def _sweep_problems(args, vary: dict | None) -> list[str]:
 def cmd_sweep(args) -> int:
     import functools
 
-    from .batch.journal import sweep_fingerprint
+    from .batch.sidecar import sweep_fingerprint
     from .batch.sweep import SweepError, grid_points, parse_vary, read_sweep_csv, run_sweep
     from .runner.headline import point_problems, sweep_point
     from .runner.outdir import check_output_dir

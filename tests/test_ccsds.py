@@ -8,15 +8,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from relaysim.output.ccsds import (
-    DEFAULT_EPOCH,
-    epoch_strings,
-    read_oem,
-    read_tdm,
-    seconds_since,
-    write_oem,
-    write_tdm,
-)
+from relaysim.output.ccsds import DEFAULT_EPOCH, epoch_strings, seconds_since
+from relaysim.output.ccsds_oem import read_oem, write_oem
+from relaysim.output.ccsds_tdm import read_tdm, write_tdm
 from relaysim.physics.body import CATALOGUE
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate

@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from relaysim.cli import main
-from relaysim.output.ccsds import read_oem, read_tdm
+from relaysim.output.ccsds_oem import read_oem
+from relaysim.output.ccsds_tdm import read_tdm
 from relaysim.output.contact_plan import read_ion_contact_plan
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -212,7 +212,7 @@ def test_kill_between_renames_is_recovered_by_the_next_write(tmp_path, monkeypat
     # as left by a process that died: put its pid in the name
     dead = aside[0].with_name(f".r.old-{_dead_pid()}-deadbeef")
     aside[0].rename(dead)
-    from relaysim.runner.outdir import clean_stale
+    from relaysim.runner.staging import clean_stale
 
     clean_stale(tmp_path)
     assert _value(out) == 1.0

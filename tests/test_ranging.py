@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from relaysim.experiments.seed000.ranging import pass_geometry
+from relaysim.experiments.seed000.passes import pass_geometry
 from relaysim.network.ranging import RangingConfig, simulate_ranging
 from relaysim.physics.constants import C_M_S
 from relaysim.physics.visibility import elevation_many_rad

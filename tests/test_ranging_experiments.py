@@ -9,6 +9,7 @@ from test_trilateration import lls_covariance_m2
 
 from relaysim.estimation.bounds import range_crlb
 from relaysim.experiments.seed000.delay import DELAY_SCENARIOS
+from relaysim.experiments.seed000.passes import pass_geometry
 from relaysim.experiments.seed000.ranging import (
     PAPER_SIGMA_M,
     PAPER_TABLE1,
@@ -16,7 +17,6 @@ from relaysim.experiments.seed000.ranging import (
     delay_experiment,
     noise_level_experiment,
     orbiter_pass_experiment,
-    pass_geometry,
     pass_summary,
     probe_pass_experiment,
 )

@@ -15,6 +15,8 @@ import pytest
 from scipy.interpolate import RectBivariateSpline
 
 from relaysim.experiments.seed003 import site_fit as sf
+from relaysim.experiments.seed003 import site_fit_map as sm
+from relaysim.experiments.seed003 import site_fit_uniqueness as su
 from relaysim.experiments.seed003.site_fit_report import fitted_values
 from relaysim.physics.surface import paper_layout, site_from_latlon
 from relaysim.physics.windows import find_windows_many
@@ -30,12 +32,12 @@ def gaspra():
     sc = load_scenario_path(str(GASPRA), ["duration_orbits=2"])
     trajs, _ = propagate_all(sc)
     traj = trajs["relay"]
-    return sc, traj, sf.visibility_map(traj, sc.body)
+    return sc, traj, sm.visibility_map(traj, sc.body)
 
 
 def _distance_deg(x, truth):
     """Largest parameter difference [deg] from ``truth`` over x's mirror images (min)."""
-    im = sf.symmetry_images(x)
+    im = su.symmetry_images(x)
     d_lat = np.max(np.abs(im[:, :3] - truth[:3]), axis=1)
     d_lon = np.max(np.abs((im[:, 3:] - truth[3:] + 180.0) % 360.0 - 180.0), axis=1)
     return float(np.min(np.maximum(d_lat, d_lon)))
@@ -55,7 +57,7 @@ def test_layout_follows_paper_layout(gaspra):
 def test_surface_points_are_site_from_latlon(gaspra):
     body = gaspra[0].body
     lat, lon = np.radians([-80.0, 0.0, 33.0, 90.0]), np.radians([10.0, 200.0, -45.0, 0.0])
-    r, n = sf.surface_points(body, lat, lon)
+    r, n = sm.surface_points(body, lat, lon)
     for k in range(len(lat)):
         s = site_from_latlon(body, "p", lat[k], lon[k])
         assert np.allclose(r[k], s.r_m, rtol=0.0, atol=1e-6)  # m
@@ -68,9 +70,9 @@ def test_sampled_fraction_within_the_sampling_bound(gaspra, mask_deg):
     only windows shorter than a step: |error| <= (windows + 1) / samples."""
     sc, traj, _ = gaspra
     lat, lon = np.radians([0.0, 40.0, -65.0]), np.radians([0.0, 120.0, 250.0])
-    r, n = sf.surface_points(sc.body, lat, lon)
+    r, n = sm.surface_points(sc.body, lat, lon)
     n_samples = 4096
-    got = sf.sampled_fraction(sf.sample_positions(traj, n_samples), r, n, math.radians(mask_deg))
+    got = sm.sampled_fraction(sm.sample_positions(traj, n_samples), r, n, math.radians(mask_deg))
     sites = [site_from_latlon(sc.body, f"s{k}", lat[k], lon[k]) for k in range(3)]
     for w, g in zip(find_windows_many(traj, sites, math.radians(mask_deg)), got, strict=True):
         exact = float(np.sum(w[:, 1] - w[:, 0])) / traj.duration_s
@@ -84,8 +86,8 @@ def test_map_interpolates_its_samples(gaspra):
                        atol=1e-9)  # fmt: skip
     rng = np.random.default_rng(3)
     lat, lon = rng.uniform(-85.0, 85.0, 40), rng.uniform(0.0, 360.0, 40)
-    r, n = sf.surface_points(sc.body, np.radians(lat), np.radians(lon))
-    direct = sf.sampled_fraction(sf.sample_positions(traj, vmap.n_samples), r, n)
+    r, n = sm.surface_points(sc.body, np.radians(lat), np.radians(lon))
+    direct = sm.sampled_fraction(sm.sample_positions(traj, vmap.n_samples), r, n)
     assert np.max(np.abs(vmap(lat, lon) - direct)) < 0.01  # visible fraction
 
 
@@ -95,21 +97,21 @@ def test_images_of_a_symmetric_map_fit_equally():
     lon = np.arange(0.0, 360.0, 2.0)
     la, lo = np.meshgrid(np.radians(lat), np.radians(lon), indexing="ij")
     frac = 0.3 + 0.1 * np.sin(la) ** 2 + 0.05 * np.cos(2.0 * lo) * np.cos(la)
-    pad = sf.PAD
+    pad = sm.PAD
     spline = RectBivariateSpline(
         lat,
         np.concatenate([lon[-pad:] - 360.0, lon, lon[:pad] + 360.0]),
         np.concatenate([frac[:, -pad:], frac, frac[:, :pad]], axis=1),
     )
-    vmap = sf.VisibilityMap(lat, lon, frac, 1, spline)
+    vmap = sm.VisibilityMap(lat, lon, frac, 1, spline)
     x = np.array([25.0, -50.0, 10.0, 30.0, 75.0, 300.0])
     lat6, lon6 = sf.layout_latlon_deg(x)
     target = vmap(lat6, lon6)
-    images = sf.symmetry_images(x)
+    images = su.symmetry_images(x)
     assert images.shape == (512, 6) and np.allclose(images[0], x)
     assert np.max(sf.rms_residual(images.T, vmap, target)) < 1e-5
     fits = [sf.LayoutFit(x, 0.0, 0, "ok", ""), sf.LayoutFit(images[77], 0.0, 1, "ok", "")]
-    u = sf.uniqueness(vmap, target, fits)
+    u = su.uniqueness(vmap, target, fits)
     assert u.statement.startswith("unique") and u.n_images == 512
 
 
@@ -131,7 +133,7 @@ def test_fit_matches_its_own_table2_and_recovers_the_sites(gaspra):
     exact = [fit for fit in fits if fit.rms < 5e-4]
     assert min(_distance_deg(fit.params_deg, TRUTH_DEG) for fit in exact) <= 1.0
     far = max(_distance_deg(fit.params_deg, TRUTH_DEG) for fit in exact)
-    u = sf.uniqueness(vmap, target, fits)
+    u = su.uniqueness(vmap, target, fits)
     assert u.statement.startswith("unique") == (far <= 1.0), (u.statement, far)
     known = [(v - 0.01, v + 0.01) for v in TRUTH_DEG[:3]] + [sf.THETA_BOUNDS_DEG] * 3
     fits = sf.fit_layout(vmap, target, range(2), bounds=known)

@@ -501,7 +501,7 @@ def test_resume_of_a_journal_without_sidecar_is_refused(base_sweep, tmp_path, ca
 
 
 def test_the_sidecar_is_written_before_the_first_row(tmp_path):
-    from relaysim.batch.journal import sweep_fingerprint
+    from relaysim.batch.sidecar import sweep_fingerprint
 
     out = tmp_path / "sweep.csv"
     seen = []

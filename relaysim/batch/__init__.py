@@ -1,1 +1,2 @@
-"""Sweeps: the grid spec, the executors (process pool, dask) and the resumable journal."""
+"""Sweeps: the grid spec, the executors (process pool, dask), the resumable journal and
+its settings sidecar."""

@@ -17,7 +17,7 @@ picklable ``worker(overrides, seed) -> dict`` of headline figures, and one CSV.
   in flight; ``resume=True`` skips the ids already there (and, given a fingerprint of
   the settings, refuses a journal made with others). At the end the CSV is rewritten in
   grid order, so a resumed sweep and an uninterrupted one give the same file. The files
-  are :mod:`relaysim.batch.journal`'s.
+  are :mod:`relaysim.batch.journal`'s and :mod:`relaysim.batch.sidecar`'s.
 """
 
 from __future__ import annotations
@@ -43,9 +43,8 @@ from relaysim.batch.journal import (
     journal_row,
     point_id,
     read_finished,
-    resume_problems,
-    write_sidecar,
 )
+from relaysim.batch.sidecar import resume_problems, write_sidecar
 from relaysim.batch.spec import (
     SweepError,
     SweepPoint,
@@ -120,7 +119,7 @@ def run_sweep(
     "tcp://127.0.0.1:8786", or a distributed.Client) runs on that Dask cluster instead;
     an address is connected to (``connect_timeout_s`` [s]) before any work.
     ``validate_point`` (overrides -> error strings) is called for every point first.
-    ``fingerprint`` (see :func:`~relaysim.batch.journal.sweep_fingerprint`), when
+    ``fingerprint`` (see :func:`~relaysim.batch.sidecar.sweep_fingerprint`), when
     given, is written to the sidecar ``<csv>.json`` before the first row, and on
     ``resume`` must equal the sidecar's. Every such problem raises :class:`SweepError`
     before work starts or any file is touched. A worker exception is recorded as status
@@ -149,7 +148,7 @@ def run_sweep(
     retry_errors : bool, default False
         On resume, run the "error" points again.
     fingerprint : mapping of str to object, optional
-        The settings (:func:`~relaysim.batch.journal.sweep_fingerprint`).
+        The settings (:func:`~relaysim.batch.sidecar.sweep_fingerprint`).
     connect_timeout_s : float, default 5.0
         Timeout for connecting to a scheduler address [s].
 

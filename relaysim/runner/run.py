@@ -2,7 +2,7 @@
 
 The physics and network layers do the work; this module only sequences them and hands
 the records to ``output`` for tables. Files are written into a staging directory that is
-renamed into place at the end (:mod:`relaysim.runner.outdir`), so a directory with a
+renamed into place at the end (:mod:`relaysim.runner.staging`), so a directory with a
 ``run.json`` is a complete run, and ``run.json`` says how it was made (provenance).
 """
 
@@ -25,9 +25,10 @@ from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
 from ..scenario.model import Scenario
-from .outdir import OutputWriteError, check_output_dir, clean_stale, install, new_staging
+from .outdir import OutputWriteError, check_output_dir
 from .result import RunResult, RunState
 from .stages import SKIPPED, STAGES
+from .staging import clean_stale, install, new_staging
 
 
 def propagate_all(
@@ -162,7 +163,8 @@ def export_problems(sc: Scenario, exports: list[str]) -> list[str]:
 def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]:
     """Write the requested exports into directory ``out``; returns notes on what was skipped."""
     from ..network.simulate import NetworkConfig
-    from ..output.ccsds import write_oem, write_tdm
+    from ..output.ccsds_oem import write_oem
+    from ..output.ccsds_tdm import write_tdm
     from ..output.contact_plan import (
         ion_node_numbers,
         write_ion_contact_plan,

@@ -7,11 +7,13 @@ visible fraction of each probe (Table 2) but not the sites. Given one orbiter
 trajectory, this module finds the six parameters whose visible fractions match a target
 best (least RMS residual):
 
-1. :func:`visibility_map`: the visible fraction on a latitude x longitude grid from
-   uniformly time-sampled elevations (samples x sites, chunked; one matrix product per
-   chunk), interpolated by a bicubic spline periodic in longitude;
+1. :func:`~relaysim.experiments.seed003.site_fit_map.visibility_map`: the visible
+   fraction on a latitude x longitude grid from uniformly time-sampled elevations
+   (samples x sites, chunked; one matrix product per chunk), interpolated by a bicubic
+   spline periodic in longitude (:mod:`relaysim.experiments.seed003.site_fit_map`);
 2. :func:`fit_layout`: ``scipy.optimize.differential_evolution`` on the map, from
-   several seeds (the spread of their answers says whether the fit is unique);
+   several seeds (the spread of their answers says whether the fit is unique:
+   :mod:`relaysim.experiments.seed003.site_fit_uniqueness`);
 3. :func:`refine_exact`: the best answer re-evaluated with root-found windows
    (:func:`~relaysim.physics.windows.find_windows_many`), the map's local error added
    back as an offset and the fit polished again, ``iterations`` times.
@@ -27,17 +29,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import RectBivariateSpline
 from scipy.optimize import differential_evolution, minimize
 
 from ...physics.body import Ellipsoid
 from ...physics.surface import site_from_latlon
 from ...physics.windows import find_windows_many
+from .site_fit_map import LAT_BOUNDS_DEG, VisibilityMap
 
-LAT_BOUNDS_DEG = (-90.0, 90.0)
 THETA_BOUNDS_DEG = (0.0, 360.0)
-PAD = 3
-"""Longitude columns copied on each side of the grid so the spline is periodic."""
 
 
 def layout_latlon_deg(params_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -61,176 +60,6 @@ def layout_latlon_deg(params_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lats = np.concatenate([lat, np.roll(lat, -1, axis=-1)], axis=-1)
     lons = np.concatenate([theta, theta + 180.0], axis=-1) % 360.0
     return lats, lons
-
-
-def surface_points(body: Ellipsoid, lat_rad: np.ndarray, lon_rad: np.ndarray):
-    """Body-frame positions and outward unit normals of surface sites, vectorised
-    :func:`~relaysim.physics.surface.site_from_latlon`.
-
-    Parameters
-    ----------
-    body : Ellipsoid
-        The body.
-    lat_rad, lon_rad : numpy.ndarray
-        Planetocentric latitudes and longitudes [rad], any shape; flattened to (M,).
-
-    Returns
-    -------
-    r_m : numpy.ndarray
-        (M, 3) positions on the ellipsoid [m].
-    normals : numpy.ndarray
-        (M, 3) outward unit normals.
-    """
-    lat = np.asarray(lat_rad, dtype=float).ravel()
-    lon = np.asarray(lon_rad, dtype=float).ravel()
-    u = np.column_stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
-    axes = body.semi_axes_m
-    r = u / np.sqrt(np.sum((u / axes) ** 2, axis=1))[:, None]
-    g = r / axes**2
-    return r, g / np.linalg.norm(g, axis=1)[:, None]
-
-
-def sampled_fraction(
-    r_orbiter_m: np.ndarray,
-    r_sites_m: np.ndarray,
-    normals: np.ndarray,
-    mask_rad: float = 0.0,
-    chunk_elements: int = 500_000,
-) -> np.ndarray:
-    """Fraction of the orbiter positions (N, 3) [m] seen above ``mask_rad`` from each
-    site (M, 3) [m] with outward normals (M, 3); returns (M,).
-
-    Visible when n . r_o - n . r_p > sin(mask) |r_o - r_p|, evaluated in single
-    precision for chunks of sites (at most ``chunk_elements`` sites x samples at once,
-    cache-sized) by broadcasting, not a BLAS product: a K = 3 product gains nothing from
-    BLAS, whose threads oversubscribe the cores under a process pool. Positions are
-    scaled by the largest site radius first, so float32 resolves the plane test to about
-    1e-7 of the body's size.
-
-    Parameters
-    ----------
-    r_orbiter_m : numpy.ndarray
-        (N, 3) orbiter positions, body frame [m].
-    r_sites_m : numpy.ndarray
-        (M, 3) site positions [m].
-    normals : numpy.ndarray
-        (M, 3) the sites' outward unit normals.
-    mask_rad : float, default 0.0
-        Elevation mask [rad].
-    chunk_elements : int, default 500000
-        At most this many sites x samples are evaluated at once.
-
-    Returns
-    -------
-    numpy.ndarray
-        (M,) fraction of the N positions each site sees.
-    """
-    scale = float(np.max(np.linalg.norm(r_sites_m, axis=1))) if len(r_sites_m) else 1.0
-    ro = np.ascontiguousarray((np.asarray(r_orbiter_m, dtype=float) / scale).T, np.float32)
-    p = np.asarray(r_sites_m, dtype=float) / scale
-    n = np.asarray(normals, dtype=float)
-    c = np.einsum("ij,ij->i", n, p).astype(np.float32)
-    n32, p32 = n.astype(np.float32), p.astype(np.float32)
-    s = np.float32(math.sin(mask_rad))
-    ro2 = np.einsum("ij,ij->j", ro, ro)[None, :]
-    per = max(int(chunk_elements) // max(ro.shape[1], 1), 1)
-    out = np.empty(len(p))
-    for k in range(0, len(p), per):
-        sl = slice(k, k + per)
-        up = _dot3(n32[sl], ro)
-        if s != 0.0:
-            q = p32[sl]
-            d2 = ro2 - 2.0 * _dot3(q, ro) + np.einsum("ij,ij->i", q, q)[:, None]
-            up -= s * np.sqrt(np.maximum(d2, 0.0))
-        out[sl] = np.count_nonzero(up > c[sl, None], axis=1) / ro.shape[1]
-    return out
-
-
-def _dot3(a: np.ndarray, b_t: np.ndarray) -> np.ndarray:
-    """a (M, 3) times b_t (3, N) -> (M, N), by three broadcast multiply-adds."""
-    out = a[:, 0:1] * b_t[0]
-    out += a[:, 1:2] * b_t[1]
-    out += a[:, 2:3] * b_t[2]
-    return out
-
-
-def sample_positions(traj, n_samples: int) -> np.ndarray:
-    """Orbiter positions (n_samples, 3) [m] at the midpoints of n_samples equal steps."""
-    t0, t1 = float(traj.t0_s), float(traj.t_end_s)
-    t = t0 + (np.arange(n_samples) + 0.5) * (t1 - t0) / n_samples
-    return np.asarray(traj.position(t)).reshape(-1, 3)
-
-
-@dataclass(frozen=True)
-class VisibilityMap:
-    """Visible fraction on a grid; callable on (lat_deg, lon_deg) [deg], broadcast together.
-
-    Parameters
-    ----------
-    lat_deg : numpy.ndarray
-        (L,) grid latitudes [deg].
-    lon_deg : numpy.ndarray
-        (K,) grid longitudes [deg], uniform in [0, 360).
-    fraction : numpy.ndarray
-        (L, K) visible fraction at the grid points.
-    n_samples : int
-        Time samples the fractions were computed from.
-    spline : scipy.interpolate.RectBivariateSpline
-        Bicubic interpolant of ``fraction``, padded in longitude so it is periodic.
-    """
-
-    lat_deg: np.ndarray
-    lon_deg: np.ndarray
-    fraction: np.ndarray
-    n_samples: int
-    spline: RectBivariateSpline
-
-    def __call__(self, lat_deg, lon_deg) -> np.ndarray:
-        """Interpolated fraction at sites lat_deg, lon_deg [deg] (broadcast together)."""
-        lat, lon = np.broadcast_arrays(np.asarray(lat_deg, float), np.asarray(lon_deg, float))
-        lat = np.clip(lat, *LAT_BOUNDS_DEG)
-        return self.spline.ev(lat.ravel(), lon.ravel() % 360.0).reshape(lat.shape)
-
-
-def visibility_map(
-    traj,
-    body: Ellipsoid,
-    mask_rad: float = 0.0,
-    step_deg: float = 2.0,
-    n_samples: int = 16384,
-) -> VisibilityMap:
-    """The visible fraction on a ``step_deg`` grid (poles included), see :class:`VisibilityMap`.
-
-    Parameters
-    ----------
-    traj : Trajectory
-        The orbiter's trajectory.
-    body : Ellipsoid
-        The body.
-    mask_rad : float, default 0.0
-        Elevation mask [rad].
-    step_deg : float, default 2.0
-        Grid step in latitude and longitude [deg].
-    n_samples : int, default 16384
-        Orbiter positions, at the midpoints of equal time steps over the trajectory.
-
-    Returns
-    -------
-    VisibilityMap
-        The grid, its fractions and the spline.
-    """
-    lat = np.linspace(-90.0, 90.0, int(round(180.0 / step_deg)) + 1)
-    lon = np.arange(0.0, 360.0, 360.0 / int(round(360.0 / step_deg)))
-    la, lo = np.meshgrid(np.radians(lat), np.radians(lon), indexing="ij")
-    r, n = surface_points(body, la, lo)
-    frac = sampled_fraction(sample_positions(traj, n_samples), r, n, mask_rad)
-    frac = frac.reshape(la.shape)
-    step = lon[1] - lon[0]
-    lon_pad = np.concatenate([lon[-PAD:] - 360.0, lon, lon[:PAD] + 360.0])
-    f_pad = np.concatenate([frac[:, -PAD:], frac, frac[:, :PAD]], axis=1)
-    spline = RectBivariateSpline(lat, lon_pad, f_pad, kx=3, ky=3, s=0)
-    assert abs(step * len(lon) - 360.0) < 1e-9
-    return VisibilityMap(lat, lon, frac, int(n_samples), spline)
 
 
 def rms_residual(params_deg: np.ndarray, vmap: VisibilityMap, target: np.ndarray, offset=0.0):
@@ -434,157 +263,15 @@ def refine_exact(
     return best[0], best[1], best[1] - vmap(lat, lon)
 
 
-def symmetry_images(params_deg: np.ndarray) -> np.ndarray:
-    """The 512 layouts related to ``params_deg`` by mirror images that keep the rule.
-
-    Each latitude negated or not, each theta_k mapped to theta_k, theta_k + 180, -theta_k
-    or 180 - theta_k (a pair stays a pair 180 deg apart).
-
-    Parameters
-    ----------
-    params_deg : numpy.ndarray
-        (6,) layout parameters [deg].
-
-    Returns
-    -------
-    numpy.ndarray
-        (512, 6) [deg], thetas in [0, 360); ``params_deg`` itself among them.
-    """
-    x = np.asarray(params_deg, dtype=float)
-    signs = np.array(np.meshgrid(*[[1.0, -1.0]] * 3, indexing="ij")).reshape(3, -1).T
-    ops = np.array(np.meshgrid(*[range(4)] * 3, indexing="ij")).reshape(3, -1).T
-    th = x[3:]
-    choices = np.stack([th, th + 180.0, -th, 180.0 - th])  # (4, 3)
-    thetas = choices[ops, np.arange(3)] % 360.0  # (64, 3)
-    lats = signs * x[:3]  # (8, 3)
-    lat_rep = np.repeat(lats, len(thetas), axis=0)
-    return np.column_stack([lat_rep, np.tile(thetas, (len(lats), 1))])
-
-
-def _angle_gap_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.abs((a - b + 180.0) % 360.0 - 180.0)
-
-
-def _distinct(layouts: np.ndarray, same_deg: float) -> list[np.ndarray]:
-    """Layouts (K, 6) [deg] with near-duplicates (every parameter within same_deg) dropped."""
-    kept: list[np.ndarray] = []
-    for x in layouts:
-        if all(
-            max(np.max(np.abs(x[:3] - y[:3])), np.max(_angle_gap_deg(x[3:], y[3:]))) > same_deg
-            for y in kept
-        ):
-            kept.append(x)
-    return kept
-
-
-@dataclass(frozen=True)
-class Uniqueness:
-    """Is the best fit unique?
-
-    Parameters
-    ----------
-    tol : float
-        The RMS margin defining "as good as the best".
-    n_images : int
-        Distinct symmetry images (:func:`symmetry_images`) of the best within it.
-    n_near : int
-        Optimiser answers (seeds) within it.
-    lat_spread_deg, lon_spread_deg : float
-        The largest parameter distance of those answers from the best [deg], each first
-        mapped to its nearest symmetry image.
-    shift_range_deg : float
-        The width of the interval of global theta shifts (all three at once) that stay
-        within ``tol`` [deg].
-    statement : str
-        The conclusion in words.
-    """
-
-    tol: float
-    n_images: int
-    n_near: int
-    lat_spread_deg: float
-    lon_spread_deg: float
-    shift_range_deg: float
-    statement: str
-
-
-def uniqueness(
-    vmap: VisibilityMap,
-    target: np.ndarray,
-    fits: list[LayoutFit],
-    tol: float = 1e-3,
-    same_deg: float = 1.0,
-) -> Uniqueness:
-    """Uniqueness of ``fits[0]`` (the best) against the other answers and its images.
-
-    Parameters
-    ----------
-    vmap : VisibilityMap
-        The map the fits were made on.
-    target : numpy.ndarray
-        (6,) target visible fractions.
-    fits : list of LayoutFit
-        From :func:`fit_layout`, best first.
-    tol : float, default 1e-3
-        RMS margin above the best that counts as as good.
-    same_deg : float, default 1.0
-        Answers closer than this to an image (each parameter) [deg] are the same solution.
-
-    Returns
-    -------
-    Uniqueness
-        The counts, spreads and statement.
-    """
-    best = fits[0]
-    images = symmetry_images(best.params_deg)
-    img_rms = rms_residual(images.T, vmap, target)
-    n_images = len(_distinct(images[img_rms <= best.rms + tol], same_deg))
-    near = [f for f in fits if f.rms <= best.rms + tol]
-    lat_gap = lon_gap = 0.0
-    for f in near:
-        im = symmetry_images(f.params_deg)
-        d_lat = np.max(np.abs(im[:, :3] - best.params_deg[:3]), axis=1)
-        d_lon = np.max(_angle_gap_deg(im[:, 3:], best.params_deg[3:]), axis=1)
-        k = int(np.argmin(np.maximum(d_lat, d_lon)))
-        lat_gap, lon_gap = max(lat_gap, d_lat[k]), max(lon_gap, d_lon[k])
-    shifts = np.arange(-180.0, 180.0, 0.5)
-    shifted = np.repeat(best.params_deg[None, :], len(shifts), axis=0)
-    shifted[:, 3:] += shifts[:, None]
-    ok = rms_residual(shifted.T, vmap, target) <= best.rms + tol
-    i0 = int(np.argmin(np.abs(shifts)))
-    lo, hi = i0, i0
-    while lo > 0 and ok[lo - 1]:
-        lo -= 1
-    while hi < len(shifts) - 1 and ok[hi + 1]:
-        hi += 1
-    shift_range = float(shifts[hi] - shifts[lo]) + 0.5
-    unique = max(lat_gap, lon_gap) <= same_deg
-    what = (
-        f"unique modulo {n_images} mirror image(s) within RMS +{tol:g}"
-        if unique
-        else f"not unique: {len(near)} of {len(fits)} optimiser answers within RMS "
-        f"+{tol:g} differ by up to {lat_gap:.1f} deg in latitude and {lon_gap:.1f} deg "
-        f"in longitude (modulo {n_images} mirror image(s))"
-    )
-    return Uniqueness(tol, n_images, len(near), float(lat_gap), float(lon_gap), shift_range, what)
-
-
 def _rms(v) -> float:
     return float(np.sqrt(np.mean(np.square(v))))
 
 
 __all__ = [
     "LayoutFit",
-    "VisibilityMap",
     "exact_fractions",
     "fit_layout",
     "layout_latlon_deg",
     "refine_exact",
     "rms_residual",
-    "sampled_fraction",
-    "surface_points",
-    "symmetry_images",
-    "uniqueness",
-    "Uniqueness",
-    "visibility_map",
 ]

@@ -23,6 +23,8 @@ from ...runner.run import propagate_all, run_stages
 from ...scenario.load import load_scenario
 from .. import paper_data
 from . import site_fit as sf
+from . import site_fit_map as sm
+from . import site_fit_uniqueness as su
 
 DEFAULTS = {"step_deg": 2.0, "n_samples": 16384, "n_seeds": 8, "maxiter": 300, "tol": 1e-3}
 """Map grid [deg], time samples, optimiser seeds and generations, RMS margin of "as good"."""
@@ -85,11 +87,11 @@ def fit_scenario(path: str, **options) -> dict:
     trajs, stats = propagate_all(sc)
     (traj,) = trajs.values()
     target = _target(sc.name)
-    vmap = sf.visibility_map(
+    vmap = sm.visibility_map(
         traj, sc.body, sc.elevation_mask_rad, opt["step_deg"], opt["n_samples"]
     )
     fits = sf.fit_layout(vmap, target, range(opt["n_seeds"]), opt["maxiter"])
-    uniq = sf.uniqueness(vmap, target, fits, opt["tol"])
+    uniq = su.uniqueness(vmap, target, fits, opt["tol"])
     x, _, map_err = sf.refine_exact(traj, sc.body, vmap, fits[0].params_deg, target,
                                     sc.elevation_mask_rad)  # fmt: skip
     fitted = _load(raw_bytes, path, fitted_values(x, [p.name for p in sc.probes]))
