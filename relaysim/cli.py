@@ -32,8 +32,8 @@ def _load(args) -> object:
 def cmd_run(args) -> int:
     import hashlib
 
-    from .scenario import run as run_mod
-    from .scenario.outdir import check_output_dir, default_out_dir
+    from .runner import run as run_mod
+    from .runner.outdir import check_output_dir, default_out_dir
 
     sc = _load(args)
     sets = _overrides(args)
@@ -87,9 +87,9 @@ def cmd_info(_args) -> int:
 def _sweep_problems(args, vary: dict | None) -> list[str]:
     """Problems of the sweep options that need no scenario: --workers, --samples,
     --scheduler (its syntax; it is reached later, before any point runs), --plot, --out."""
-    from .scenario.headline import HEADLINE_COLUMNS, HEADLINE_TEXT_COLUMNS
-    from .scenario.outdir import OutputDirError, check_output_dir
-    from .scenario.sweep import SweepError, scheduler_address
+    from .batch.sweep import SweepError, scheduler_address
+    from .runner.headline import HEADLINE_COLUMNS, HEADLINE_TEXT_COLUMNS
+    from .runner.outdir import OutputDirError, check_output_dir
 
     problems = []
     if args.workers is not None and args.workers < 0:
@@ -121,10 +121,10 @@ def _sweep_problems(args, vary: dict | None) -> list[str]:
 def cmd_sweep(args) -> int:
     import functools
 
-    from .scenario.headline import point_problems, sweep_point
-    from .scenario.outdir import check_output_dir
-    from .scenario.sweep import SweepError, grid_points, parse_vary, read_sweep_csv, run_sweep
-    from .scenario.sweep_journal import sweep_fingerprint
+    from .batch.sidecar import sweep_fingerprint
+    from .batch.sweep import SweepError, grid_points, parse_vary, read_sweep_csv, run_sweep
+    from .runner.headline import point_problems, sweep_point
+    from .runner.outdir import check_output_dir
 
     try:
         vary, spec_errors = parse_vary(args.vary or []), []
@@ -177,8 +177,8 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .scenario.outdir import OutputDirError, check_output_dir
-    from .scenario.reproduce import reproduce
+    from .experiments.reproduce import reproduce
+    from .runner.outdir import OutputDirError, check_output_dir
 
     problems = []
     if args.workers is not None and args.workers < 1:
@@ -205,7 +205,7 @@ def cmd_reproduce(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench.report import run_benchmarks
-    from .scenario.outdir import check_output_dir
+    from .runner.outdir import check_output_dir
 
     check_output_dir(args.out, "--out")
     say = (lambda *_: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
@@ -221,13 +221,20 @@ def cmd_bench(args) -> int:
 
 
 def cmd_keys(_args) -> int:
-    from .scenario.keys import keys_markdown
+    from .scenario.keys_doc import keys_markdown
 
     print(keys_markdown(), end="")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``relaysim``, one subcommand each with its handler as ``func``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Subcommands run, validate, info, keys, sweep, reproduce and bench.
+    """
     p = argparse.ArgumentParser(prog="relaysim", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -312,13 +319,27 @@ class _BadInput(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``relaysim`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        Exit status: 0, 2 (``EXIT_BAD_INPUT``: bad arguments, scenario, output directory or
+        sweep, one ``error:`` line per problem on stderr) or 1 (``EXIT_WRITE_FAILED``: the
+        outputs could not be written after the work). ``--help`` returns 0.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed its usage message
         return int(exc.code or 0) and EXIT_BAD_INPUT
     args.argv = argv
-    from .scenario.outdir import OutputDirError, OutputWriteError
+    from .runner.outdir import OutputDirError, OutputWriteError
 
     try:
         return args.func(args)
@@ -331,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except ValueError as exc:
-        from .scenario.sweep import SweepError
+        from .batch.sweep import SweepError
 
         if not isinstance(exc, SweepError):
             raise

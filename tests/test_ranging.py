@@ -5,10 +5,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from relaysim.experiments.seed000.passes import pass_geometry
 from relaysim.network.ranging import RangingConfig, simulate_ranging
 from relaysim.physics.constants import C_M_S
 from relaysim.physics.visibility import elevation_many_rad
-from relaysim.scenario.ranging_experiments import pass_geometry
 
 MM = 1e-3
 

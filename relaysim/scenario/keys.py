@@ -7,10 +7,19 @@ One source of truth: the loader validates against it, and the test suite checks 
 from __future__ import annotations
 
 import math
-import unicodedata
 from dataclasses import dataclass
 
+from ..estimation.trilateration import FIX_METHODS
+from ..network.engine import FIDELITIES
+from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
+from ..network.ranging import SCHEDULES
 from ..physics.body import CATALOGUE
+from ..physics.gravity import GRAVITY_MODELS
+from ..physics.lighttime import TIME_TAGS
+from ..physics.propagate import INTEGRATORS
+from .names import NAME_RULES
+
+INF = math.inf
 
 REQUIRED = object()
 """Sentinel default: the key must be given."""
@@ -18,16 +27,35 @@ REQUIRED = object()
 
 @dataclass(frozen=True)
 class Key:
-    """One scenario key. ``kind``: float, int, str, bool, or floatN (a list of N floats).
+    """One scenario key.
 
-    ``bounds``: the plausible range ``(lo, hi)`` of a number (of each element of a floatN),
-    inclusive unless ``open_lo`` / ``open_hi``; every number key has one, chosen far wider
-    than any mission needs and narrow enough that the arithmetic stays finite.
-    ``special``: values accepted outside ``bounds`` (0 meaning "automatic").
-    ``why``: why the bounds lie where they do, where it is not obvious (in the message).
-    ``allow_inf``: the string "inf" (or a TOML inf) is accepted for a float.
-    ``choices``: the valid strings for a str key (or, with ``auto_ok``, a float or "auto").
-    ``rule``: for a str key, the rule of :data:`NAME_RULES` its value obeys.
+    Parameters
+    ----------
+    kind : str
+        float, int, str, bool, or floatN (a list of N floats).
+    default : object, default REQUIRED
+        The value when the key is not given (in the key's unit; "inf" for inf, None for no
+        value); :data:`REQUIRED`: the key must be given.
+    doc : str, default ""
+        What the key means, with its unit (the key table's "meaning").
+    bounds : tuple of (float, float), optional
+        The plausible range ``(lo, hi)`` of a number (of each element of a floatN),
+        inclusive unless ``open_lo`` / ``open_hi``; every number key has one, chosen far
+        wider than any mission needs and narrow enough that the arithmetic stays finite.
+    allow_inf : bool, default False
+        The string "inf" (or a TOML inf) is accepted for a float.
+    choices : tuple of str, optional
+        The valid strings for a str key (or, with ``auto_ok``, a float or "auto").
+    auto_ok : bool, default False
+        The string "auto" is accepted for a float.
+    open_lo, open_hi : bool, default False
+        Exclude the lower, upper bound.
+    special : tuple of float, default ()
+        Values accepted outside ``bounds`` (0 meaning "automatic").
+    why : str, default ""
+        Why the bounds lie where they do, where it is not obvious (in the message).
+    rule : str, optional
+        For a str key, the rule of :data:`NAME_RULES` its value obeys.
     """
 
     kind: str
@@ -44,7 +72,13 @@ class Key:
     rule: str | None = None
 
     def range_text(self) -> str:
-        """The accepted values as text: ``[0.01, 30]``, ``0 or [0.001, 1e+07]``, ..."""
+        """The accepted values as text: ``[0.01, 30]``, ``0 or [0.001, 1e+07]``, ...
+
+        Returns
+        -------
+        str
+            The rule's text for a str key with a rule, "" for a key without bounds.
+        """
         if self.rule is not None:
             return NAME_RULES[self.rule][1]
         if self.bounds is None:
@@ -56,7 +90,18 @@ class Key:
         return " or ".join(extra + [text])
 
     def check(self, value: float) -> str | None:
-        """Why the number ``value`` is out of range, or None when it is accepted."""
+        """Why the number ``value`` is out of range, or None when it is accepted.
+
+        Parameters
+        ----------
+        value : float
+            A converted number (an element, for a floatN).
+
+        Returns
+        -------
+        str or None
+            "must be in <range> (<why>), got <value>", or None.
+        """
         if self.bounds is None or value in self.special or (self.allow_inf and value == INF):
             return None
         lo, hi = self.bounds
@@ -124,7 +169,7 @@ BODY = {
         "spin in under a minute, the slowest in months",
         (0.005, 1e5),
     ),
-    "gravity": Key("str", "c20c22", "gravity model", choices=("point", "c20c22", "ellipsoid")),
+    "gravity": Key("str", "c20c22", "gravity model", choices=tuple(GRAVITY_MODELS)),
 }
 
 ORBITER = {
@@ -199,9 +244,9 @@ TRAFFIC = {
         "str",
         "drop-tail",
         "what a full buffer loses: drop-tail the arrivals, drop-oldest the oldest queued data",
-        choices=("drop-tail", "drop-oldest"),
+        choices=tuple(DROP_POLICIES),
     ),
-    "fidelity": Key("str", "fluid", "network model", choices=("fluid", "bundle")),
+    "fidelity": Key("str", "fluid", "network model", choices=tuple(FIDELITIES)),
     "bundle_kbit": Key(
         "float", 1.0, "bundle size in bundle fidelity [kbit] (1 bit to 1 Gbit)", (1e-3, 1e6)
     ),
@@ -219,7 +264,7 @@ RELAY = {
         "str",
         "independent",
         "orbiter receiver: a channel per probe (seed 003), or one shared by this policy",
-        choices=("independent", "largest-buffer-first", "round-robin"),
+        choices=tuple(SCHEDULING_POLICIES),
     ),
 }
 
@@ -249,17 +294,15 @@ RANGING = {
         "simultaneous",
         "which probes an exchange interrogates: all in view (snapshot orbiter fixes), or one "
         "per exchange in turn (round-robin ranges of different epochs give no snapshot fix)",
-        choices=("simultaneous", "round-robin"),
+        choices=tuple(SCHEDULES),
     ),
     "time_tag": Key(
         "str",
         "midpoint",
         "epoch a range is tagged with",
-        choices=("transmit", "midpoint", "receive"),
+        choices=tuple(TIME_TAGS),
     ),
-    "fix_method": Key(
-        "str", "gauss-newton", "orbiter fix estimator", choices=("lls", "gauss-newton")
-    ),
+    "fix_method": Key("str", "gauss-newton", "orbiter fix estimator", choices=tuple(FIX_METHODS)),
     "gn_iterations": Key("int", 0, "Gauss-Newton iterations (0: to convergence)", (0, 1000)),
     "min_anchors": Key(
         "int",
@@ -283,7 +326,7 @@ PROPAGATION = {
         "str",
         "dop853",
         "integrator: Fortran DOP853 + quintic Hermite, or solve_ivp DOP853 + its dense output",
-        choices=("dop853", "dop853-dense"),
+        choices=tuple(INTEGRATORS),
     ),
     "rtol": Key(
         "float",
@@ -332,94 +375,18 @@ ARRAYS: dict[str, dict[str, Key]] = {"orbiters": ORBITER, "probes": PROBE}
 
 
 def all_key_paths() -> list[str]:
-    """Every documented key as a dotted path (``body.gravity``, ``orbiters.name``, ...)."""
+    """Every documented key as a dotted path (``body.gravity``, ``orbiters.name``, ...).
+
+    Returns
+    -------
+    list of str
+        Top-level keys first, then each table's and array's keys, in schema order.
+    """
     out = list(TOP)
     for t, spec in {**TABLES, **ARRAYS}.items():
         out += [f"{t}.{k}" for k in spec]
     return out
 
-
-INF = math.inf
-
-SCENARIO_NAME_MAX = 100
-"""Longest scenario name [characters] (a directory name, with room for ``-sweep``)."""
-NODE_NAME_MAX = 64
-"""Longest node name [characters]; a probe-layout prefix leaves room for the number."""
-TEXT_MAX = 10000
-"""Longest free text (``description``) [characters]."""
-NODE_SEPARATORS = '>|,"/\\'
-"""Characters our outputs use around node names: routes ``a > b``, Markdown table cells,
-comma and space separated lists, paths."""
-
-
-def _control_char(text: str) -> str | None:
-    for ch in text:
-        if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp"):
-            return f"contains the control character U+{ord(ch):04X}"
-    return None
-
-
-def scenario_name_problem(name: str) -> str | None:
-    """Why ``name`` is not a scenario name (one directory component), or None.
-
-    A name is non-empty, at most :data:`SCENARIO_NAME_MAX` characters, not ``.`` or ``..``,
-    without a path separator, a leading dot, control characters or outer white space.
-    """
-    if not name:
-        return "is empty"
-    if len(name) > SCENARIO_NAME_MAX:
-        return f"is {len(name)} characters long (at most {SCENARIO_NAME_MAX})"
-    if "/" in name or "\\" in name:
-        return "contains a path separator ('/' or '\\'): a name is one directory, not a path"
-    if name in (".", ".."):
-        return f"{name!r} is a directory reference, not a name"
-    if name.startswith("."):
-        return "starts with a dot (a hidden directory)"
-    if name.strip() != name:
-        return "has leading or trailing white space"
-    return _control_char(name)
-
-
-def node_name_problem(name: str, prefix: bool = False) -> str | None:
-    """Why ``name`` is not a node (probe or orbiter) name, or None.
-
-    A node name is one word of at most :data:`NODE_NAME_MAX` characters, without white
-    space, control characters or any of :data:`NODE_SEPARATORS`, and not ``earth`` (any
-    case: the Earth node). ``prefix``: check a probe-layout prefix (may be empty, shorter).
-    """
-    limit = NODE_NAME_MAX - 8 if prefix else NODE_NAME_MAX
-    if not name and not prefix:
-        return "is empty"
-    if len(name) > limit:
-        return f"is {len(name)} characters long (at most {limit})"
-    if any(ch.isspace() for ch in name):
-        return "contains white space (node names are single words, listed space-separated)"
-    bad = [ch for ch in NODE_SEPARATORS if ch in name]
-    if bad:
-        return f"contains {bad[0]!r}, which the outputs use between node names (routes 'a > b')"
-    if not prefix and name.lower() == "earth":
-        return "is reserved for the Earth node"
-    return _control_char(name)
-
-
-def text_problem(text: str) -> str | None:
-    """Why ``text`` is not acceptable free text (too long), or None."""
-    return f"is {len(text)} characters long (at most {TEXT_MAX})" if len(text) > TEXT_MAX else None
-
-
-NAME_RULES = {
-    "scenario": (
-        scenario_name_problem,
-        f"a name: 1-{SCENARIO_NAME_MAX} chars, no / \\\\, not . or .., no leading dot",
-    ),
-    "node": (
-        lambda s: node_name_problem(s),
-        f'one word, 1-{NODE_NAME_MAX} chars, none of > \\| , " / \\\\, not earth',
-    ),
-    "prefix": (lambda s: node_name_problem(s, prefix=True), "as a node name, may be empty"),
-    "text": (text_problem, f"at most {TEXT_MAX} chars"),
-}
-"""Rules for str keys (``Key.rule``): rule -> (problem function, text for the key table)."""
 
 __all__ = [
     "Key",
@@ -428,39 +395,5 @@ __all__ = [
     "TABLES",
     "ARRAYS",
     "DURATION_KEYS",
-    "NAME_RULES",
     "all_key_paths",
-    "node_name_problem",
-    "scenario_name_problem",
 ]
-
-
-def _default_text(key: Key) -> str:
-    if key.default is REQUIRED:
-        return "required"
-    if key.default is None:
-        return "—"
-    if isinstance(key.default, bool):
-        return str(key.default).lower()
-    if isinstance(key.default, str):
-        return f'"{key.default}"'
-    return f"{key.default:g}" if isinstance(key.default, float) else str(key.default)
-
-
-def keys_markdown() -> str:
-    """A Markdown table of every key (for scenarios/README.md: ``relaysim keys``)."""
-    rows = [
-        "| key | type | default | accepted | meaning |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    sections = [("", TOP)] + [(f"{t}.", s) for t, s in TABLES.items()]
-    sections += [(f"{t}[].", s) for t, s in ARRAYS.items()]
-    for prefix, spec in sections:
-        for name, key in spec.items():
-            kind = key.kind if not key.choices else " \\| ".join(key.choices)
-            doc = key.doc.replace("|", "\\|")
-            accepted = key.range_text() if key.rule else key.range_text().replace("|", "\\|")
-            rows.append(
-                f"| `{prefix}{name}` | {kind} | {_default_text(key)} | {accepted} | {doc} |"
-            )
-    return "\n".join(rows) + "\n"

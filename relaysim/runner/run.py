@@ -2,7 +2,7 @@
 
 The physics and network layers do the work; this module only sequences them and hands
 the records to ``output`` for tables. Files are written into a staging directory that is
-renamed into place at the end (:mod:`relaysim.scenario.outdir`), so a directory with a
+renamed into place at the end (:mod:`relaysim.runner.staging`), so a directory with a
 ``run.json`` is a complete run, and ``run.json`` says how it was made (provenance).
 """
 
@@ -15,11 +15,8 @@ import os
 import shutil
 import sys
 import time
-from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-
-import pandas as pd
 
 from ..output.summary import Summary
 from ..output.tables import markdown, orbit_frame, write_csv
@@ -27,27 +24,11 @@ from ..physics.gravity import gravity_model
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
-from .model import Scenario
-from .outdir import OutputWriteError, check_output_dir, clean_stale, install, new_staging
+from ..scenario.model import Scenario
+from .outdir import OutputWriteError, check_output_dir
+from .result import RunResult, RunState
 from .stages import SKIPPED, STAGES
-
-
-@dataclass
-class RunResult:
-    """Everything a run produced: trajectories, tables (DataFrames) and timings [s]."""
-
-    scenario: Scenario
-    trajectories: dict[str, Trajectory]
-    orbit_stats: list[OrbitStats]
-    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
-    figures: dict[str, object] = field(default_factory=dict)
-    timings_s: dict[str, float] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-    sites: list = field(default_factory=list)
-    windows: dict = field(default_factory=dict)
-    ranging: object = None
-    network: object = None
-    make_plots: bool = True
+from .staging import clean_stale, install, new_staging
 
 
 def propagate_all(
@@ -55,7 +36,19 @@ def propagate_all(
 ) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
     """Propagate every orbiter for the scenario's duration; statistics of each.
 
-    ``on_orbiter(name)`` is called before each orbiter is propagated (progress).
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario (body, gravity model, orbiters, propagation settings).
+    on_orbiter : callable, optional
+        ``on_orbiter(name)`` is called before each orbiter is propagated (progress).
+
+    Returns
+    -------
+    trajectories : dict of str to Trajectory
+        Orbiter name -> trajectory (body frame, SI; may end early at an impact or escape).
+    stats : list of OrbitStats
+        Per orbiter, in scenario order, over the scenario's period (else its duration).
     """
     body = scenario.body
     grav = gravity_model(scenario.gravity, body)
@@ -76,8 +69,19 @@ def run_scenario(
 ) -> RunResult:
     """Run every stage the scenario asks for; returns the in-memory result.
 
-    ``plots`` overrides the scenario's ``output.plots`` (sweeps run without figures).
-    ``progress``: a tqdm bar on stderr, one step per orbiter propagated and per stage.
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    plots : bool, optional
+        Overrides the scenario's ``output.plots`` (sweeps run without figures).
+    progress : bool, default False
+        A tqdm bar on stderr, one step per orbiter propagated and per stage.
+
+    Returns
+    -------
+    RunResult
+        The frozen result; nothing is written (see :func:`write_result`).
     """
     from tqdm import tqdm
 
@@ -95,21 +99,41 @@ def run_scenario(
     with bar:
         t0 = time.perf_counter()
         trajs, stats = propagate_all(scenario, on_orbiter=lambda n: start(f"propagate {n}"))
-        result = RunResult(scenario, trajs, stats)
-        result.make_plots = scenario.plots if plots is None else plots
-        result.timings_s["propagation"] = time.perf_counter() - t0
-        result.tables["orbit"] = orbit_frame(stats)
-        for tr in trajs.values():
-            if tr.status != "ok":
-                result.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
-        for stage in STAGES:
-            name = stage.__name__.removeprefix("stage_")
-            start(name)
-            t1 = time.perf_counter()
-            if stage(result) is not SKIPPED:
-                result.timings_s[name] = time.perf_counter() - t1
+        state = RunState(scenario, trajs, stats, scenario.plots if plots is None else plots)
+        state.timings_s["propagation"] = time.perf_counter() - t0
+        result = run_stages(state, on_stage=start)
         bar.update(bar.total - bar.n)
     return result
+
+
+def run_stages(state: RunState, on_stage=None) -> RunResult:
+    """The stages after propagation (:data:`~relaysim.runner.stages.STAGES`) on ``state``.
+
+    Parameters
+    ----------
+    state : RunState
+        Holds the scenario, trajectories and orbit statistics; the stages fill in the rest
+        (the orbit table, a note per orbiter that did not end "ok", a timing per stage run).
+    on_stage : callable, optional
+        ``on_stage(name)`` is called before each stage (progress).
+
+    Returns
+    -------
+    RunResult
+        ``state`` frozen.
+    """
+    state.tables["orbit"] = orbit_frame(state.orbit_stats)
+    for tr in state.trajectories.values():
+        if tr.status != "ok":
+            state.notes.append(f"orbiter {tr.name!r}: {tr.status} — {tr.message}")
+    for stage in STAGES:
+        name = stage.__name__.removeprefix("stage_")
+        if on_stage is not None:
+            on_stage(name)
+        t1 = time.perf_counter()
+        if stage(state) is not SKIPPED:
+            state.timings_s[name] = time.perf_counter() - t1
+    return state.freeze()
 
 
 EXPORTS = ("ion", "oem", "tdm")
@@ -139,13 +163,13 @@ def export_problems(sc: Scenario, exports: list[str]) -> list[str]:
 def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]:
     """Write the requested exports into directory ``out``; returns notes on what was skipped."""
     from ..network.simulate import NetworkConfig
-    from ..output.ccsds import write_oem, write_tdm
+    from ..output.ccsds_oem import write_oem
+    from ..output.ccsds_tdm import write_tdm
     from ..output.contact_plan import (
         ion_node_numbers,
         write_ion_contact_plan,
         write_ion_earth_links,
     )
-    from ..physics.constants import C_M_S
 
     notes = []
     sc = result.scenario
@@ -154,11 +178,7 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
             (o, p, float(a), float(b)) for (o, p), w in result.windows.items() for a, b in w
         ]
         contacts.sort(key=lambda c: c[2])
-        vis = result.tables.get("visibility")
-        owlt = {}
-        if vis is not None:
-            for row in vis.itertuples():
-                owlt[(row.orbiter, row.probe)] = float(row.max_range_visible_m) / C_M_S
+        owlt = dict(result.light_time_s)  # the network's light times, the one definition
         nodes = ion_node_numbers([o.name for o in sc.orbiters], [p.name for p in sc.probes])
         # the network model's orbiter -> Earth link: always up over each trajectory, with
         # the light time the simulation gives it (0 s: Earth's distance is not an input)
@@ -194,10 +214,33 @@ def write_result(
     into a staging directory, then put it in place of ``out_dir`` atomically.
 
     An existing ``out_dir`` is replaced only if relaysim wrote it (see
-    :mod:`relaysim.scenario.outdir`); otherwise :class:`OutputDirError` and nothing is
-    touched. ``provenance``: extra ``run.json`` fields (``overrides``, ``command``, ...).
-    A write failure (disk full, permissions) raises :class:`OutputWriteError` naming
-    ``option``; the staging directory is removed and the previous output is untouched.
+    :mod:`relaysim.runner.outdir`).
+
+    Parameters
+    ----------
+    result : RunResult
+        The run to write.
+    out_dir : pathlib.Path
+        The output directory.
+    exports : list of str, optional
+        Formats of ``EXPORTS`` to write as well: "ion", "oem", "tdm".
+    provenance : dict, optional
+        Extra ``run.json`` fields (``overrides``, ``command``, ...); they win.
+    option : str, default "out_dir"
+        The option or key that gave ``out_dir``, named in the messages.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_dir``.
+
+    Raises
+    ------
+    OutputDirError
+        If ``out_dir`` may not be replaced; nothing is touched.
+    OutputWriteError
+        If writing fails (disk full, permissions); the staging directory is removed and
+        the previous output is untouched.
     """
     out = Path(os.path.abspath(out_dir))
     check_output_dir(out, option, replace=True, protect=_protected(result.scenario.source))
@@ -230,7 +273,7 @@ def _write_files(result: RunResult, stage: Path, exports: list[str], prov: dict)
         write_csv(df, stage / f"{name}.csv")
     for name, fig in result.figures.items():
         fig.savefig(stage / f"{name}.png", dpi=110, bbox_inches="tight")
-    result.notes += write_exports(result, stage, exports)
+    result = result.replace(notes=result.notes + tuple(write_exports(result, stage, exports)))
     (stage / "summary.md").write_text(render_summary(result, prov.get("overrides", ())))
     manifest = provenance_record(result.scenario, prov)
     manifest["files"] = sorted(p.name for p in stage.iterdir())
@@ -303,4 +346,4 @@ def render_summary(result: RunResult, overrides=()) -> str:
 SUMMARY_SKIP = {"contacts", "buffer_timeseries", "ranges", "fixes"}
 """Tables too long for summary.md (they stay in their CSV files)."""
 
-__all__ = ["RunResult", "run_scenario", "write_result", "propagate_all", "markdown"]
+__all__ = ["RunResult", "markdown", "propagate_all", "run_scenario", "run_stages", "write_result"]

@@ -1,23 +1,19 @@
 """Seed 000's ranging experiments (Nelson, Creusere, Butcher), reproduced.
 
 Choices the paper leaves open, made here:
-- Orbiter-fix and probe-fix passes: body Eros, seed 003's Eros orbit
-  [0, 1.5, 0, 1.95, 0, 0.65] (normalised rotating state), c20c22 gravity. Four probes:
-  a triangle of radius ~``spread_m`` around a sub-orbiter point on the broad (+-y) face
-  of the body, plus one probe at its centre (the 3-probe
-  cases drop the centre one). The pass is the interval around that epoch in which all
-  four probes see the orbiter above the elevation mask (default 0 deg).
+- Orbiter-fix and probe-fix passes: one pass of seed 003's Eros orbit over four probes,
+  a triangle and its centre (the 3-probe cases drop the centre one); see
+  :mod:`relaysim.experiments.seed000.passes`.
 - "variance of 0.1 m" is read as sigma^2 = 0.1 m^2 (sigma = 0.316 m).
 - Ranges are the two-way light-time ranges (zero delay, midpoint tag) plus noise; each fix
   is compared with the orbiter's position at the midpoint tag.
-- Delay analysis (:mod:`relaysim.scenario.delay_analysis`): seed 003's Vesta (2) and
+- Delay analysis (:mod:`relaysim.experiments.seed000.delay`): seed 003's Vesta (2) and
   Gaspra scenarios, distance = the orbiter-probe range while visible.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -27,92 +23,12 @@ from relaysim.estimation.trilateration import (
     gauss_newton_batch,
     lls_batch,
 )
-from relaysim.physics.body import CATALOGUE, Ellipsoid
-from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import two_way_light_time
-from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
-from relaysim.physics.surface import site_from_latlon
-from relaysim.physics.trajectory import Trajectory
-from relaysim.physics.visibility import elevation_many_rad
 
-from .delay_analysis import PAPER_TABLE1, PAPER_TABLE2, delay_experiment
+from .delay import PAPER_TABLE1, PAPER_TABLE2, delay_experiment
+from .passes import PassGeometry, pass_geometry
 
-EROS_STATE_N = (0.0, 1.5, 0.0, 1.95, 0.0, 0.65)
 PAPER_SIGMA_M = math.sqrt(0.1)
-
-
-@dataclass(frozen=True)
-class PassGeometry:
-    """One pass over four probes. probes_m (4, 3) body frame [m], centre probe last;
-    t_s (N,) fix epochs [s]; orbiter_m (N, 3) truth at the fix epochs; ranges_m (N, 4)
-    noise-free two-way ranges; elevation_min_deg (N,) lowest elevation of the four."""
-
-    body: Ellipsoid
-    traj: Trajectory
-    probes_m: np.ndarray
-    normals: np.ndarray
-    t_s: np.ndarray
-    orbiter_m: np.ndarray
-    ranges_m: np.ndarray
-    elevation_min_deg: np.ndarray
-
-
-def pass_geometry(
-    n_epochs: int = 101,
-    spread_m: float = 3000.0,
-    mask_deg: float = 0.0,
-    body_name: str = "eros",
-    state_n: tuple = EROS_STATE_N,
-    step_s: float = 5.0,
-) -> PassGeometry:
-    """Propagate 1.2 orbits; lay out the four probes and find the pass (see top).
-
-    The centre probe is under the orbiter at the epoch in (P/4, P) whose sub-orbiter
-    point is nearest the +-y side (|cos lon| smallest, |lat| < 30 deg): the broad face
-    of the body, where a triangle of radius ``spread_m`` (along the surface, roughly) is
-    nearly flat; on the tip of the long axis the normals would diverge.
-    """
-    body = CATALOGUE[body_name]
-    y0 = normalized_to_si(state_n, body)
-    period = osculating_period_s(y0, body)
-    traj = propagate("orbiter", body, gravity_model("c20c22", body), y0, 1.2 * period)
-    t = np.arange(0.0, period, step_s)
-    r = traj.position(t)
-    lat = np.arctan2(r[:, 2], np.hypot(r[:, 0], r[:, 1]))
-    lon = np.arctan2(r[:, 1], r[:, 0])
-    score = np.abs(np.cos(lon)) + np.where(np.abs(lat) < math.radians(30.0), 0.0, 10.0)
-    score += np.where(t > 0.25 * period, 0.0, 10.0)  # a whole pass, not one cut at t = 0
-    i0 = int(np.argmin(score))
-    lat0, lon0 = float(lat[i0]), float(lon[i0])
-    centre = site_from_latlon(body, "p4", lat0, lon0)
-    d = spread_m / float(np.linalg.norm(centre.r_m))
-    latlon = [
-        (lat0 + d * math.cos(th), lon0 + d * math.sin(th) / math.cos(lat0))
-        for th in np.radians([90.0, 210.0, 330.0])
-    ] + [(lat0, lon0)]
-    sites = [site_from_latlon(body, f"p{k + 1}", la, lo) for k, (la, lo) in enumerate(latlon)]
-    probes = np.array([s.r_m for s in sites])
-    normals = np.array([s.normal for s in sites])
-    t_all = np.arange(0.0, traj.t_end_s - 1.0, step_s)
-    el = elevation_many_rad(probes, normals, traj.position(t_all)).min(axis=0)
-    j0 = int(np.searchsorted(t_all, t[i0]))
-    vis = el > math.radians(mask_deg)
-    if not vis[j0]:
-        raise RuntimeError("the probes do not all see the orbiter at its lowest point")
-    lo = j0
-    while lo > 0 and vis[lo - 1]:
-        lo -= 1
-    hi = j0
-    while hi < vis.size - 1 and vis[hi + 1]:
-        hi += 1
-    t_fix = np.linspace(t_all[lo], t_all[hi], n_epochs)
-    lt = [two_way_light_time(traj, probes[k], t_fix) for k in range(4)]
-    ranges = np.stack([x.two_way_range_m for x in lt], axis=-1)
-    t_tag = lt[3].t_tag_s
-    el_fix = elevation_many_rad(probes, normals, traj.position(t_tag)).min(axis=0)
-    return PassGeometry(
-        body, traj, probes, normals, t_tag, traj.position(t_tag), ranges, np.degrees(el_fix)
-    )
 
 
 def _rms(err: np.ndarray, axis=0) -> np.ndarray:
@@ -154,9 +70,26 @@ def orbiter_pass_experiment(
     """Seed 000 Figs 2-4: orbiter fix error along one pass, one row per epoch x case.
 
     Cases: LLS with 4 probes (no iterations) and Gauss-Newton with 3 and 4 probes at each
-    of ``iterations``, previous fix as initial guess. Columns: scenario, sample, t_s,
-    elevation_min_deg, method, n_probes, iterations, sigma_m, rms_error_m, rms_crlb_m,
-    pdop, ok_fraction.
+    of ``iterations``, previous fix as initial guess.
+
+    Parameters
+    ----------
+    n_runs : int, default 100
+        Monte Carlo runs per epoch (RMS over them).
+    range_sigma_m : float, default sqrt(0.1)
+        Range noise sigma [m] (the paper's "variance of 0.1 m").
+    iterations : tuple of int, default (3, 5, 10)
+        Gauss-Newton iteration counts.
+    seed : int, default 0
+        Seed of the noise.
+    geometry : PassGeometry, optional
+        The pass (default :func:`pass_geometry` with its defaults).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: scenario, sample, t_s [s], elevation_min_deg, method, n_probes,
+        iterations, sigma_m, rms_error_m, rms_crlb_m [m], pdop, ok_fraction.
     """
     g = geometry or pass_geometry()
     rng = np.random.default_rng(seed)
@@ -195,7 +128,26 @@ def noise_level_experiment(
     seed: int = 0,
     geometry: PassGeometry | None = None,
 ) -> pd.DataFrame:
-    """Seed 000 Fig 5: Gauss-Newton, 4 probes, to convergence, at several noise levels."""
+    """Seed 000 Fig 5: Gauss-Newton, 4 probes, to convergence, at several noise levels.
+
+    Parameters
+    ----------
+    n_runs : int, default 100
+        Monte Carlo runs per epoch.
+    variances_m2 : tuple of float, default (0.01, 0.1, 1.0, 10.0)
+        Range noise variances sigma^2 [m^2].
+    seed : int, default 0
+        Seed of the noise.
+    geometry : PassGeometry, optional
+        The pass (default :func:`pass_geometry` with its defaults).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per variance x epoch; columns: scenario, sample, t_s [s],
+        elevation_min_deg, method, n_probes, iterations ("converged"), sigma_m,
+        variance_m2, rms_error_m, rms_crlb_m [m], ok_fraction.
+    """
     g = geometry or pass_geometry()
     rng = np.random.default_rng(seed)
     rows = []
@@ -235,8 +187,30 @@ def probe_pass_experiment(
 
     ``n_samples`` epochs evenly over the pass. For each rate 1/k and each n (the first n
     full-rate samples, the time along the pass), every k-th of them is used; Gauss-Newton
-    to convergence from the probe's nominal site. Columns: scenario, rate, n_samples,
-    n_used, rms_error_m, rms_crlb_m, ok_fraction.
+    to convergence from the probe's nominal site.
+
+    Parameters
+    ----------
+    n_runs : int, default 100
+        Monte Carlo runs per case.
+    n_samples : int, default 51
+        Full-rate range epochs over the pass.
+    rates : tuple of int, default (1, 2, 3, 4)
+        The k of each rate 1/k.
+    range_sigma_m : float, default sqrt(0.1)
+        Range noise sigma [m].
+    seed : int, default 0
+        Seed of the noise.
+    geometry : PassGeometry, optional
+        The pass (default :func:`pass_geometry` with its defaults); the centre probe is
+        fixed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per rate x n with at least 3 ranges used; columns: scenario, rate,
+        n_samples, n_used, sigma_m, rms_error_m (of the ok fixes; inf if none),
+        rms_crlb_m [m], ok_fraction.
     """
     g0 = geometry or pass_geometry()
     t = np.linspace(g0.t_s[0], g0.t_s[-1], n_samples)
@@ -274,7 +248,19 @@ def probe_pass_experiment(
 
 def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case of a pass experiment: RMS over the pass of the RMS error and of the CRLB,
-    and the same over the middle half of the pass (away from the low-elevation ends)."""
+    and the same over the middle half of the pass (away from the low-elevation ends).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`orbiter_pass_experiment` or :func:`noise_level_experiment`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (scenario, method, n_probes, iterations, sigma_m): rms_error_m,
+        rms_crlb_m, mid_rms_error_m, mid_rms_crlb_m, max_error_m [m], ok_fraction (mean).
+    """
 
     def agg(g):
         n = g["sample"].max() + 1
@@ -295,14 +281,31 @@ def pass_summary(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def run_ranging_experiments(
-    seed: int = 0, n_runs: int = 100, delay: bool = True
+    seed: int = 0, n_runs: int = 100, delay: bool = True, scenarios_dir: str | None = None
 ) -> dict[str, pd.DataFrame]:
     """All of seed 000's experiments: name -> DataFrame (for ``relaysim reproduce``).
 
-    ``delay=False`` leaves out the delay analysis ("delay"): ``relaysim reproduce`` runs
-    it after the seed 003 scenarios, on their orbit statistics.
+    Parameters
+    ----------
+    seed : int, default 0
+        Seed of the orbiter pass; the noise-level and probe-pass experiments use seed + 1
+        and seed + 2.
+    n_runs : int, default 100
+        Monte Carlo runs of each experiment.
+    delay : bool, default True
+        False leaves out the delay analysis ("delay"): ``relaysim reproduce`` runs it
+        after the seed 003 scenarios, on their orbit statistics.
+    scenarios_dir : str, optional
+        Where the bundled scenarios are (default
+        :func:`~relaysim.experiments.bundled.default_scenarios_dir`).
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        "orbiter_pass", "orbiter_pass_summary", "noise_levels", "noise_levels_summary",
+        "probe_pass" and, with ``delay``, "delay".
     """
-    g = pass_geometry()
+    g = pass_geometry(scenarios_dir=scenarios_dir)
     orb = orbiter_pass_experiment(n_runs=n_runs, seed=seed, geometry=g)
     noise = noise_level_experiment(n_runs=n_runs, seed=seed + 1, geometry=g)
     out = {
@@ -313,13 +316,11 @@ def run_ranging_experiments(
         "probe_pass": probe_pass_experiment(n_runs=n_runs, seed=seed + 2, geometry=g),
     }
     if delay:
-        out["delay"] = delay_experiment()
+        out["delay"] = delay_experiment(scenarios_dir=scenarios_dir)
     return out
 
 
 __all__ = [
-    "PassGeometry",
-    "pass_geometry",
     "orbiter_pass_experiment",
     "noise_level_experiment",
     "probe_pass_experiment",

@@ -4,14 +4,10 @@ Every command that writes (``run``, ``sweep``, ``reproduce``, ``bench``) calls
 :func:`check_output_dir` before it computes anything, so that a bad ``--out`` is an
 input error (exit 2) and not a traceback after the whole simulation.
 
-A run's directory is replaced, never deleted first (:func:`install`): the new result is
-written into a staging directory ``.<name>.partial-<pid>-<rand>`` beside it, the old
-directory is renamed aside to ``.<name>.old-<pid>-<rand>``, the new one renamed in, and
-only then the old one removed. A kill at any point leaves the old or the new complete
-result; :func:`clean_stale` (run at the start of every write into the same parent)
-removes the staging directories of dead processes and puts an aside directory back when
-its output is missing. An existing directory is replaced only if it is a relaysim
-output: a ``run.json`` written by relaysim and nothing beyond the files it lists.
+An existing directory is replaced only if it is a relaysim output
+(:func:`replace_problems`): a ``run.json`` written by relaysim and nothing beyond the
+files it lists. How it is replaced (a staging directory renamed in, and the clean-up
+after a kill) is :mod:`relaysim.runner.staging`'s.
 """
 
 from __future__ import annotations
@@ -19,14 +15,11 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
-import secrets
-import shutil
 import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from .keys import scenario_name_problem
+from ..scenario.names import scenario_name_problem
 
 MARKER = "relaysim_output"
 """The ``run.json`` key that says relaysim wrote the directory (value: manifest version)."""
@@ -40,12 +33,16 @@ PSEUDO_FILESYSTEMS = frozenset(
 )  # fmt: skip
 """Filesystem types that hold no files of ours (``/proc``, ``/sys``, ``/dev``)."""
 
-_STALE = re.compile(r"^\.(?P<name>.+)\.(?P<kind>partial|old)-(?P<pid>\d+)-[0-9a-z_]+$")
-
 
 class OutputDirError(Exception):
-    """An output directory that cannot or may not be written; ``problems`` as for
-    :class:`~relaysim.scenario.load.ScenarioError` (one message per problem)."""
+    """An output directory that cannot or may not be written.
+
+    Parameters
+    ----------
+    problems : list of str
+        One message per problem, as for :class:`~relaysim.scenario.load.ScenarioError`;
+        kept as ``problems``, joined by newlines as the exception's text.
+    """
 
     def __init__(self, problems: list[str]):
         self.problems = list(problems)
@@ -56,8 +53,15 @@ class OutputDirError(Exception):
 
 
 class OutputWriteError(OutputDirError):
-    """Writing failed after the work (disk full, permissions changed): the staging
-    directory is removed and the previous output, if any, is untouched."""
+    """Writing failed after the work (disk full, permissions changed).
+
+    The staging directory is removed and the previous output, if any, is untouched.
+
+    Parameters
+    ----------
+    problems : list of str
+        One message per problem.
+    """
 
 
 def default_out_dir(
@@ -68,8 +72,28 @@ def default_out_dir(
     ``overrides`` are the ``key.path=value`` strings of ``--set`` (and ``seed=N`` of
     ``--seed``), in order; the suffix is the start of the sha256 of them, so a run with
     overrides never replaces the plain run's directory. ``name`` must be one safe path
-    component (no separator, no ``..``, no leading dot), else :class:`OutputDirError`
-    (naming the scenario file ``source`` when given).
+    component (no separator, no ``..``, no leading dot).
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    overrides : sequence of str, default ()
+        The ``--set`` strings, then ``seed=N``, in order.
+    base : str, default "reports"
+        The parent directory.
+    source : str, optional
+        The scenario file, named in the error message.
+
+    Returns
+    -------
+    pathlib.Path
+        The directory (not created, not checked).
+
+    Raises
+    ------
+    OutputDirError
+        If ``name`` is not a safe path component.
     """
     problem = scenario_name_problem(name)
     if problem is not None:
@@ -95,13 +119,33 @@ def check_output_dir(
 ) -> Path:
     """Check that ``path`` can be created (or written into) as an output directory.
 
-    Raises :class:`OutputDirError` naming ``option`` when ``path`` or one of its parents
-    is a file, or a probe directory cannot be created and removed in the nearest existing
-    ancestor (unwritable, read-only, ``/proc``, ``/sys``), or that ancestor is on a
-    pseudo-filesystem. With ``replace`` (a run's directory, replaced as a whole) also when
-    ``path`` is ``/``, the home or the current directory, a symbolic link, an ancestor of
-    a ``protect`` path (the scenario file), or an existing directory that is not a
-    relaysim output (:func:`replace_problems`). Returns ``path``; nothing is left behind.
+    Nothing is left behind: the probe directory is removed again.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output directory.
+    option : str, default "--out"
+        The option or key that gave it, named in the messages.
+    replace : bool, default False
+        The directory is a run's, replaced as a whole: also refuse the places below.
+    protect : iterable of str or os.PathLike, default ()
+        Paths (the scenario file) that a replaced directory must not contain.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    OutputDirError
+        Naming ``option``, when ``path`` or one of its parents is a file, or a probe
+        directory cannot be created and removed in the nearest existing ancestor
+        (unwritable, read-only, ``/proc``, ``/sys``), or that ancestor is on a
+        pseudo-filesystem. With ``replace`` also when ``path`` is ``/``, the home or the
+        current directory, a symbolic link, an ancestor of a ``protect`` path, or an
+        existing directory that is not a relaysim output (:func:`replace_problems`).
     """
     out = Path(path)
     label = f"{option}: {out}"
@@ -152,7 +196,19 @@ def _refuse_special(out: Path, label: str, protect: Iterable) -> None:
 
 
 def filesystem_type(path: str | os.PathLike) -> str | None:
-    """Type of the filesystem that holds ``path`` (Linux ``/proc/self/mounts``), or None."""
+    """Type of the filesystem that holds ``path`` (Linux ``/proc/self/mounts``), or None.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Any path; symbolic links are resolved.
+
+    Returns
+    -------
+    str or None
+        The type of the longest mount point that contains ``path`` ("ext4", "proc", ...),
+        or None when the mounts cannot be read.
+    """
     real = os.path.realpath(path)
     try:
         with open("/proc/self/mounts") as fh:
@@ -169,7 +225,19 @@ def filesystem_type(path: str | os.PathLike) -> str | None:
 
 
 def read_manifest(out: Path) -> dict | None:
-    """The ``run.json`` of ``out`` if relaysim wrote it (marker or legacy keys), else None."""
+    """The ``run.json`` of ``out`` if relaysim wrote it (marker or legacy keys), else None.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        An output directory.
+
+    Returns
+    -------
+    dict or None
+        The manifest (with a ``files`` list), or None if it is missing, unreadable, not a
+        JSON object or not relaysim's.
+    """
     try:
         data = json.loads((out / "run.json").read_text())
     except (OSError, ValueError):
@@ -186,6 +254,16 @@ def replace_problems(out: Path) -> list[str]:
 
     It may when it is empty, or holds a relaysim ``run.json`` and no entry beyond the
     regular files that manifest lists (anything else is a user's file: never deleted).
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        An existing directory.
+
+    Returns
+    -------
+    list of str
+        At most one message, without the directory's name.
     """
     try:
         entries = sorted(os.listdir(out))
@@ -211,97 +289,6 @@ def replace_problems(out: Path) -> list[str]:
     return []
 
 
-def new_staging(out: Path) -> Path:
-    """A fresh staging directory ``.<name>.partial-<pid>-<rand>`` beside ``out`` (mode
-    0777 less the umask, as a plain ``mkdir``: the result keeps the usual permissions)."""
-    while True:
-        stage = out.parent / f".{out.name}.partial-{os.getpid()}-{secrets.token_hex(4)}"
-        try:
-            stage.mkdir()
-            return stage
-        except FileExistsError:
-            continue
-
-
-def install(stage: Path, out: Path, option: str = "out_dir") -> None:
-    """Rename the complete directory ``stage`` to ``out``, replacing a relaysim output.
-
-    Order: old -> ``.<name>.old-<pid>-<rand>``, stage -> out, remove the old; if the
-    second rename fails the old one is renamed back. Raises :class:`OutputDirError` if
-    ``out`` is not replaceable (checked again here, after the work).
-    """
-    if not os.path.lexists(out):
-        os.replace(stage, out)
-        return
-    if out.is_symlink() or not out.is_dir():
-        raise OutputDirError([f"{option}: {out}: exists and is not a directory"])
-    problems = replace_problems(out)
-    if problems:
-        raise OutputDirError([f"{option}: {out}: {p}" for p in problems])
-    aside = out.parent / f".{out.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
-    os.replace(out, aside)
-    try:
-        os.replace(stage, out)
-    except BaseException:
-        try:
-            os.replace(aside, out)
-        except OSError:  # left for clean_stale of the next write
-            pass
-        raise
-    shutil.rmtree(aside, ignore_errors=True)
-
-
-def pid_alive(pid: int) -> bool:
-    """Whether process ``pid`` exists (signal 0); unknown counts as alive."""
-    if pid <= 0:
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:
-        return True
-    return True
-
-
-def clean_stale(parent: Path) -> list[str]:
-    """Remove what killed writers left in ``parent``; returns what was done.
-
-    Only directories named ``.<name>.partial-<pid>-<rand>`` or ``.<name>.old-<pid>-<rand>``
-    whose process is dead: a staging directory is removed; an aside directory is renamed
-    back to ``<name>`` when that is missing, else removed (both only if it is a relaysim
-    output). Errors are ignored: cleaning is best effort.
-    """
-    done = []
-    try:
-        entries = list(os.scandir(parent))
-    except OSError:
-        return done
-    for entry in entries:
-        m = _STALE.match(entry.name)
-        if not m or not entry.is_dir(follow_symlinks=False):
-            continue
-        pid = int(m["pid"])
-        if pid == os.getpid() or pid_alive(pid):
-            continue
-        path = Path(entry.path)
-        try:
-            if m["kind"] == "partial":
-                shutil.rmtree(path)
-                done.append(f"removed {path}")
-            elif replace_problems(path) == []:
-                target = parent / m["name"]
-                if not os.path.lexists(target):
-                    os.replace(path, target)
-                    done.append(f"restored {target} from {path}")
-                else:
-                    shutil.rmtree(path)
-                    done.append(f"removed {path}")
-        except OSError:
-            continue
-    return done
-
-
 def _why(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
@@ -313,9 +300,6 @@ __all__ = [
     "default_out_dir",
     "replace_problems",
     "read_manifest",
-    "new_staging",
-    "install",
-    "clean_stale",
     "filesystem_type",
     "MARKER",
 ]

@@ -2,7 +2,7 @@
 
 Seed 003: the six Table 1 scenarios are run in full (each into ``<out>/<scenario>/``, as
 ``relaysim run`` would), then their tables are gathered with the paper's values. Seed 000:
-the ranging experiments of :mod:`relaysim.scenario.ranging_experiments`. The index
+the ranging experiments of :mod:`relaysim.experiments.seed000.ranging`. The index
 ``<out>/README.md`` is written last.
 """
 
@@ -19,15 +19,16 @@ from tqdm import tqdm
 
 from ..output.ranging_plots import save_ranging_figures
 from ..output.tables import markdown, write_csv
+from ..runner.run import run_scenario, write_result
+from ..scenario.load import load_scenario_path
 from . import paper_data
-from .delay_analysis import delay_experiment, range_visible_summary
-from .ensemble import ensemble_tables, submit_ensemble
-from .load import load_scenario_path
-from .ranging_experiments import run_ranging_experiments
-from .regression import submit_regression
-from .relay_whatif import relay_loss_whatif
-from .run import run_scenario, write_result
-from .site_fit_report import fit_scenario, site_fit_tables
+from .bundled import default_scenarios_dir
+from .seed000.delay import delay_experiment, range_visible_summary
+from .seed000.ranging import run_ranging_experiments
+from .seed003.ensemble import ensemble_tables, submit_ensemble
+from .seed003.regression import submit_regression
+from .seed003.relay_whatif import relay_loss_whatif
+from .seed003.site_fit_report import fit_scenario, site_fit_tables
 
 SEED_003_SCENARIOS = ("vesta1", "vesta2", "eros", "gaspra", "tempel2", "ida")
 BULKY_TABLES = ("contacts", "buffer_timeseries")
@@ -35,18 +36,24 @@ BULKY_TABLES = ("contacts", "buffer_timeseries")
 
 @dataclass
 class Reproduction:
+    """What :func:`reproduce` made.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The output directory.
+    tables : dict of str to pandas.DataFrame
+        Table name (the CSV's stem in ``out_dir``) -> table.
+    timings_s : dict of str to float
+        Scenario or experiment -> wall time [s].
+    figures : list of str
+        File names of the figures in ``out_dir``.
+    """
+
     out_dir: Path
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
     figures: list[str] = field(default_factory=list)
-
-
-def default_scenarios_dir() -> Path:
-    """``scenarios/`` of the working directory, else the one beside the package source."""
-    here = Path("scenarios")
-    if (here / "gaspra.toml").exists():
-        return here
-    return Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dict[str, float]]:
@@ -54,17 +61,14 @@ def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dic
     t0 = time.perf_counter()
     sc = load_scenario_path(path)
     res = run_scenario(sc)
-    tables = dict(res.tables)
-    for bulky in BULKY_TABLES:  # `relaysim run` regenerates them; keep reports/ small
-        res.tables.pop(bulky, None)
-    res.notes.append(
+    kept = {k: v for k, v in res.tables.items() if k not in BULKY_TABLES}
+    note = (  # `relaysim run` regenerates the bulky tables; keep reports/ small
         "written by `relaysim reproduce`, without the bulky tables "
         f"({', '.join(BULKY_TABLES)}): `relaysim run {path}` writes them"
     )
-    write_result(res, Path(out_dir) / sc.name)
-    res.tables = tables
-    res.timings_s["total"] = time.perf_counter() - t0
-    return sc.name, res.tables, res.timings_s
+    write_result(res.replace(tables=kept, notes=res.notes + (note,)), Path(out_dir) / sc.name)
+    timings = {**res.timings_s, "total": time.perf_counter() - t0}
+    return sc.name, dict(res.tables), timings
 
 
 def _with_paper(
@@ -84,7 +88,23 @@ def _with_paper(
 
 
 def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame]:
-    """orbit_statistics, visibility_probability, send_rates, networking_rates, buffer_peaks."""
+    """orbit_statistics, visibility_probability, send_rates, networking_rates, buffer_peaks.
+
+    Each of our seed 003 tables, all scenarios stacked, beside the paper's value, the
+    difference and the relative difference.
+
+    Parameters
+    ----------
+    runs : dict of str to dict of str to pandas.DataFrame
+        Scenario name -> its run's tables ("orbit", "visibility", "rates", "network",
+        "buffers").
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Table name -> table; a table whose runs have no input table is left out (but
+        "orbit_statistics" and "visibility_probability" are always there).
+    """
 
     def cat(name):
         parts = [t[name].assign(scenario=s) for s, t in runs.items() if name in t]
@@ -173,7 +193,29 @@ def reproduce(
     progress: bool = False,
     ensemble_members: int = 20,
 ) -> Reproduction:
-    """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``."""
+    """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Output directory (created); each seed 003 scenario's run goes into a subdirectory.
+    scenarios_dir : pathlib.Path, optional
+        Directory of the seed scenarios (default :func:`default_scenarios_dir`).
+    workers : int, optional
+        Processes of the pool for the scenarios, regression, ensemble and site fits
+        (None: the cores).
+    n_runs : int, default 100
+        Monte Carlo runs of each ranging experiment.
+    progress : bool, default False
+        A tqdm bar.
+    ensemble_members : int, default 20
+        Members of the Tempel 2 ensemble.
+
+    Returns
+    -------
+    Reproduction
+        The tables, timings and figures written.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rep = Reproduction(out_dir)
@@ -187,7 +229,9 @@ def reproduce(
         ensemble = submit_ensemble(pool, str(sdir / "tempel2.toml"), ensemble_members)
         site_fits = [pool.submit(fit_scenario, p) for p in paths]  # sites fitted to Table 2
         with tqdm(total=len(paths) + 1, desc="reproduce", unit="exp", disable=not progress) as bar:
-            ranging = run_ranging_experiments(n_runs=n_runs, delay=False)  # meanwhile
+            ranging = run_ranging_experiments(
+                n_runs=n_runs, delay=False, scenarios_dir=sdir
+            )  # meanwhile
             bar.update()
             for f in futures:
                 name, tables, timings = f.result()
@@ -223,7 +267,7 @@ def reproduce(
 
 
 def render_index(rep: Reproduction, runs: dict) -> str:
-    from .reproduce_index import index_markdown
+    from .index import index_markdown
 
     return index_markdown(rep, runs)
 

@@ -1,10 +1,8 @@
-"""The sweep's files: the CSV journal of finished points and its settings sidecar.
+"""The sweep's CSV journal of finished points (``sweep.csv``).
 
 ``sweep.csv`` gets one row per finished point, appended with flush + fsync, so a killed
-sweep loses only the points in flight. ``sweep.json`` beside it records the settings the
-rows were computed with (a :func:`sweep_fingerprint`), written atomically before the
-first row; ``--resume`` compares it with the settings of the new command and refuses a
-journal made with other settings, or one without a sidecar (an older relaysim).
+sweep loses only the points in flight. The settings the rows were computed with are
+recorded beside it, in ``sweep.json`` (:mod:`relaysim.batch.sidecar`).
 
 CSV columns: point_id, status ("ok" | "error"), error, seed, one column per varied key,
 then the union of the worker's figures (in the worker's order when it returns a fixed
@@ -12,7 +10,7 @@ schema; otherwise by first appearance in grid order). Values are written by
 :func:`format_value`; a row's point id (:func:`point_id`) hashes its overrides and seed.
 
 The functions here return problems (one message per problem) rather than raise, so that
-:mod:`relaysim.scenario.sweep` turns them into one ``SweepError``.
+:mod:`relaysim.batch.sweep` turns them into one ``SweepError``.
 """
 
 from __future__ import annotations
@@ -24,7 +22,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -32,21 +30,22 @@ import numpy as np
 FIXED_COLUMNS = ("point_id", "status", "error", "seed")
 """The first columns of every sweep CSV, before the varied keys and the figures."""
 
-SIDECAR_FORMAT = "relaysim-sweep/1"
-
-FINGERPRINT_LABELS = {
-    "scenario_sha256": "the scenario file's content (sha256)",
-    "sets": "--set",
-    "seed": "--seed",
-    "samples": "--samples",
-    "vary_keys": "the --vary keys",
-}
-"""What each fingerprint field is, as the user typed it (for the mismatch message)."""
-
 
 def format_value(value: object) -> str:
-    """A value as written in the CSV (and hashed into point ids): TOML-like, floats in
-    shortest round-trip form, NaN/inf as nan/inf, None as ''."""
+    """A value as written in the CSV (and hashed into point ids).
+
+    Parameters
+    ----------
+    value : object
+        None, a bool, int, float (numpy scalars too), a list, tuple or array of those, or
+        anything else (taken as ``str``).
+
+    Returns
+    -------
+    str
+        TOML-like: true/false, floats in shortest round-trip form, NaN/inf as nan/inf,
+        sequences as ``[a, b]``, None as ''.
+    """
     if value is None:
         return ""
     if isinstance(value, bool | np.bool_):
@@ -62,7 +61,20 @@ def format_value(value: object) -> str:
 
 
 def point_id(overrides: Mapping[str, object], seed: int | None) -> str:
-    """Stable 12-hex id: SHA-1 of the sorted, formatted overrides and the seed."""
+    """Stable 12-hex id: SHA-1 of the sorted, formatted overrides and the seed.
+
+    Parameters
+    ----------
+    overrides : mapping of str to object
+        Key path -> value; each value's type name is hashed with it (1 and 1.0 differ).
+    seed : int or None
+        The point's seed.
+
+    Returns
+    -------
+    str
+        12 lowercase hex digits.
+    """
     canon = json.dumps(
         {
             "o": sorted((k, type(v).__name__, format_value(v)) for k, v in overrides.items()),
@@ -74,41 +86,30 @@ def point_id(overrides: Mapping[str, object], seed: int | None) -> str:
 
 
 def journal_row(point, status: str, figures: Mapping[str, str], error: str) -> dict[str, str]:
-    """One CSV row of a finished ``point`` (a SweepPoint): the fixed columns, its
-    overrides formatted, then its figures (already formatted)."""
+    """One CSV row of a finished ``point``: the fixed columns, its overrides formatted,
+    then its figures (already formatted).
+
+    Parameters
+    ----------
+    point : SweepPoint
+        The finished point.
+    status : str
+        "ok" or "error".
+    figures : mapping of str to str
+        Figure -> formatted value.
+    error : str
+        The error message ("" if ok).
+
+    Returns
+    -------
+    dict of str to str
+        Column -> cell.
+    """
     row = {"point_id": point.point_id, "status": status, "error": error}
     row["seed"] = format_value(point.seed)
     row.update({k: format_value(v) for k, v in point.overrides.items()})
     row.update(figures)
     return row
-
-
-def sweep_fingerprint(
-    scenario_bytes: bytes,
-    sets: Iterable[str],
-    seed: int | None,
-    samples: int | None,
-    vary_keys: Iterable[str],
-) -> dict[str, object]:
-    """The settings a sweep's rows depend on, beyond each point's own overrides.
-
-    The scenario file's bytes (as a sha256 hex digest), the ``--set`` strings in order,
-    the base ``--seed`` and ``--samples`` (None when not given) and the varied keys in
-    order. The varied values are not in it: each row's point id already encodes them, and
-    a resume may add values to a key (a larger grid).
-    """
-    return {
-        "scenario_sha256": hashlib.sha256(scenario_bytes).hexdigest(),
-        "sets": list(sets),
-        "seed": seed,
-        "samples": samples,
-        "vary_keys": list(vary_keys),
-    }
-
-
-def sidecar_path(csv_path: str | os.PathLike) -> Path:
-    """The settings sidecar of a sweep CSV: ``sweep.csv`` -> ``sweep.json``."""
-    return Path(csv_path).with_suffix(".json")
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -126,59 +127,21 @@ def _atomic_write(path: Path, text: str) -> None:
         raise
 
 
-def write_sidecar(csv_path: str | os.PathLike, fingerprint: Mapping[str, object]) -> Path:
-    """Write the sidecar of ``csv_path`` atomically; returns its path."""
-    path = sidecar_path(csv_path)
-    doc = {"format": SIDECAR_FORMAT, "csv": Path(csv_path).name, "fingerprint": fingerprint}
-    _atomic_write(path, json.dumps(doc, indent=1, sort_keys=True) + "\n")
-    return path
-
-
-def _show(value: object) -> str:
-    if isinstance(value, str) and len(value) == 64:
-        return value[:12] + "..."  # a digest: enough to tell two apart
-    return "none" if value is None else json.dumps(value)
-
-
-def resume_problems(csv_path: str | os.PathLike, fingerprint: Mapping[str, object]) -> list[str]:
-    """Why the journal at ``csv_path`` cannot be resumed with ``fingerprint`` (empty: it can).
-
-    No CSV: nothing to resume, no problem. A CSV without a readable sidecar, or a sidecar
-    whose fingerprint differs: one message per differing field, naming it and both values.
-    """
-    csv_path = Path(csv_path)
-    side = sidecar_path(csv_path)
-    advice = "use another --out, or drop --resume to start over"
-    if not csv_path.exists():
-        return []
-    try:
-        doc = json.loads(side.read_text(encoding="utf-8"))
-        old = doc["fingerprint"]
-        if doc.get("format") != SIDECAR_FORMAT or not isinstance(old, dict):
-            raise ValueError(f"not a {SIDECAR_FORMAT} file")
-    except FileNotFoundError:
-        return [
-            f"{side}: --resume: {csv_path.name} has no settings record {side.name} (made "
-            f"by an older relaysim?), so its rows cannot be checked against this "
-            f"command's settings; {advice}"
-        ]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        return [f"{side}: --resume: cannot read the settings record ({exc}); {advice}"]
-    new = json.loads(json.dumps(dict(fingerprint)))  # tuples -> lists, as stored
-    problems = []
-    for key in dict.fromkeys([*new, *old]):
-        if old.get(key) != new.get(key):
-            label = FINGERPRINT_LABELS.get(key, key)
-            problems.append(
-                f"{side}: --resume: {label} differs from the journal's (journal: "
-                f"{_show(old.get(key))}, now: {_show(new.get(key))}); {advice}"
-            )
-    return problems
-
-
 class CsvJournal:
     """The sweep CSV: one header row, rows appended with flush + fsync; rewritten
-    atomically (temp file + os.replace) when a row brings new columns, and at the end."""
+    atomically (temp file + os.replace) when a row brings new columns, and at the end.
+
+    The file is written (header and ``rows``) and opened for appending on construction.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The CSV file.
+    base_columns : list of str
+        The first columns (fixed columns, then the varied keys).
+    rows : list of dict of str to str
+        Rows already finished (kept on resume); the journal appends to this list.
+    """
 
     def __init__(self, path: Path, base_columns: list[str], rows: list[dict[str, str]]):
         self.path = path
@@ -205,11 +168,19 @@ class CsvJournal:
         return buf.getvalue()
 
     def rewrite(self) -> None:
+        """Write the header and every row atomically, then reopen the file for appending."""
         self.close()
         _atomic_write(self.path, self._text(self.rows, header=True))
         self._file = open(self.path, "a", newline="", encoding="utf-8")
 
     def append(self, row: dict[str, str]) -> None:
+        """Add one row: appended with flush + fsync, or a rewrite if it brings new columns.
+
+        Parameters
+        ----------
+        row : dict of str to str
+            Column -> cell (:func:`journal_row`); empty cells add no column.
+        """
         self.rows.append(row)
         if any(k not in self.columns and v != "" for k, v in row.items()):
             self.columns = self._columns(self.rows)
@@ -220,12 +191,20 @@ class CsvJournal:
         os.fsync(self._file.fileno())
 
     def finish(self, order: dict[str, int]) -> None:
+        """Sort the rows into grid order, rewrite the file and close it.
+
+        Parameters
+        ----------
+        order : dict of str to int
+            Point id -> grid index; every row's id must be in it.
+        """
         self.rows.sort(key=lambda r: order[r["point_id"]])
         self.columns = self._columns(self.rows)
         self.rewrite()
         self.close()
 
     def close(self) -> None:
+        """Close the file if it is open (idempotent)."""
         if self._file is not None:
             self._file.close()
             self._file = None
@@ -239,6 +218,22 @@ def read_finished(
     A torn last line (a kill mid-row) and rows with the wrong field count are dropped, so
     their points run again. Rows of points not in ``known_ids`` are a problem (another
     grid); so is a file without the fixed columns.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The sweep CSV; missing or empty: nothing to keep, no problem.
+    known_ids : set of str
+        The point ids of the new sweep.
+    retry_errors : bool
+        Drop "error" rows too, so that those points run again.
+
+    Returns
+    -------
+    rows : list of dict of str to str
+        The rows to keep (non-empty cells and the fixed columns), one per point id.
+    problems : list of str
+        One message per problem; with problems no row is kept.
     """
     if not path.exists():
         return [], []
@@ -277,8 +272,4 @@ __all__ = [
     "journal_row",
     "point_id",
     "read_finished",
-    "resume_problems",
-    "sidecar_path",
-    "sweep_fingerprint",
-    "write_sidecar",
 ]
