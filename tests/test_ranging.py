@@ -688,7 +688,7 @@ def test_replies_after_the_run_are_not_recorded():
 
 def test_config_errors_name_the_key_and_the_value():
     cases = [
-        ({"fix_method": "x"}, "ranging.fix_method: unknown 'x'; valid: gauss-newton, lls"),
+        ({"fix_method": "x"}, "unknown ranging.fix_method 'x'; valid: gauss-newton, lls"),
         ({"time_tag": "x"}, "valid: midpoint, receive, transmit"),
         ({"range_sigma_m": -1.0}, "ranging.range_sigma_m must be > 0, got -1.0"),
         ({"reply_guard_s": 0.0}, "ranging.reply_guard_s must be > 0, got 0.0"),
