@@ -153,7 +153,7 @@ def test_unknown_body_lists_the_catalogue():
 def test_unknown_model_message_lists_every_model():
     with pytest.raises(KeyError) as err:
         gravity_model("j2", GASPRA)
-    assert err.value.args[0] == "unknown gravity model 'j2'; valid: point, c20c22, ellipsoid"
+    assert err.value.args[0] == "unknown gravity model 'j2'; valid: c20c22, ellipsoid, point"
 
 
 @pytest.mark.parametrize(
