@@ -148,12 +148,17 @@ def test_links_and_buffers_check_their_arguments():
     fl.set_departure(3.0, 1.0)
     assert fl.next_arrival_s() == 1.5 and fl.arr_bps == 0.0
     fl.advance_to(1.5)
-    assert fl.settle(1.5) and fl.arr_bps == 3.0 and not fl.settle(1.6)
+    assert fl.settle(1.5) is True and fl.arr_bps == 3.0 and fl.settle(1.6) is False
     fl.advance_to(2.0)
     assert (fl.departed_bits, fl.arrived_bits, fl.in_flight_bits) == (3.0, 1.5, 1.5)
     now = FluidLink("a", "b", 10.0)  # no light time: at once
+    now.set_departure(1.0, 1.0)
+    assert now.arr_bps == 1.0 and now.next_arrival_s() == math.inf
     now.set_departure(3.0, 1.0)
     assert now.arr_bps == 3.0 and now.next_arrival_s() == math.inf
+    one = FluidLink("a", "b", 10.0, 1.0)  # 1 s of light time
+    one.set_departure(2.0, 4.0)
+    assert one.arr_bps == 0.0 and one.next_arrival_s() == 5.0
 
 
 def test_delivery_age_tally():
@@ -168,3 +173,22 @@ def test_delivery_age_tally():
     assert buf.mean_age_s == pytest.approx(1.5)
     buf.tally_delivery_age(1.0, 7.0, 9.5)
     assert buf.max_age_s == 9.5 and buf.mean_age_s == pytest.approx(19.0 / 9.0)
+
+
+def test_a_snapped_remainder_balances_at_every_node():
+    # the plan of test_a_remainder_snapped_out_of_a_buffer_is_not_lost: the 0.5 ubit
+    # remainder that crosses p1's uplink at once is received by the orbiter, so each
+    # node's own balance (generated = delivered + dropped + final) and each hop's
+    # (what the probes passed on, less what is in flight, reached the orbiters) close
+    plan = {("o1", "p0"): np.zeros((0, 2)), ("o1", "p1"): np.array([[5e-7, 1.0]])}
+    cfg = NetworkConfig(
+        data_rate_bps=1.0, send_rate_bps=3.0, relay_pairs=False, destinations={"p0": "p1"}
+    )
+    res = simulate_network(cfg, plan, None, 100.0)
+    for n in res.nodes.values():
+        if n.kind != "sink":
+            local = n.generated_bits - n.delivered_bits - n.dropped_bits - n.final_bits
+            assert local == pytest.approx(0.0, abs=1e-12), n.node
+    probes = [n for n in res.nodes.values() if n.kind == "probe"]
+    up = sum(n.delivered_bits - n.in_flight_bits for n in probes)
+    assert up == pytest.approx(res.nodes["o1"].generated_bits, abs=1e-12)

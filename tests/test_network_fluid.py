@@ -376,3 +376,39 @@ def test_every_result_field_of_a_hand_plan():
     assert sorted(log[4:]) == [(40.0, "buffer-empty", "relay:earth"),
                                (40.0, "contact-end", "relay->earth")]  # fmt: skip
     assert res.event_count > len(log) and res.balance_error_bits == pytest.approx(0.0, abs=1e-9)
+
+
+def test_fill_times_from_a_partly_full_store():
+    # g = 2, r = 3, capacity 5, one contact [10, 12]: full at 2.5 s (5 / 2), losing 2 bit/s
+    # to 10; the contact drains 1 bit/s to 3 bit at 12; full again at 12 + 2 / 2 = 13.
+    # Lost 15 + 14, sent 6, held 5 of the 40 made.
+    w = {("relay", "p1"): np.array([[10.0, 12.0]])}
+    res = simulate_network(_cfg(data_rate_bps=2.0, send_rate_bps=3.0, capacity_bits=5.0),
+                           w, None, 20.0)  # fmt: skip
+    log = [(e.t_s, e.kind) for e in res.events]
+    assert log == [(2.5, "buffer-full"), (10.0, "contact-start"), (12.0, "contact-end"),
+                   (13.0, "buffer-full")]  # fmt: skip
+    p = res.nodes["p1"]
+    assert (p.dropped_bits, p.delivered_bits, p.final_bits) == (
+        pytest.approx(29.0), pytest.approx(6.0), pytest.approx(5.0)
+    )  # fmt: skip
+
+
+def test_a_fluid_buffer_on_its_own():
+    from relaysim.network.fluid import FluidBuffer
+
+    # fresh: no rates until the engine sets them, so nothing moves
+    buf = FluidBuffer("q1", "p1", "earth")
+    assert (buf.in_bps, buf.out_bps, buf.drop_bps, buf.net_bps) == (0.0, 0.0, 0.0, 0.0)
+    assert buf.time_to_next_s() == math.inf
+    buf.advance_to(10.0)
+    assert (buf.level_bits, buf.accepted_bits, buf.sent_bits, buf.dropped_bits) == (0, 0, 0, 0)
+    # drop-tail by default: the lost bits are refused arrivals, not the head
+    assert not buf._head_drops and FluidBuffer("q", "p", "earth", 1.0, "drop-oldest")._head_drops
+    with pytest.raises(ValueError, match="unknown drop policy 'x'; valid: drop-oldest, drop-tail"):
+        FluidBuffer("q1", "p1", "earth", 1.0, "x")
+    # 0.1 bit/s for 5 s with no link: 0.5 bit held, the oldest made 5 s ago
+    buf.set_rates(0.1, 0.0)
+    buf.advance_to(15.0)
+    assert buf.level_bits == pytest.approx(0.5)
+    assert buf.oldest_held_age_s(15.0) == pytest.approx(5.0)
