@@ -270,3 +270,59 @@ def test_bundle_link_defaults_and_light_time():
     slow.send(b, 3.0)
     assert slow.next_arrival_s() == 3.5 and slow.settle(3.4) == [] and slow.in_flight_bits == 2.0
     assert slow.settle(3.5) == [b] and slow.next_arrival_s() == math.inf
+
+
+def test_every_result_field_of_a_bundle_hand_plan():
+    # 2-bit bundles made every 2 s (1 bit/s); uplink 5 bit/s (0.4 s a bundle) in [5, 11]
+    # with 0.25 s light time; Earth 2 bit/s (1 s a bundle) in [8, 14], 0.5 s light time;
+    # run 14 s. By hand:
+    # p1: b2, b4 wait; sent over [5, 5.4], [5.4, 5.8]; b6, b8, b10 leave at once (0.4 s);
+    #   b12 and b14 (made at the end) stay. Ages on leaving 3.4, 1.8, 0.4 x 3 s.
+    # relay: receives at 5.65, 6.05, 6.65, 8.65, 10.65; sends one per second from 8:
+    #   done at 9, 10, 11, 12, 13 (ages 3.35, 3.95, 4.35, 3.35, 2.35 s); at Earth 0.5 s
+    #   later: latencies 7.5, 6.5, 5.5, 4.5, 3.5 s.
+    w = {("relay", "p1"): np.array([[5.0, 11.0]])}
+    cfg = NetworkConfig(fidelity="bundle", data_rate_bps=1.0, bundle_bits=2.0, send_rate_bps=5.0,
+                        earth_rate_bps=2.0, earth_owlt_s=0.5, relay_pairs=False,
+                        earth_availability=np.array([[8.0, 14.0]]))  # fmt: skip
+    T = 14.0
+    res = simulate_network(cfg, w, {("relay", "p1"): 0.25}, T)
+    assert (res.status, res.fidelity, res.generated_bits, res.delivered_bits) == (
+        "ok", "bundle", 14.0, 10.0
+    )  # fmt: skip
+    assert (res.held_bits, res.in_flight_bits, res.dropped_bits, res.balance_error_bits) == (
+        4.0, 0.0, 0.0, 0.0
+    )  # fmt: skip
+    p = res.nodes["p1"]
+    assert (p.generated_bits, p.delivered_bits, p.final_bits, p.peak_bits) == (14, 10, 4, 4)
+    assert p.mean_bits == pytest.approx(16.8 / T)
+    assert p.mean_delivery_age_s == pytest.approx(6.4 / 5) and p.max_delivery_age_s == (
+        pytest.approx(3.4)
+    )  # fmt: skip
+    assert p.final_oldest_age_s == pytest.approx(2.0)
+    lat = p.latency
+    assert (lat.n, lat.mean_s, lat.p50_s, lat.max_s) == (
+        5, pytest.approx(5.5), pytest.approx(5.5), pytest.approx(7.5)
+    )  # fmt: skip
+    assert lat.p95_s == pytest.approx(7.3)
+    o = res.nodes["relay"]
+    assert (o.generated_bits, o.delivered_bits, o.final_bits, o.peak_bits) == (10, 10, 0, 8)
+    assert o.mean_bits == pytest.approx(34.7 / T) and o.latency is None
+    assert o.mean_delivery_age_s == pytest.approx(17.35 / 5)
+    assert o.max_delivery_age_s == pytest.approx(4.35) and math.isnan(o.final_oldest_age_s)
+    assert res.nodes["earth"].received_end_to_end_bits == 10.0
+    steps = [(0, 0), (5.65, 2), (6.05, 4), (6.65, 6), (8.65, 8), (9, 6), (10, 4), (10.65, 6),
+             (11, 4), (12, 2), (13, 0)]  # fmt: skip
+    s = res.timeseries["relay"]
+    for t, level in steps:  # a step function: the level just after each change
+        assert np.interp(t + 1e-9, s[:, 0], s[:, 1]) == pytest.approx(level, abs=1e-6), t
+    s = res.timeseries["p1"]
+    for t, level in [(2, 2), (4, 4), (5.4, 2), (5.8, 0), (6, 2), (6.4, 0), (12, 2), (14, 4)]:
+        assert np.interp(t + 1e-9 if t < T else T, s[:, 0], s[:, 1]) == pytest.approx(
+            level, abs=1e-6
+        ), t
+    log = [(round(e.t_s, 9), e.kind, e.subject) for e in res.events]
+    assert log == [(5.0, "contact-start", "p1->relay"), (5.8, "buffer-empty", "p1"),
+                   (6.4, "buffer-empty", "p1"), (8.0, "contact-start", "relay->earth"),
+                   (8.4, "buffer-empty", "p1"), (10.4, "buffer-empty", "p1"),
+                   (11.0, "contact-end", "p1->relay"), (13.0, "buffer-empty", "relay:earth")]  # fmt: skip

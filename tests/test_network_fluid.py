@@ -412,3 +412,42 @@ def test_a_fluid_buffer_on_its_own():
     buf.advance_to(15.0)
     assert buf.level_bits == pytest.approx(0.5)
     assert buf.oldest_held_age_s(15.0) == pytest.approx(5.0)
+
+
+def test_an_orbiter_with_two_queues_adds_them_up():
+    # p1 sends to Earth, p2 to p1, through one relay: its two queues (one per
+    # destination) share nothing with independent channels, so the run is the sum of the
+    # two flows run alone (the other probe making nothing): the relay's totals add up,
+    # its delivery age is the bit-weighted mean of the two, its largest and oldest ages
+    # the larger of the two
+    w = {("relay", "p1"): np.array([[0.0, 20.0], [40.0, 60.0]]),
+         ("relay", "p2"): np.array([[10.0, 30.0]])}  # fmt: skip
+    kw = dict(send_rate_bps=3.0, destinations={"p2": "p1"}, relay_link_rate_bps=2.0,
+              earth_rate_bps=0.5, earth_availability=np.array([[25.0, 35.0]]))  # fmt: skip
+    both = simulate_network(_cfg(data_rate_bps=1.0, **kw), w, None, 70.0)
+    a = simulate_network(_cfg(data_rate_bps={"p1": 1.0, "p2": 0.0}, **kw), w, None, 70.0)
+    b = simulate_network(_cfg(data_rate_bps={"p1": 0.0, "p2": 1.0}, **kw), w, None, 70.0)
+    o, oa, ob = both.nodes["relay"], a.nodes["relay"], b.nodes["relay"]
+    assert oa.delivered_bits > 0 and ob.delivered_bits > 0 and oa.final_bits > 0
+    for f in ("generated_bits", "delivered_bits", "dropped_bits", "final_bits",
+              "in_flight_bits"):  # fmt: skip
+        assert getattr(o, f) == pytest.approx(getattr(oa, f) + getattr(ob, f), abs=1e-9), f
+    mean = (oa.mean_delivery_age_s * oa.delivered_bits + ob.mean_delivery_age_s * ob.delivered_bits)
+    assert o.mean_delivery_age_s == pytest.approx(mean / (oa.delivered_bits + ob.delivered_bits))
+    assert oa.max_delivery_age_s != pytest.approx(ob.max_delivery_age_s)
+    assert o.max_delivery_age_s == pytest.approx(max(oa.max_delivery_age_s, ob.max_delivery_age_s))
+    olds = [x for x in (oa.final_oldest_age_s, ob.final_oldest_age_s) if not math.isnan(x)]
+    assert o.final_oldest_age_s == pytest.approx(max(olds))
+    assert both.delivered_by_dest == {"earth": pytest.approx(a.delivered_by_dest["earth"]),
+                                      "p1": pytest.approx(b.delivered_by_dest["p1"])}  # fmt: skip
+    assert both.nodes["p1"].received_end_to_end_bits == pytest.approx(b.delivered_by_dest["p1"])
+    assert both.nodes["earth"].received_end_to_end_bits == pytest.approx(
+        a.delivered_by_dest["earth"]
+    )
+    # its level series is the sum of the two
+    t = np.linspace(0.0, 70.0, 141)
+    lvl = lambda r: np.interp(t, r.timeseries["relay"][:, 0], r.timeseries["relay"][:, 1])  # noqa: E731
+    np.testing.assert_allclose(lvl(both), lvl(a) + lvl(b), atol=1e-9)
+    assert max(oa.peak_bits, ob.peak_bits) <= o.peak_bits + 1e-9
+    assert o.peak_bits <= oa.peak_bits + ob.peak_bits + 1e-9
+    assert o.mean_bits == pytest.approx(oa.mean_bits + ob.mean_bits)
