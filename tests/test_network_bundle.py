@@ -325,4 +325,5 @@ def test_every_result_field_of_a_bundle_hand_plan():
     assert log == [(5.0, "contact-start", "p1->relay"), (5.8, "buffer-empty", "p1"),
                    (6.4, "buffer-empty", "p1"), (8.0, "contact-start", "relay->earth"),
                    (8.4, "buffer-empty", "p1"), (10.4, "buffer-empty", "p1"),
-                   (11.0, "contact-end", "p1->relay"), (13.0, "buffer-empty", "relay:earth")]  # fmt: skip
+                   (11.0, "contact-end", "p1->relay"),
+                   (13.0, "buffer-empty", "relay:earth")]  # fmt: skip
