@@ -432,7 +432,7 @@ def test_an_orbiter_with_two_queues_adds_them_up():
     for f in ("generated_bits", "delivered_bits", "dropped_bits", "final_bits",
               "in_flight_bits"):  # fmt: skip
         assert getattr(o, f) == pytest.approx(getattr(oa, f) + getattr(ob, f), abs=1e-9), f
-    mean = (oa.mean_delivery_age_s * oa.delivered_bits + ob.mean_delivery_age_s * ob.delivered_bits)
+    mean = oa.mean_delivery_age_s * oa.delivered_bits + ob.mean_delivery_age_s * ob.delivered_bits
     assert o.mean_delivery_age_s == pytest.approx(mean / (oa.delivered_bits + ob.delivered_bits))
     assert oa.max_delivery_age_s != pytest.approx(ob.max_delivery_age_s)
     assert o.max_delivery_age_s == pytest.approx(max(oa.max_delivery_age_s, ob.max_delivery_age_s))
