@@ -278,7 +278,7 @@ def test_relay_matrix_result_fields_and_argument_checks():
     assert relay_matrix(w, 0.5, 100.0).rate_bps("a", "b") == pytest.approx(0.5 * 10 / 100)
     assert relay_matrix(w, R, 0.5).rate_bps("a", "b") == pytest.approx(0.0)
     for rate, dur in ((0.0, 100.0), (R, 0.0), (-1.0, 100.0), (R, float("nan"))):
-        with pytest.raises(ValueError, match="link_rate_bps and duration_s must be > 0"):
+        with pytest.raises(ValueError, match="^link_rate_bps and duration_s must be > 0$"):
             relay_matrix(w, rate, dur)
     with pytest.raises(ValueError, match="unknown relay method 'x'; valid: bundle, cgr, fluid"):
         relay_matrix(w, R, 100.0, "x")
@@ -372,3 +372,48 @@ def test_earliest_delivery_re_decides_at_each_downlink_edge():
     assert res.nodes["o1"].final_bits == pytest.approx(10 * R)
     assert res.nodes["o2"].final_bits == pytest.approx(5 * R)
     assert res.generated_bits == pytest.approx(40 * R)
+
+
+def test_engine_relay_methods_route_by_earliest_delivery():
+    # pi sees o1 and o2 on [0, 10]; pj sees o1 on [25, 30], o2 on [20, 60]. By hand: the
+    # earliest-delivery rule sends pi's 10 s of uplink to o2 (next downlink at 20, not
+    # o1's 25), which delivers all 10 R by 30; first-visible (o1, first in order) would
+    # deliver 5 R. CGR (its own earliest-delivery search) agrees. Nothing goes pj -> pi.
+    w = {("o1", "pi"): np.array([[0.0, 10.0]]), ("o2", "pi"): np.array([[0.0, 10.0]]),
+         ("o1", "pj"): np.array([[25.0, 30.0]]),
+         ("o2", "pj"): np.array([[20.0, 60.0]])}  # fmt: skip
+    for method in ("fluid", "bundle", "cgr"):
+        m = relay_matrix(w, R, 70.0, method)
+        assert m.rate_bps("pi", "pj") * 70.0 == pytest.approx(10 * R, abs=1e-3), method
+        assert m.rate_bps("pj", "pi") == 0.0, method
+
+
+def test_bundle_relay_moves_whole_bundles_of_the_given_size():
+    # 1 kbit/s, 3000-bit bundles: a's 10 s window uplinks floor(10 000 / 3000) = 3 whole
+    # bundles (the 4th is cut by the window end), b's 20 s window 6; every later window
+    # is long enough to send them all: a -> b, a -> c 9000 bits, b -> c 18 000. The fluid
+    # engine moves the 10 000 and 20 000 bits themselves (the min-plus values).
+    w = {"a": np.array([[0.0, 10.0]]), "b": np.array([[20.0, 40.0]]),
+         "c": np.array([[50.0, 100.0]])}  # fmt: skip
+    bu = relay_matrix(w, 1e3, 100.0, "bundle", bundle_bits=3000.0)
+    fl = relay_matrix(w, 1e3, 100.0, "fluid", bundle_bits=3000.0)
+    mp = relay_matrix(w, 1e3, 100.0, "min-plus")
+    want = {("a", "b"): 9000.0, ("a", "c"): 9000.0, ("b", "c"): 18000.0}
+    for p, q, r in zip(bu.pairs, fl.pairs, mp.pairs, strict=True):
+        assert p.delivered_bits == pytest.approx(want.get((p.src, p.dst), 0.0), abs=1e-6)
+        assert p.delivered_bits % 3000.0 == pytest.approx(0.0, abs=1e-6)
+        assert q.delivered_bits == pytest.approx(r.delivered_bits, abs=1e-6)
+    assert fl.rate_bps("a", "b") * 100.0 == pytest.approx(1e4)
+
+
+def test_uplink_light_time_longer_than_the_run_delivers_nothing():
+    # the first uplinked bit reaches the orbiter at owlt_up = 25 s > the 20 s run: nothing
+    # can be delivered, however long the destination is in view (min-plus, SimPy fluid)
+    wi, wj = np.array([[0.0, 10.0]]), np.array([[0.0, 30.0]])
+    assert min_plus_delivered_bits(wi, wj, R, 20.0, 25.0, 0.0) == 0.0
+    assert min_plus_delivered_bits(wi, wj, R, 20.0, 20.0, 0.0) == 0.0  # arrives at the end
+    w = {("relay", "pi"): wi, ("relay", "pj"): wj}
+    owlt = {("relay", "pi"): 25.0, ("relay", "pj"): 0.0}
+    for method in ("min-plus", "fluid"):
+        m = relay_matrix(w, R, 20.0, method, owlt=owlt)
+        assert m.rate_bps("pi", "pj") == pytest.approx(0.0, abs=1e-9), method

@@ -89,6 +89,11 @@ def test_graph_edge_attributes_and_earth_windows():
     assert data["windows"].shape == (2, 2)
     (data,) = g2.get_edge_data("o1", "earth").values()
     np.testing.assert_array_equal(data["windows"], [[1.0, 2.0]])
+    # integer Earth windows are stored as float seconds too, like the probes' windows
+    g3 = network_graph({("o1", "p1"): [[0, 5]]}, earth_windows=[[1, 2], [6, 9]])
+    (data,) = g3.get_edge_data("o1", "earth").values()
+    assert data["windows"].dtype == float
+    np.testing.assert_array_equal(data["windows"], [[1.0, 2.0], [6.0, 9.0]])
 
 
 def test_earth_always_up_from_time_zero():

@@ -705,3 +705,124 @@ def test_config_errors_name_the_key_and_the_value():
     # the smallest values allowed
     RangingConfig(processing_delay_s=0.0, processing_jitter_s=0.0, min_anchors=3,
                   probe_fix_downsample=1, min_pass_samples=3)  # fmt: skip
+
+
+# --- the generator's draws, the inclusive cut-offs and the gates in a run (issue 17) -------
+# LIFTED: the sites 10 km up the z axis (the body's centre stays at the origin), so that
+# any three of them have their mean, the outward direction of the side gate, along +z
+# (p1, p2 and p3 of SITES average to the origin itself); the orbiter is 10 km above them.
+
+LIFTED = {p: r + np.array([0.0, 0.0, 10000.0]) for p, r in SITES.items()}
+
+
+def test_a_seed_replays_the_jitter_and_the_range_noise():
+    # One probe, one exchange per round: a run is reproducible from its seed, each round
+    # drawing the processing jitter (only when it is on) and then the range noise, one
+    # value per probe. Measured = c (t_rx - t_tx - d_nominal) / 2 + noise (module
+    # docstring), so the noise is read back from the record's epochs (rounding ~1e-5 m).
+    windows = {("relay", "p1"): np.array([[0.0, 100.0]])}
+    d, sigma, sigma_d = 0.01, 1.0, 3e-9
+    for jitter in (0.0, sigma_d):
+        res, _, _ = _kin_run(windows, seed=7, interval_s=10.0, processing_delay_s=d,
+                             processing_jitter_s=jitter, range_sigma_m=sigma,
+                             orbiter_fixes=False, probe_fixes=False)  # fmt: skip
+        assert len(res.ranges) == 10  # ticks 0 .. 90
+        ref = np.random.default_rng(7)
+        for r in res.ranges:
+            j = ref.normal(0.0, jitter) if jitter > 0.0 else 0.0
+            noise = ref.normal(0.0, sigma)
+            assert r.delay_s == pytest.approx(d + j, abs=1e-15), jitter
+            got = r.measured_range_m - 0.5 * C_M_S * (r.t_rx_s - r.t_tx_s - d)
+            assert got == pytest.approx(noise, abs=1e-4), (jitter, r.t_tx_s)
+
+
+def test_the_fix_window_and_min_anchors_are_inclusive():
+    # Transmit tags: every tag is its tick, so the ages are exact. p4 is in view for the
+    # ticks 0 and 10 only; with fix_window_s = 10 s its range of 10 s is still within the
+    # window at 20 s (age 10 s, the "fix_window_s >= interval_s" reuse the notes warn
+    # of), not at 30 s; three fresh probes are min_anchors = 3: a fix every round
+    windows = {("relay", p): np.array([[0.0, 100.0]]) for p in ("p1", "p2", "p3")}
+    windows[("relay", "p4")] = np.array([[0.0, 15.0]])
+    kw = dict(schedule="simultaneous", interval_s=10.0, fix_window_s=10.0, time_tag="transmit",
+              probe_fixes=False)  # fmt: skip
+    res, _, _ = _kin_run(windows, sites=LIFTED, **kw)
+    got = [(f.t_s, f.n_anchors) for f in res.fixes]
+    assert got == [(0.0, 4), (10.0, 4), (20.0, 4)] + [(10.0 * k, 3) for k in range(3, 10)]
+    assert res.fixes[2].status == "mixed-epochs" and "epochs 10 s apart" in res.fixes[2].message
+    assert all(f.status == "ok" for f in res.fixes[3:])
+    # four anchors asked: fixes while p4's range is fresh, none after
+    res4, _, _ = _kin_run(windows, sites=LIFTED, min_anchors=4, **kw)
+    assert [(f.t_s, f.n_anchors) for f in res4.fixes] == [(0.0, 4), (10.0, 4), (20.0, 4)]
+
+
+def test_the_previous_fix_is_the_guess_up_to_guess_max_age_s_inclusive():
+    # transmit tags 20 s apart exactly: guess_max_age_s = 20 s still starts each fix from
+    # the previous one (320 m off: several steps), just below it from the three-sphere
+    # solution of the noise-free ranges (one step)
+    windows = {("relay", p): np.array([[0.0, 200.0]]) for p in SITES}
+    kw = dict(t_end_s=200.0, schedule="simultaneous", interval_s=20.0, time_tag="transmit",
+              probe_fixes=False)  # fmt: skip
+    warm, _, _ = _kin_run(windows, guess_max_age_s=20.0, **kw)
+    cold, _, _ = _kin_run(windows, guess_max_age_s=19.99, **kw)
+    for fx in (warm, cold):
+        assert len(fx.fixes) == 10 and all(f.status == "ok" for f in fx.fixes)
+        assert fx.fixes[0].iterations == 1
+    assert all(f.iterations > 1 for f in warm.fixes[1:])
+    assert all(f.iterations == 1 for f in cold.fixes[1:])
+
+
+def test_round_robin_fixes_are_flagged_beyond_one_second_of_spread():
+    # An orbiter that hardly moves (3e-5 m/s), so that ranges of different epochs agree;
+    # round-robin over three probes, transmit tags: a fix combines ranges tagged 2
+    # intervals apart. 2 x 0.5 s = 1 s is within MAX_EPOCH_SPREAD_S (ok), 2 x 0.6 s not.
+    from relaysim.network.ranging import MAX_EPOCH_SPREAD_S
+
+    assert MAX_EPOCH_SPREAD_S == 1.0
+    sites = {p: LIFTED[p] for p in ("p1", "p2", "p3")}
+    windows = {("relay", p): np.array([[0.0, 10.0]]) for p in sites}
+    cfg_kw = dict(time_tag="transmit", range_sigma_m=1e-6, probe_fixes=False)
+    traj = _circle_traj(20.0, period_s=1e9)
+    for interval, status in ((0.5, "ok"), (0.6, "mixed-epochs")):
+        cfg = RangingConfig(interval_s=interval, **cfg_kw)
+        res = simulate_ranging(cfg, {"relay": traj}, sites, windows, 0.0, 12.0,
+                               np.random.default_rng(0))  # fmt: skip
+        ticks = [r.t_tx_s for r in res.ranges]
+        assert [f.t_s for f in res.fixes] == ticks[2:]  # from the third range on
+        assert all(f.n_anchors == 3 and f.error_m < 1e-3 for f in res.fixes)
+        assert {f.status for f in res.fixes} == {status}, interval
+        if status != "ok":
+            assert all(f.message.startswith("ranges from epochs 1.2 s apart: ") for f in res.fixes)
+
+
+def test_an_orbiter_fix_below_the_probes_plane_is_implausible():
+    # the orbiter flies 20 km *below* the probes (their mean points along +z): the LLS
+    # fix of four anchors is the truth, and lies on the wrong side of the probes' plane;
+    # Gauss-Newton, started on the outward side, finds the mirror, which the 4th range
+    # rejects
+    windows = {("relay", p): np.array([[0.0, 100.0]]) for p in SITES}
+    traj = _circle_traj(100.0, height_m=-20000.0)
+    for method, status in (("lls", "implausible"), ("gauss-newton", "inconsistent")):
+        cfg = RangingConfig(schedule="simultaneous", interval_s=20.0, range_sigma_m=1e-6,
+                            fix_method=method, probe_fixes=False)  # fmt: skip
+        res = simulate_ranging(cfg, {"relay": traj}, SITES, windows, 0.0, 100.0,
+                               np.random.default_rng(0))  # fmt: skip
+        assert len(res.fixes) == 5 and {f.status for f in res.fixes} == {status}, method
+        if method == "lls":
+            assert all(f.error_m < 1e-3 for f in res.fixes)
+            below = "fix below the probes' plane (mirror solution inside the body)"
+            assert {f.message for f in res.fixes} == {below}
+        else:
+            assert all(f.error_m > 3.9e4 for f in res.fixes)  # the mirror, 2 x 20 km off
+
+
+def test_a_probe_fix_waits_for_the_last_reply_of_its_pass():
+    # p1's pass ends at 30.2 s; the tick at 30 s is in it and its reply (0.5 s delay)
+    # lands at ~30.5 s: the fix, made reply_guard_s (1 s) after the pass ends, has all
+    # four ranges. p2's pass starts when the run (40 s) ends: not in the run, no fix.
+    windows = {("relay", "p1"): np.array([[0.0, 30.2]]),
+               ("relay", "p2"): np.array([[40.0, 90.0]])}  # fmt: skip
+    res, _, _ = _kin_run(windows, duration_s=40.0, schedule="simultaneous", interval_s=10.0,
+                         processing_delay_s=0.5, orbiter_fixes=False)  # fmt: skip
+    assert [r.t_tx_s for r in res.ranges] == [0.0, 10.0, 20.0, 30.0]
+    assert res.ranges[-1].t_rx_s > 30.5
+    assert [(f.target, f.t_s, f.status, f.n_anchors) for f in res.fixes] == [("p1", 30.2, "ok", 4)]
