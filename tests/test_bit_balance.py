@@ -192,3 +192,16 @@ def test_a_snapped_remainder_balances_at_every_node():
     probes = [n for n in res.nodes.values() if n.kind == "probe"]
     up = sum(n.delivered_bits - n.in_flight_bits for n in probes)
     assert up == pytest.approx(res.nodes["o1"].generated_bits, abs=1e-12)
+
+
+def test_a_fluid_link_counts_from_the_start_of_the_run():
+    from relaysim.network.fluid import FluidLink
+
+    # 8 bit/s from t = 0 over a 0.25 s light time: by 0.5 s, 4 bit left, 2 bit arrived
+    link = FluidLink("p1", "relay", 10.0, 0.25)
+    assert (link.src, link.dst, link.name) == ("p1", "relay", "p1->relay")
+    link.set_departure(8.0, 0.0)
+    link.advance_to(0.25)
+    assert link.settle(0.25) is True
+    link.advance_to(0.5)
+    assert (link.departed_bits, link.arrived_bits, link.in_flight_bits) == (4.0, 2.0, 2.0)

@@ -275,3 +275,85 @@ def test_bundle_buffer_accept_by_hand():
     tail = BundleBuffer("p1", "p1", "earth", 1.0)
     tail.accept(bun(1.0, 0.0))
     assert [x.created_s for x in tail.accept(bun(1.0, 1.0))] == [1.0]
+
+
+def _arrival_time_s(segments, p_bits):
+    """Reference: the arrival time of bit p_bits of arrivals given as (t0, t1, a0, a1)
+    pieces (bits a0..a1 linearly over [t0, t1]), p strictly inside one piece."""
+    for t0, t1, a0, a1 in segments:
+        if a0 < p_bits < a1:
+            return t0 + (p_bits - a0) / (a1 - a0) * (t1 - t0)
+    raise AssertionError(p_bits)
+
+
+@pytest.mark.parametrize(
+    "segments",
+    [
+        # all at once: bits 0..10 at 5 s, then 10..20 over [5, 15]
+        [(5.0, 5.0, 0.0, 10.0), (5.0, 15.0, 10.0, 20.0)],
+        # rates 1 then 4 bit/s (equal products bits x seconds: 10 x 10 = 20 x 5)
+        [(0.0, 10.0, 0.0, 10.0), (10.0, 15.0, 10.0, 30.0)],
+        # rates 1 then 1/3 bit/s (equal (a0 + a1) / duration: 10 / 10 = 30 / 30)
+        [(0.0, 10.0, 0.0, 10.0), (10.0, 40.0, 10.0, 20.0)],
+        # rates 1 then 3 bit/s (equal bits / (t0 + t1): 10 / 10 = 30 / 30)
+        [(0.0, 10.0, 0.0, 10.0), (10.0, 20.0, 10.0, 40.0)],
+        # one rate, 10 bit/s, with gaps in time (the index runs ahead of the clock)
+        [(0.0, 10.0, 0.0, 100.0), (50.0, 60.0, 100.0, 200.0), (100.0, 110.0, 200.0, 300.0)],
+        # one rate without gaps: the pieces merge, the arrival times stay
+        [(0.0, 10.0, 0.0, 20.0), (10.0, 20.0, 20.0, 40.0), (20.0, 25.0, 40.0, 50.0)],
+    ],
+)
+def test_fifo_ages_of_piecewise_arrivals_against_the_arrival_curve(segments):
+    from relaysim.network.ages import FifoAges
+
+    a = FifoAges()
+    for seg in segments:
+        a.arrive(*seg)
+    t_s = 200.0
+    for _t0, _t1, a0, a1 in segments:  # heads in increasing index (reading pops the past)
+        for f in (0.25, 0.5, 0.75):
+            p = a0 + f * (a1 - a0)
+            want = t_s - _arrival_time_s(segments, p)
+            assert a.oldest_age_s(t_s, p) == pytest.approx(want, abs=1e-9), (p, segments)
+
+
+def test_fifo_ages_of_a_head_past_the_arrivals():
+    from relaysim.network.ages import FifoAges
+
+    # an interval with no arrival (a1 = a0) adds no segment: a head overshooting the
+    # arrivals (float rounding) is aged from the last bit that arrived (10 s)
+    a = FifoAges()
+    a.arrive(0.0, 10.0, 0.0, 10.0)
+    a.arrive(10.0, 20.0, 10.0, 10.0)
+    assert a.depart(30.0, 31.0, 10.0, 10.5) == (pytest.approx(20.5), pytest.approx(21.0))
+    # ... also once that segment has left: bits 0..10 sent over [5, 10] (ages 5 -> 0 s),
+    # then 0.5 bit more over [10, 11]: ages 0 -> 1 s from the last bit's arrival
+    b = FifoAges()
+    b.arrive(0.0, 10.0, 0.0, 10.0)
+    assert b.depart(5.0, 10.0, 0.0, 10.0) == (pytest.approx(2.5), pytest.approx(5.0))
+    assert b.depart(10.0, 11.0, 10.0, 10.5) == (pytest.approx(0.5), pytest.approx(1.0))
+    assert b.depart(12.0, 12.0, 10.5, 10.6) == (pytest.approx(2.0), pytest.approx(2.0))  # at once
+    # nothing arrived yet: the start of the run (0 s) is the reference
+    c = FifoAges()
+    assert c.depart(5.0, 6.0, 0.0, 1.0) == (pytest.approx(5.5), pytest.approx(6.0))
+    # arrivals all at once at 5 s leave over [6, 7]: ages 1 -> 2 s
+    d = FifoAges()
+    d.arrive(5.0, 5.0, 0.0, 10.0)
+    assert d.depart(6.0, 7.0, 0.0, 10.0) == (pytest.approx(1.5), pytest.approx(2.0))
+    # a head that did not move: no age
+    assert all(math.isnan(x) for x in d.depart(7.0, 8.0, 10.0, 10.0))
+
+
+def test_drop_oldest_at_a_served_buffer_keeps_only_the_head():
+    # the queue is served: only its head is on the link; a full store evicts the oldest
+    # of the others (the second bundle), not the third
+    from relaysim.network.bundle import BundleBuffer
+
+    buf = BundleBuffer("p1", "p1", "earth", 3.0, "drop-oldest")
+    for k in range(3):
+        assert buf.accept(Bundle("p1", "earth", 1.0, float(k))) == []
+    buf.set_service(1.0)
+    lost = buf.accept(Bundle("p1", "earth", 1.0, 3.0))
+    assert [b.created_s for b in lost] == [1.0]
+    assert [b.created_s for b in buf.queue] == [0.0, 2.0, 3.0]
+    assert (buf.level_bits, buf.dropped_bits, buf.accepted_bits) == (3.0, 1.0, 4.0)

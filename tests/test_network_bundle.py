@@ -327,3 +327,27 @@ def test_every_result_field_of_a_bundle_hand_plan():
                    (8.4, "buffer-empty", "p1"), (10.4, "buffer-empty", "p1"),
                    (11.0, "contact-end", "p1->relay"),
                    (13.0, "buffer-empty", "relay:earth")]  # fmt: skip
+
+
+def test_bundle_buffer_names_an_unknown_drop_policy():
+    from relaysim.network.bundle import BundleBuffer
+    from relaysim.physics.registry import UnknownNameError
+
+    with pytest.raises(UnknownNameError) as err:
+        BundleBuffer("p1", "p1", "earth", 10.0, "drop-newest")
+    assert str(err.value) == "unknown drop policy 'drop-newest'; valid: drop-oldest, drop-tail"
+    assert err.value.what == "drop policy"
+
+
+def test_bundles_due_at_a_clock_a_rounding_short_are_settled():
+    # SimPy's clock and a due time computed another way (n x bits / rate, t_send + owlt)
+    # may differ in their last bits: a clock one ulp short of the due time settles it
+    from relaysim.network.bundle import Bundle, BundleLink, BundleSource
+
+    src = BundleSource("p1", "earth", 1e-3, 1.0)  # the n-th bundle at n x 1000 s
+    due = 1001 * 1.0 / 1e-3
+    got = src.settle(np.nextafter(due, 0.0))
+    assert len(got) == 1001 and got[-1].created_s == due
+    link = BundleLink("p1", "relay", 10.0, owlt_s=0.3)
+    link.send(Bundle("p1", "earth", 1.0, 0.0), 1e5)
+    assert link.settle(np.nextafter(1e5 + 0.3, 0.0)) != [] and link.in_flight_bits == 0.0

@@ -451,3 +451,73 @@ def test_an_orbiter_with_two_queues_adds_them_up():
     assert max(oa.peak_bits, ob.peak_bits) <= o.peak_bits + 1e-9
     assert o.peak_bits <= oa.peak_bits + ob.peak_bits + 1e-9
     assert o.mean_bits == pytest.approx(oa.mean_bits + ob.mean_bits)
+
+
+# --- the synthetic plans these tests run on (issue 17) ----------------------------------
+
+
+def test_synthetic_plan_phases_spread_over_the_orbit():
+    # "random phase" per probe, uniform over the period: of 40 probes, each third of the
+    # orbit holds the pass centres of about 13 (binomial sd 3); a phase drawn over a
+    # fraction of the period would leave a third empty
+    period = 1000.0
+    plan, _ = synthetic_contact_plan(n_probes=40, n_orbits=4, period_s=period, seed=3)
+    phase = np.array([w[1:-1].mean(axis=1)[0] % period for w in plan.values()])
+    counts = np.histogram(phase, bins=[0.0, period / 3, 2 * period / 3, period])[0]
+    assert counts.min() >= 6, counts
+
+
+def test_synthetic_plan_passes_cut_by_the_ends_of_the_run():
+    # short passes (5 % of the period), 200 probes, 2 orbits: passes in progress at the
+    # start or the end of the run are cut there (start exactly 0, end exactly the
+    # duration), passes wholly outside are dropped, never kept as empty windows: every
+    # plan is a valid one, unchanged by validation (which drops zero-length windows)
+    from relaysim.network.contacts import validate_windows
+
+    plan, dur = synthetic_contact_plan(n_probes=200, n_orbits=2, period_s=1000.0, seed=11,
+                                       mean_fraction=0.05)  # fmt: skip
+    assert dur == 2000.0
+    for w in plan.values():
+        np.testing.assert_array_equal(validate_windows(w, dur), w)
+        assert np.all(w[:, 1] > w[:, 0])
+    assert sum(w[0, 0] == 0.0 for w in plan.values()) >= 2
+    assert sum(w[-1, 1] == dur for w in plan.values()) >= 2
+
+
+def test_union_of_integer_windows_is_a_float_plan():
+    # contact plans are float arrays [s], whatever the input's type
+    u = union_windows([[[0, 5], [10, 12]], [[3, 8]], np.array([[11, 20]])])
+    assert u.dtype == np.float64 and u.tolist() == [[0.0, 8.0], [10.0, 20.0]]
+    u = union_windows([[[0, 5]]])
+    assert u.dtype == np.float64 and u.tolist() == [[0.0, 5.0]]
+
+
+def test_contact_plan_checks_and_fraction_of_a_short_run():
+    from relaysim.network.contacts import validate_windows
+
+    # a missing value (a scenario's null) is a non-finite window, reported as such
+    with pytest.raises(ValueError, match="^p1: windows must be finite$"):
+        validate_windows([[0.0, None]], 10.0, "p1")
+    # every window is checked against the one before it, not only against the first
+    with pytest.raises(ValueError, match="^p1: windows must be sorted and disjoint$"):
+        validate_windows([[0.0, 1.0], [5.0, 6.0], [3.0, 4.0]], 10.0, "p1")
+    # the visible fraction of a run shorter than a second
+    assert visible_fraction(np.array([[0.0, 0.25]]), 0.5) == 0.5
+
+
+def test_a_fluid_level_pushed_past_the_capacity_is_snapped_onto_it():
+    # 2 bit/s into a 10-bit store, no link: full at 5 s; brought to 5.0000001 s (an
+    # event a little late), the level overshoots by 2e-7 bit: settling puts it at the
+    # capacity and counts the excess as dropped, so the store's balance still closes
+    from relaysim.network.fluid import FluidBuffer
+
+    buf = FluidBuffer("q1", "p1", "earth", 10.0)
+    buf.set_rates(2.0, 0.0)
+    assert buf.time_to_next_s() == pytest.approx(5.0)
+    buf.advance_to(5.0000001)
+    assert buf.level_bits > 10.0
+    kinds, _ = buf.settle(5.0000001)
+    assert kinds == ["buffer-full"] and buf.level_bits == 10.0
+    assert buf.dropped_bits == pytest.approx(2e-7, rel=1e-6)
+    balance = buf.accepted_bits - buf.sent_bits - buf.dropped_bits - buf.level_bits
+    assert balance == pytest.approx(0.0, abs=1e-12)

@@ -295,3 +295,47 @@ def test_simulate_network_argument_errors():
     with pytest.raises(ValueError, match="^earth: windows must be sorted"):
         earth = np.array([[3.0, 4.0], [1.0, 2.0]])
         simulate_network(NetworkConfig(earth_availability=earth), w, None, 10.0)
+
+
+def test_level_recorder_jumps_at_any_instant():
+    from relaysim.network.records import LevelRecorder
+
+    # a jump at the very first instant: (before, after), the later value replacing "after"
+    r = LevelRecorder()
+    for b in (0.0, 5.0, 7.0):
+        r.record(0.0, b)
+    np.testing.assert_array_equal(r.array(), [[0, 0], [0, 7]])
+    # ... and after a slope change (three points before the jump)
+    r = LevelRecorder()
+    for t, b in [(0.0, 0.0), (1.0, 2.0), (2.0, 2.0), (2.0, 5.0), (2.0, 7.0)]:
+        r.record(t, b)
+    np.testing.assert_array_equal(r.array(), [[0, 0], [1, 2], [2, 2], [2, 7]])
+
+
+def test_level_recorder_tolerance_is_of_the_level_or_one_bit():
+    from relaysim.network.records import LevelRecorder
+
+    def kept(points):
+        r = LevelRecorder()
+        for t, b in points:
+            r.record(t, b)
+        return len(r.array())
+
+    # RTOL = 1e-10: of 1 bit near an empty buffer ...
+    assert kept([(0.0, 0.0), (1.0, 0.0), (2.0, 0.5e-10)]) == 2  # rounding: one segment
+    assert kept([(0.0, 0.0), (1.0, 0.0), (2.0, 1.5e-10)]) == 3  # off the line
+    # ... of the level at either end of the new piece, rising or falling: 50 bit off the
+    # line at 1e12 bit is rounding (tolerance 100 bit)
+    assert kept([(0.0, 2e12), (1.0, 1e12), (2.0, 50.0)]) == 2
+    assert kept([(0.0, 0.0), (1.0, 1e3), (1e9, 1e12 + 50.0)]) == 2
+    # ... not of an earlier, larger level: 50 bit off at an empty buffer is a breakpoint,
+    # after a 1e12-bit peak as after a level falling from 1e12 bit
+    assert kept([(0.0, 0.0), (1.0, 1e12), (2.0, 0.0), (3.0, 0.0), (4.0, 50.0)]) == 5
+    assert kept([(0.0, 1e12), (1.0, 1e6), (1.0 + 1e-6, 51.0)]) == 3
+
+
+def test_series_time_average_of_a_short_run():
+    from relaysim.network.records import series_peak_mean
+
+    # 0 -> 1 bit over [0, 0.5] s: area 0.25 bit s over 0.5 s
+    assert series_peak_mean(np.array([[0.0, 0.0], [0.5, 1.0]]), 0.5) == (1.0, 0.5)
