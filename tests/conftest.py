@@ -27,3 +27,22 @@ def paper(tmp_path_factory):
     rc = main(["reproduce", "--out", str(out), "--scenarios", str(scenarios), "--quiet"])
     assert rc == 0
     return out
+
+
+def pytest_collection_modifyitems(config, items):
+    """In a mutation run (mutmut sets MUTANT_UNDER_TEST), run the fastest tests first.
+
+    mutmut runs a mutant's tests with ``-x`` in the order it lists them; a mutant most
+    tests kill then stops at the first quick failure instead of after a slow test. Only
+    the order changes; outside mutation runs nothing does. Durations come from mutmut's
+    own stats file (``mutmut-stats.json`` in the mutants tree).
+    """
+    if os.environ.get("MUTANT_UNDER_TEST", "") in ("", "stats", "fail", "list_all_tests"):
+        return
+    stats = Path("mutmut-stats.json")
+    if not stats.exists():
+        return
+    import json
+
+    duration = json.loads(stats.read_text()).get("duration_by_test", {})
+    items.sort(key=lambda item: duration.get(item.nodeid, 0.0))
