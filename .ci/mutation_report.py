@@ -162,20 +162,44 @@ def lookup(reasons: list[Reason], module: str, function: str, line: str) -> Reas
     return None
 
 
+def all_reasons(root: Path) -> list[Reason]:
+    files = sorted((root / ".ci" / "mutation-reasons").glob("*.toml"))
+    return [r for f in files for r in load_reasons(f)]
+
+
+def unresolved(work: Path, root: Path, pkg: str) -> list[str]:
+    """Names of the package's unkilled mutants that no "equivalent" reason covers (a
+    timeout counts as unkilled), for a rerun after new tests. A mutant of a def line
+    (shown as "(deleted line)", which cannot tell one such mutant from another) is
+    always included."""
+    reasons = all_reasons(root)
+    d = work / pkg
+    src = MutatedSources(d)
+    out = []
+    for mu in parse_results(d / "results.txt"):
+        if mu.status in ("killed", "not checked", "caught by type check"):
+            continue
+        line = src.changed_line(mu)
+        r = lookup(reasons, mu.module, mu.function, line)
+        if r is None or r.kind != "equivalent" or line == "(deleted line)":
+            out.append(mu.name)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--work", type=Path, required=True)
     ap.add_argument("--root", type=Path, required=True)
-    ap.add_argument("--commit", required=True)
-    ap.add_argument("--mutmut-version", required=True)
+    ap.add_argument("--commit", default="")
+    ap.add_argument("--mutmut-version", default="")
+    ap.add_argument("--unresolved", metavar="PACKAGE", help="print the mutants to rerun")
     a = ap.parse_args()
+    if a.unresolved:
+        print("\n".join(unresolved(a.work, a.root, a.unresolved)))
+        return
     report = a.root / "reports" / "mutation.md"
     history_path = a.root / "reports" / "mutation-history.csv"
-    reasons = [
-        r
-        for f in sorted((a.root / ".ci" / "mutation-reasons").glob("*.toml"))
-        for r in load_reasons(f)
-    ]
+    reasons = all_reasons(a.root)
 
     per_module: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     per_pkg: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
