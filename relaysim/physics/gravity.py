@@ -1,7 +1,8 @@
 """Gravity models of a homogeneous triaxial ellipsoid, in the body frame.
 
-Every model gives the potential U (positive, U = mu/r far away) and its gradient, the
-acceleration dU/dr, vectorised over positions ``r_m`` of shape (N, 3) or (3,) [m].
+Every model gives the potential U (positive, U = mu/r far away), its gradient, the
+acceleration dU/dr, and the gravity gradient d^2U/dr^2 (the acceleration's Jacobian, for
+the variational equations), vectorised over positions ``r_m`` of shape (N, 3) or (3,) [m].
 Models are chosen by the scenario's ``gravity`` string through :data:`GRAVITY_MODELS`.
 
 Subclasses implement ``_potential_impl`` and ``_acceleration_impl`` on (N, 3) arrays;
@@ -41,6 +42,13 @@ class GravityModel:
         out = self._acceleration_impl(np.atleast_2d(r))
         return out[0] if r.ndim == 1 else out
 
+    def gradient(self, r_m: np.ndarray) -> np.ndarray:
+        """d^2U/dr dr (the acceleration's Jacobian) at r_m (N, 3) -> (N, 3, 3), or (3,) ->
+        (3, 3) [1/s^2]; symmetric, with trace 0 outside the body."""
+        r = np.asarray(r_m, dtype=float)
+        out = self._gradient_impl(np.atleast_2d(r))
+        return out[0] if r.ndim == 1 else out
+
     def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
         """dU/dr at one position given as floats [m] -> (ax, ay, az) [m/s^2]."""
         a = self._acceleration_impl(np.array([[x, y, z]]))[0]
@@ -51,6 +59,16 @@ class GravityModel:
 
     def _acceleration_impl(self, r: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
+
+    def _gradient_impl(self, r: np.ndarray) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+
+def _point_mass_gradient(mu: float, r: np.ndarray) -> np.ndarray:
+    """mu (3 r r^T / |r|^5 - I / |r|^3) for r (N, 3) -> (N, 3, 3)."""
+    rn = np.linalg.norm(r, axis=1)
+    outer = r[:, :, None] * r[:, None, :]
+    return mu * (3.0 * outer / rn[:, None, None] ** 5 - np.eye(3) / rn[:, None, None] ** 3)
 
 
 class PointMass(GravityModel):
@@ -69,6 +87,9 @@ class PointMass(GravityModel):
         r2 = x * x + y * y + z * z
         k = -self.mu_m3_s2 / (r2 * math.sqrt(r2))
         return k * x, k * y, k * z
+
+    def _gradient_impl(self, r):
+        return _point_mass_gradient(self.mu_m3_s2, r)
 
 
 class C20C22(GravityModel):
@@ -102,6 +123,24 @@ class C20C22(GravityModel):
 
     def acceleration_xyz(self, x, y, z):
         return self._grad(x, y, z, math.sqrt)
+
+    def _gradient_impl(self, r):
+        # the degree-2 term is P(r) / |r|^5 with the quadratic form P = r^T Q r
+        k20 = 0.5 * self.mu_m3_s2 * self.c20r2_m2
+        k22 = 3.0 * self.mu_m3_s2 * self.c22r2_m2
+        q = np.array([-k20 + k22, -k20 - k22, 2.0 * k20])
+        qr = r * q
+        p = np.sum(r * qr, axis=1)[:, None, None]
+        rn = np.linalg.norm(r, axis=1)[:, None, None]
+        rr = r[:, :, None] * r[:, None, :]
+        cross = qr[:, :, None] * r[:, None, :]
+        second = (
+            2.0 * np.eye(3) * q / rn**5
+            - 10.0 * (cross + np.swapaxes(cross, 1, 2)) / rn**7
+            - 5.0 * p * np.eye(3) / rn**7
+            + 35.0 * p * rr / rn**9
+        )
+        return _point_mass_gradient(self.mu_m3_s2, r) + second
 
     def _grad(self, x, y, z, sqrt=np.sqrt):
         mu = self.mu_m3_s2
@@ -138,9 +177,10 @@ class ExactEllipsoid(GravityModel):
 
     def confocal_lambda(self, r: np.ndarray) -> np.ndarray:
         """lambda >= 0 for positions r (N, 3) [m] -> (N,) [m^2]."""
-        r2 = r * r
         ax2 = self.axes2_m2
-        outside = np.sum(r2 / ax2, axis=1) > 1.0
+        outside = np.sum(r * r / ax2, axis=1) > 1.0
+        out = np.zeros(len(r))
+        r2 = r[outside] ** 2  # inside points keep lambda = 0 (and never enter Newton)
         # f(lam) = sum r_i^2/(a_i^2+lam) - 1 is convex and decreasing: Newton from a point
         # left of the root (where f >= 0) converges monotonically from below.
         lam = np.maximum(np.sum(r2, axis=1) - ax2[0], 0.0)
@@ -152,7 +192,8 @@ class ExactEllipsoid(GravityModel):
             lam = lam + step
             if np.all(np.abs(step) <= 1e-15 * (lam + ax2[2])):
                 break
-        return np.where(outside, lam, 0.0)
+        out[outside] = lam
+        return out
 
     def _carlson(self, r):
         lam = self.confocal_lambda(r)
@@ -175,6 +216,21 @@ class ExactEllipsoid(GravityModel):
     def _acceleration_impl(self, r):
         _, rd = self._carlson(r)
         return -self.mu_m3_s2 * r * rd
+
+    def _gradient_impl(self, r):
+        # a_i = -mu x_i R_D,i(lambda); outside, lambda(r) moves with r:
+        # d lambda / d x_j = (2 x_j / A_j) / S, S = sum_k x_k^2 / A_k^2, and
+        # d R_D,i / d lambda = -(3/2) / (A_i sqrt(A_1 A_2 A_3))
+        lam = self.confocal_lambda(r)
+        _, rd = self._carlson(r)
+        g = -self.mu_m3_s2 * rd[:, :, None] * np.eye(3)
+        A = self.axes2_m2[None, :] + lam[:, None]
+        u = r / A
+        s = np.sum(u * u, axis=1)
+        out = lam > 0.0
+        den = np.sqrt(np.prod(A, axis=1)) * np.where(out, s, 1.0)
+        k = np.where(out, 3.0 * self.mu_m3_s2 / den, 0.0)
+        return g + k[:, None, None] * u[:, :, None] * u[:, None, :]
 
 
 GRAVITY_MODELS: dict[str, type[GravityModel]] = {

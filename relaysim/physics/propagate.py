@@ -6,7 +6,9 @@ Equations of motion (seed 003 eqs. 2-4), body frame spinning at omega about +z:
     y'' + 2 omega x' - omega^2 y = dU/dy
     z''                          = dU/dz
 
-Integrated by DOP853 with dense output. Terminal events end the run with status
+The right-hand side is a :class:`~relaysim.physics.dynamics.Dynamics`, the sum of the
+trajectory's force models (today one gravity field). Integrated by DOP853 with dense
+output. Terminal events end the run with status
 ``impact`` (the orbiter meets the ellipsoid surface) or ``escape`` (it leaves a sphere
 of ``escape_radius_m``); both are results, never exceptions.
 """
@@ -21,6 +23,8 @@ from scipy.integrate import ode, solve_ivp
 from scipy.optimize import brentq
 
 from .body import Ellipsoid
+from .dynamics import Dynamics
+from .forces import GravityForce
 from .gravity import GravityModel
 from .registry import lookup
 from .trajectory import QuinticHermite, StackedDop853, Trajectory, body_to_inertial
@@ -75,14 +79,16 @@ def osculating_period_s(state: np.ndarray, body: Ellipsoid) -> float:
 def propagate(
     name: str,
     body: Ellipsoid,
-    gravity: GravityModel,
+    gravity: GravityModel | Dynamics,
     state0: np.ndarray,
     duration_s: float,
     settings: PropagationSettings | None = None,
 ) -> Trajectory:
     """Propagate a rotating-frame SI state (6,) for duration_s; returns a :class:`Trajectory`.
 
-    ``settings.method`` picks the integrator from :data:`INTEGRATORS`.
+    ``gravity`` is the body's field (the one force) or the whole :class:`Dynamics`, whose
+    frame must spin with the body. ``settings.method`` picks the integrator from
+    :data:`INTEGRATORS`.
     """
     settings = settings or PropagationSettings()
     integrate = lookup(INTEGRATORS, settings.method, "integrator")
@@ -95,7 +101,12 @@ def propagate(
     ):
         if bad:
             return Trajectory(name, w, 0.0, 0.0, status, why, np.array([0.0]), y0[None, :].copy())
-    p = _Problem(body, gravity, r_esc)
+    dynamics = gravity if isinstance(gravity, Dynamics) else Dynamics([GravityForce(gravity)], w)
+    if dynamics.omega_rad_s != w:
+        raise ValueError(
+            f"the dynamics' frame spins at {dynamics.omega_rad_s} rad/s, the body at {w} rad/s"
+        )
+    p = _Problem(body, dynamics, r_esc)
     out = integrate(p, y0, float(duration_s), settings)
     t_event, kind = out.t_event, out.event
     if out.failed:
@@ -114,28 +125,23 @@ def propagate(
 class _Problem:
     """The right-hand side and the terminal event functions of one propagation."""
 
-    def __init__(self, body: Ellipsoid, gravity: GravityModel, r_esc_m: float):
-        self.body, self.gravity, self.r_esc2 = body, gravity, r_esc_m * r_esc_m
-        self.w = body.omega_rad_s
+    def __init__(self, body: Ellipsoid, dynamics: Dynamics, r_esc_m: float):
+        self.body, self.dynamics, self.r_esc2 = body, dynamics, r_esc_m * r_esc_m
         self.inv_axes2 = 1.0 / body.semi_axes_m**2
         self.nfev = 0
-        acc, w, w2 = gravity.acceleration_xyz, self.w, self.w * self.w
+        f = dynamics.rhs
 
-        def rhs(_t, y):
+        def rhs(t, y):
             self.nfev += 1
-            x, yy, z, vx, vy, vz = y.tolist()
-            ax, ay, az = acc(x, yy, z)
-            return [vx, vy, vz, ax + 2.0 * w * vy + w2 * x, ay - 2.0 * w * vx + w2 * yy, az]
+            return f(t, y)
 
         self.rhs = rhs
 
-    def accelerations(self, y: np.ndarray) -> np.ndarray:
-        """Rotating-frame accelerations (N, 3) at states y (N, 6), vectorised."""
-        w = self.w
-        a = self.gravity.acceleration(y[:, :3])
-        a[:, 0] += 2.0 * w * y[:, 4] + w * w * y[:, 0]
-        a[:, 1] += -2.0 * w * y[:, 3] + w * w * y[:, 1]
-        return a
+    def accelerations(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Rotating-frame accelerations (N, 3) at times t (N,) and states y (N, 6)."""
+        if not any(f.time_dependent for f in self.dynamics.forces):  # one vectorised call
+            return self.dynamics.acceleration(0.0, y)
+        return np.vstack([self.dynamics.acceleration(ti, yi) for ti, yi in zip(t, y, strict=True)])
 
     def impact(self, y) -> float:
         """x^2/a^2 + y^2/b^2 + z^2/c^2 - 1: crosses zero downward at the surface."""
@@ -194,7 +200,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
     failed = not r.successful() and "event" not in hit
     t = np.array(ts)
     y = np.array(ys)
-    interp = QuinticHermite(t, y, p.accelerations(y))
+    interp = QuinticHermite(t, y, p.accelerations(t, y))
     event = hit.get("event")
     t_event = None
     if event:
@@ -202,7 +208,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
         t_event = brentq(lambda s: fn(interp(np.array([s]))[0]), t[-2], t[-1], xtol=1e-6)
         y_end = interp(np.array([t_event]))
         t, y = np.append(t[:-1], t_event), np.vstack([y[:-1], y_end])
-        interp = QuinticHermite(t, y, p.accelerations(y))
+        interp = QuinticHermite(t, y, p.accelerations(t, y))
     msg = f"scipy ode/dop853 return code {r.get_return_code()}" if failed else ""
     return _Integration(t, y, interp, p.nfev, event, t_event, failed, msg)
 
