@@ -21,7 +21,8 @@ from .physics.propagate import (
 )
 from .physics.surface import Site, paper_layout, site_from_latlon
 from .physics.trajectory import Trajectory
-from .physics.windows import find_windows, find_windows_many, window_stats
+from .physics.window_stats import window_stats
+from .physics.windows import find_windows, find_windows_many
 from .runner.run import RunResult, run_scenario, write_result
 from .scenario.load import ScenarioError, load_scenario, load_scenario_path
 

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from relaysim.estimation.bounds import range_crlb
+from relaysim.estimation.fixes import FIX_STATUSES
 from relaysim.estimation.trilateration import (
-    FIX_STATUSES,
     gauss_newton_batch,
     lls_batch,
     three_sphere_batch,

@@ -15,7 +15,8 @@ import pytest
 from relaysim.experiments import paper_data
 from relaysim.experiments.seed000.delay import delay_experiment
 from relaysim.physics.surface import site_from_latlon
-from relaysim.physics.windows import find_windows_many, window_stats_many
+from relaysim.physics.window_stats import window_stats_many
+from relaysim.physics.windows import find_windows_many
 from relaysim.runner.run import propagate_all, run_scenario
 from relaysim.scenario.load import load_scenario_path
 

@@ -6,9 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from relaysim.estimation.bounds import range_crlb, sym3_eigenvalues
+from relaysim.estimation.least_squares import least_squares_fix
 from relaysim.estimation.trilateration import (
     gauss_newton_batch,
-    least_squares_fix,
     lls_batch,
     three_sphere_batch,
     trilaterate,

@@ -16,14 +16,11 @@ import numpy as np
 import pytest
 
 import relaysim.estimation.trilateration as tri
+from relaysim.estimation.fixes import FIX_STATUSES, BatchFixResult, FixResult
+from relaysim.estimation.least_squares import least_squares_batch, least_squares_fix
 from relaysim.estimation.trilateration import (
-    FIX_STATUSES,
-    BatchFixResult,
-    FixResult,
     _solve_sym3,
     gauss_newton_batch,
-    least_squares_batch,
-    least_squares_fix,
     lls_batch,
     three_sphere_batch,
     trilaterate,

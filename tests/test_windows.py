@@ -12,6 +12,7 @@ from relaysim.physics.gravity import gravity_model
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
 from relaysim.physics.surface import paper_layout, site_from_latlon
 from relaysim.physics.visibility import elevation_rad
+from relaysim.physics.window_stats import window_stats, window_stats_many
 from relaysim.physics.windows import (
     bracket_grid_s,
     default_step_s,
@@ -20,8 +21,6 @@ from relaysim.physics.windows import (
     position_evaluator,
     sample_windows,
     sample_windows_many,
-    window_stats,
-    window_stats_many,
 )
 
 

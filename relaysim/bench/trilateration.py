@@ -9,7 +9,8 @@ import time
 
 import numpy as np
 
-from ..estimation.trilateration import gauss_newton_batch, least_squares_batch
+from ..estimation.least_squares import least_squares_batch
+from ..estimation.trilateration import gauss_newton_batch
 from ..experiments.seed000.ranging import PAPER_SIGMA_M
 
 

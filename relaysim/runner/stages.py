@@ -12,7 +12,8 @@ from ..output.visibility_tables import contacts_frame, sites_frame, visibility_f
 from ..physics.constants import C_M_S
 from ..physics.surface import site_arrays, site_from_latlon
 from ..physics.visibility import visible_site_pairs
-from ..physics.windows import find_windows_many, window_stats_many
+from ..physics.window_stats import window_stats_many
+from ..physics.windows import find_windows_many
 from .result import RunState
 
 SKIPPED = object()

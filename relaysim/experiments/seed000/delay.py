@@ -25,7 +25,8 @@ from relaysim.physics.constants import C_M_S
 from relaysim.physics.lighttime import two_way_light_time
 from relaysim.physics.surface import site_arrays, site_from_latlon
 from relaysim.physics.visibility import elevation_many_rad
-from relaysim.physics.windows import find_windows_many, window_stats_many
+from relaysim.physics.window_stats import window_stats_many
+from relaysim.physics.windows import find_windows_many
 
 from ...scenario.load import load_scenario_path
 from .. import paper_data

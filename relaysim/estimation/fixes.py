@@ -1,0 +1,156 @@
+"""Fix records and their quality figures, shared by every trilateration method.
+
+A fix is never NaN: a method that cannot give a usable position returns a finite one
+with a status other than "ok" (:data:`FIX_STATUSES`) and a message saying why. The
+quality figures (PDOP, condition number of H^T H, the Cramér-Rao bound sigma x PDOP
+when a range sigma is given, the residual RMS) are computed at the final estimate by
+:func:`_finish`, the same for every method.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bounds import _inverse_trace_sym
+
+FIX_STATUSES = ("ok", "degenerate", "not-converged", "too-few-anchors")
+
+
+@dataclass(frozen=True)
+class FixResult:
+    """One position fix. position_m (3,) [m]; crlb_m = sigma x PDOP when sigma was given."""
+
+    position_m: np.ndarray
+    status: str
+    message: str
+    method: str
+    iterations: int
+    n_anchors: int
+    pdop: float
+    crlb_m: float | None
+    condition: float
+    residual_rms_m: float
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class BatchFixResult:
+    """B fixes: position_m (B, 3) [m]; status, iterations, pdop, condition,
+    residual_rms_m (B,); crlb_m (B,) [m] or None when no range sigma was given."""
+
+    position_m: np.ndarray
+    status: np.ndarray
+    message: str
+    method: str
+    iterations: np.ndarray
+    n_anchors: int
+    pdop: np.ndarray
+    crlb_m: np.ndarray | None
+    condition: np.ndarray
+    residual_rms_m: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        """(B,) bool, True where status == "ok"."""
+        return self.status == "ok"
+
+    def fix(self, i: int) -> FixResult:
+        """The i-th fix as a :class:`FixResult`."""
+        return FixResult(
+            position_m=self.position_m[i].copy(),
+            status=str(self.status[i]),
+            message=self.message if self.status[i] != "ok" else "ok",
+            method=self.method,
+            iterations=int(self.iterations[i]),
+            n_anchors=self.n_anchors,
+            pdop=float(self.pdop[i]),
+            crlb_m=None if self.crlb_m is None else float(self.crlb_m[i]),
+            condition=float(self.condition[i]),
+            residual_rms_m=float(self.residual_rms_m[i]),
+        )
+
+
+def _normal_matrix(u: np.ndarray) -> np.ndarray:
+    """sum_m u u^T, (B, M, 3) -> (B, 3, 3)."""
+    return np.einsum("bmi,bmj->bij", u, u)
+
+
+def _finish(method, x, anchors, ranges, iters, status, msg, sigma, max_condition):
+    """Quality figures at the final estimate and the batch result (x (B, 3) [m])."""
+    bad = ~np.all(np.isfinite(x), axis=-1)
+    x = np.where(bad[:, None], anchors.mean(axis=1), x)
+    d = x[:, None, :] - anchors
+    rho = np.linalg.norm(d, axis=-1)
+    u = d / np.maximum(rho, 1e-300)[..., None]
+    tr, cond, well = _inverse_trace_sym(_normal_matrix(u), max_condition)
+    status = status.copy()
+    status[(status == "ok") & (~well | bad)] = "degenerate"
+    if np.any(status == "degenerate") and not msg:
+        msg = f"geometry degenerate (condition number of H^T H above {max_condition:.3g})"
+    resid = np.sqrt(np.mean((rho - ranges) ** 2, axis=-1))
+    pd = np.sqrt(tr)
+    crlb = None if sigma is None else float(sigma) * pd
+    return BatchFixResult(
+        position_m=x,
+        status=status,
+        message=msg or "ok",
+        method=method,
+        iterations=iters,
+        n_anchors=anchors.shape[1],
+        pdop=pd,
+        crlb_m=crlb,
+        condition=cond,
+        residual_rms_m=resid,
+    )
+
+
+def _check(anchors_m, ranges_m):
+    p = np.asarray(anchors_m, dtype=float)
+    r = np.asarray(ranges_m, dtype=float)
+    if p.ndim != 3 or p.shape[-1] != 3 or r.shape != p.shape[:2]:
+        raise ValueError(
+            f"anchors must be (B, M, 3) and ranges (B, M); got {p.shape} and {r.shape}"
+        )
+    return p, r
+
+
+def _too_few(method, p, r, x0, sigma, need):
+    b = p.shape[0]
+    x = p.mean(axis=1) if x0 is None else np.asarray(x0, dtype=float).reshape(b, 3)
+    return BatchFixResult(
+        position_m=x.copy(),
+        status=np.full(b, "too-few-anchors", dtype="<U16"),
+        message=f"{method} needs at least {need} ranges, got {p.shape[1]}",
+        method=method,
+        iterations=np.zeros(b, dtype=int),
+        n_anchors=p.shape[1],
+        pdop=np.full(b, np.inf),
+        crlb_m=None if sigma is None else np.full(b, np.inf),
+        condition=np.full(b, np.inf),
+        residual_rms_m=np.zeros(b),
+    )
+
+
+def _concat(parts: list[BatchFixResult]) -> BatchFixResult:
+    msgs = [r.message for r in parts if r.message != "ok"]
+    crlb = None if parts[0].crlb_m is None else np.concatenate([r.crlb_m for r in parts])
+    return BatchFixResult(
+        position_m=np.concatenate([r.position_m for r in parts]),
+        status=np.concatenate([r.status for r in parts]),
+        message=msgs[0] if msgs else "ok",
+        method=parts[0].method,
+        iterations=np.concatenate([r.iterations for r in parts]),
+        n_anchors=parts[0].n_anchors,
+        pdop=np.concatenate([r.pdop for r in parts]),
+        crlb_m=crlb,
+        condition=np.concatenate([r.condition for r in parts]),
+        residual_rms_m=np.concatenate([r.residual_rms_m for r in parts]),
+    )
+
+
+__all__ = ["FIX_STATUSES", "FixResult", "BatchFixResult"]

@@ -1,0 +1,180 @@
+"""Statistics of contact windows: visible fraction, window lengths and gaps, and the
+range, altitude and radius of the orbiter while it is visible.
+
+The windows come from :mod:`relaysim.physics.windows`; the statistics sample the
+trajectory inside each window (vectorised over all windows of many sites) and refine the
+range extremes by golden-section search.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .body import Ellipsoid
+from .surface import Site, site_arrays
+from .windows import _golden_max, position_evaluator
+
+
+@dataclass(frozen=True)
+class WindowStats:
+    """Contact statistics of one (orbiter, site) pair over ``duration_s``.
+
+    Ranges are orbiter-site distances [m]; altitudes are the orbiter's radial height
+    above the surface (Ellipsoid.altitude_approx_m) [m]; radii its distance from the
+    centre [m]; "visible" statistics are time-weighted over the windows (nan when there
+    are none; altitudes nan when no body is given).
+    """
+
+    visible_fraction: float
+    n_windows: int
+    mean_window_s: float
+    max_window_s: float
+    max_gap_s: float
+    mean_range_visible_m: float
+    min_range_visible_m: float
+    max_range_visible_m: float
+    mean_altitude_visible_m: float
+    min_altitude_visible_m: float
+    max_altitude_visible_m: float
+    mean_radius_visible_m: float
+
+
+def _window_samples(windows: np.ndarray, n: int = 64):
+    """n + 1 equally spaced times in each window (K, 2), vectorised.
+
+    Returns (t (K, n+1), trapezoid weights (K, n+1) [s]).
+    """
+    u = np.linspace(0.0, 1.0, n + 1)
+    length = windows[:, 1] - windows[:, 0]
+    t = windows[:, :1] + length[:, None] * u[None, :]
+    w = np.broadcast_to((length / n)[:, None], t.shape).copy()
+    w[:, 0] *= 0.5
+    w[:, -1] *= 0.5
+    return t, w
+
+
+def _refine_extremum(f, t, values, group, n_groups: int, sign: float) -> np.ndarray:
+    """Per group, the extremum (sign +1: max, -1: min) of f over its windows' sample grids.
+
+    t, values: (K, n+1) sample times [s] and values; group (K,) the group of each window;
+    f(t (G,), groups (G,)) -> (G,). The best sample of each group is refined by one
+    vectorised golden-section search between its neighbours (to 1 ms). Returns (n_groups,),
+    nan for a group without windows.
+    """
+    out = np.full(n_groups, np.nan)
+    if not len(t):
+        return out
+    i_best = np.argmax(sign * values, axis=1)  # best sample of each window
+    v_best = sign * values[np.arange(len(t)), i_best]
+    order = np.lexsort((-v_best, group))  # by group, best window first
+    first = order[np.concatenate([[True], np.diff(group[order]) != 0])]
+    k, i, g = first, i_best[first], group[first]
+    a = t[k, np.maximum(i - 1, 0)]
+    b = t[k, np.minimum(i + 1, t.shape[1] - 1)]
+    _, best = _golden_max(lambda x: sign * f(x, g), a, b, 1e-3)
+    out[g] = np.maximum(v_best[k], best) * sign
+    return out
+
+
+def window_stats(
+    traj, site: Site, windows: np.ndarray, duration_s: float, body: Ellipsoid | None = None
+) -> WindowStats:
+    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s];
+    see :func:`window_stats_many`."""
+    return window_stats_many(traj, [site], [windows], duration_s, body)[0]
+
+
+def window_stats_many(
+    traj,
+    sites: Sequence[Site],
+    windows: Sequence[np.ndarray],
+    duration_s: float,
+    body: Ellipsoid | None = None,
+    chunk_windows: int = 20_000,
+) -> list[WindowStats]:
+    """Statistics of each site's ``windows`` (K_m, 2) [s] over [t0_s, t0_s + duration_s].
+
+    One :class:`WindowStats` per site, vectorised over sites (one trajectory evaluation
+    for the samples and one golden-section search per extremum for every group of sites
+    holding about ``chunk_windows`` windows, which bounds the memory). max_gap_s
+    includes the time before the first and after the last window. Range, altitude and
+    radius while visible are sampled at 65 points per window and time-weighted by the
+    trapezoid rule (the means); the minimum and maximum range are refined by golden
+    section around the best sample (to 1 ms), altitude extremes are the sampled ones.
+    """
+    w_all = [np.asarray(w, dtype=float).reshape(-1, 2) for w in windows]
+    if len(w_all) != len(sites):
+        raise ValueError(f"windows must hold one array per site: {len(w_all)} != {len(sites)}")
+    out, k0, held = [], 0, 0
+    for k, w in enumerate(w_all):
+        held += len(w)
+        if held >= chunk_windows or k == len(w_all) - 1:
+            out += _stats_chunk(traj, sites[k0 : k + 1], w_all[k0 : k + 1], duration_s, body)
+            k0, held = k + 1, 0
+    return out
+
+
+def _stats_chunk(traj, sites, w_all, duration_s, body) -> list[WindowStats]:
+    """:func:`window_stats_many` for one group of sites (windows w_all, one per site)."""
+    m = len(sites)
+    counts = np.array([len(w) for w in w_all], dtype=np.int64)
+    w = np.concatenate(w_all) if m else np.empty((0, 2))
+    group = np.repeat(np.arange(m), counts)
+    r_sites = site_arrays(sites)[0]
+    t0, nan = float(traj.t0_s), float("nan")
+    none = WindowStats(0.0, 0, nan, nan, float(duration_s), *[nan] * 7)
+    if not len(w):
+        return [none] * m
+    lengths = w[:, 1] - w[:, 0]
+    total = np.bincount(group, lengths, minlength=m)
+    tt, wt = _window_samples(w)
+    pos = position_evaluator(traj)
+    r = pos(tt.ravel())
+    rng = np.linalg.norm(r - np.repeat(r_sites[group], tt.shape[1], axis=0), axis=1)
+    rng = rng.reshape(tt.shape)
+    rad = np.linalg.norm(r, axis=1).reshape(tt.shape)
+    alt = (
+        body.altitude_approx_m(r).reshape(tt.shape) if body is not None else np.full(tt.shape, nan)
+    )
+
+    def range_at(x, g):
+        return np.linalg.norm(pos(x) - r_sites[g], axis=1)
+
+    r_min = _refine_extremum(range_at, tt, rng, group, m, -1.0)
+    r_max = _refine_extremum(range_at, tt, rng, group, m, +1.0)
+
+    def per_site(values):  # time-weighted mean over each site's windows
+        return np.bincount(group, np.sum(values * wt, axis=1), minlength=m)
+
+    s_rng, s_alt, s_rad = per_site(rng), per_site(alt), per_site(rad)
+    ends = np.cumsum(counts)
+    out = []
+    for k in range(m):
+        if counts[k] == 0:
+            out.append(none)
+            continue
+        sl = slice(ends[k] - counts[k], ends[k])
+        edges = np.concatenate([[t0], w[sl].ravel(), [t0 + duration_s]])
+        out.append(
+            WindowStats(
+                visible_fraction=float(total[k]) / float(duration_s),
+                n_windows=int(counts[k]),
+                mean_window_s=float(np.mean(lengths[sl])),
+                max_window_s=float(np.max(lengths[sl])),
+                max_gap_s=float(np.max(edges[1::2] - edges[0::2])),  # [t0, s0], ..., [e, end]
+                mean_range_visible_m=float(s_rng[k] / total[k]),
+                min_range_visible_m=float(r_min[k]),
+                max_range_visible_m=float(r_max[k]),
+                mean_altitude_visible_m=float(s_alt[k] / total[k]),
+                min_altitude_visible_m=float(np.min(alt[sl])),
+                max_altitude_visible_m=float(np.max(alt[sl])),
+                mean_radius_visible_m=float(s_rad[k] / total[k]),
+            )
+        )
+    return out
+
+
+__all__ = ["WindowStats", "window_stats", "window_stats_many"]
