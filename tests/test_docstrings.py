@@ -29,6 +29,8 @@ PACKAGES = (
     "relaysim.scenario",
     "relaysim.bench",
     "relaysim.output",
+    "relaysim.physics",
+    "relaysim.estimation",
 )
 #: Single modules checked without walking (``relaysim`` itself would pull in every package).
 MODULES = ("relaysim", "relaysim.cli")

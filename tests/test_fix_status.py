@@ -16,13 +16,14 @@ import pytest
 
 from relaysim.estimation.bounds import range_crlb
 from relaysim.estimation.fixes import FIX_STATUSES
+from relaysim.estimation.snapshot import vet_fix as _vet
 from relaysim.estimation.trilateration import (
     gauss_newton_batch,
     lls_batch,
     three_sphere_batch,
     trilaterate,
 )
-from relaysim.network.ranging import STATUS_CAUSES, RangingConfig, _vet, simulate_ranging
+from relaysim.network.ranging import STATUS_CAUSES, RangingConfig, simulate_ranging
 from relaysim.physics.constants import C_M_S
 from relaysim.physics.lighttime import two_way_light_time
 from relaysim.physics.trajectory import Trajectory

@@ -187,7 +187,7 @@ def _fake_fix(status="ok", rms=0.0, position=(0.0, 0.0, 0.0), message="solver sa
 
 
 def test_vet_gates_residuals_and_the_side_of_the_probes():
-    from relaysim.network.ranging import _vet
+    from relaysim.estimation.snapshot import vet_fix as _vet
 
     anchors = np.array([[0.0, 0.0, 1000.0], [30.0, 0.0, 1000.0], [0.0, 30.0, 1000.0]])
     up = np.array([0.0, 0.0, 1.0])
@@ -219,7 +219,7 @@ def test_vet_gates_residuals_and_the_side_of_the_probes():
 
 
 def _fix(status, kind="orbiter", message=""):
-    from relaysim.network.ranging import FixRecord
+    from relaysim.estimation.snapshot import FixRecord
 
     return FixRecord(0.0, "relay", kind, "gauss-newton", 3, 1.0, 1.0, 1.0, status, 1,
                      (0.0, 0.0, 0.0), message)  # fmt: skip
@@ -273,7 +273,8 @@ def test_ranging_notes_on_settings_alone():
 
 
 def test_ranging_notes_on_a_run():
-    from relaysim.network.ranging import STATUS_CAUSES, RangeRecord, RangingResult, ranging_notes
+    from relaysim.estimation.measurements import RangeRecord
+    from relaysim.network.ranging import STATUS_CAUSES, RangingResult, ranging_notes
 
     rec = RangeRecord(0.0, 1.0, 0.5, "relay", "p1", (0, 0, 0), (0, 0, 0), (0, 0, 0), 0.0, 1, 1)
     sim = RangingConfig(schedule="simultaneous", interval_s=20.0)
@@ -775,7 +776,7 @@ def test_round_robin_fixes_are_flagged_beyond_one_second_of_spread():
     # An orbiter that hardly moves (3e-5 m/s), so that ranges of different epochs agree;
     # round-robin over three probes, transmit tags: a fix combines ranges tagged 2
     # intervals apart. 2 x 0.5 s = 1 s is within MAX_EPOCH_SPREAD_S (ok), 2 x 0.6 s not.
-    from relaysim.network.ranging import MAX_EPOCH_SPREAD_S
+    from relaysim.estimation.snapshot import MAX_EPOCH_SPREAD_S
 
     assert MAX_EPOCH_SPREAD_S == 1.0
     sites = {p: LIFTED[p] for p in ("p1", "p2", "p3")}

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from relaysim.network.ranging import MAX_EPOCH_SPREAD_S, RangingConfig, ranging_notes
+from relaysim.estimation.snapshot import MAX_EPOCH_SPREAD_S
+from relaysim.network.ranging import RangingConfig, ranging_notes
 from relaysim.runner.run import render_summary, run_scenario
 from relaysim.scenario.load import load_scenario
 

@@ -27,7 +27,20 @@ accepted only while cond(J) < max_condition."""
 
 
 def unit_vectors(target_m: np.ndarray, anchors_m: np.ndarray) -> np.ndarray:
-    """Unit vectors anchor -> target, (..., M, 3); zero where target == anchor."""
+    """Unit vectors anchor -> target, (..., M, 3); zero where target == anchor.
+
+    Parameters
+    ----------
+    target_m : array_like (..., 3)
+        Target position(s) [m].
+    anchors_m : array_like (..., M, 3)
+        Anchor positions [m], same frame as the target.
+
+    Returns
+    -------
+    ndarray (..., M, 3)
+        u_i = (x - p_i) / |x - p_i| [-]; zero rows where the target is on an anchor.
+    """
     d = np.asarray(target_m, dtype=float)[..., None, :] - np.asarray(anchors_m, dtype=float)
     n = np.linalg.norm(d, axis=-1, keepdims=True)
     return np.divide(d, n, out=np.zeros_like(d), where=n > 0.0)
@@ -36,7 +49,22 @@ def unit_vectors(target_m: np.ndarray, anchors_m: np.ndarray) -> np.ndarray:
 def fisher_information(
     target_m: np.ndarray, anchors_m: np.ndarray, range_sigma_m: np.ndarray | float
 ) -> np.ndarray:
-    """J = sum_i u_i u_i^T / sigma_i^2, (..., 3, 3) [1/m^2]; sigma scalar or (..., M) [m]."""
+    """J = sum_i u_i u_i^T / sigma_i^2, (..., 3, 3) [1/m^2]; sigma scalar or (..., M) [m].
+
+    Parameters
+    ----------
+    target_m : array_like (..., 3)
+        Target position(s) [m].
+    anchors_m : array_like (..., M, 3)
+        Anchor positions [m], same frame as the target.
+    range_sigma_m : float or array_like (..., M)
+        Range noise standard deviations sigma_i [m].
+
+    Returns
+    -------
+    ndarray (..., 3, 3)
+        Fisher information J [1/m^2].
+    """
     u = unit_vectors(target_m, anchors_m)
     w = 1.0 / np.broadcast_to(np.asarray(range_sigma_m, dtype=float), u.shape[:-1]) ** 2
     return np.einsum("...m,...mi,...mj->...ij", w, u, u)
@@ -48,6 +76,21 @@ class BoundResult:
 
     cov_m2 (..., 3, 3) is J^-1 [m^2] (inf where degenerate); crlb_m = sqrt(tr J^-1) [m];
     pdop (dimensionless); condition = cond(J); status "ok" or "degenerate" (per fix).
+
+    Parameters
+    ----------
+    fisher : ndarray (..., 3, 3)
+        Fisher information J [1/m^2].
+    cov_m2 : ndarray (..., 3, 3)
+        J^-1 [m^2]; inf where degenerate.
+    crlb_m : ndarray (...)
+        sqrt(tr J^-1) [m]; inf where degenerate.
+    pdop : ndarray (...)
+        sqrt(tr (H^T H)^-1) [-]; inf where degenerate.
+    condition : ndarray (...)
+        cond(J) [-]; inf where degenerate.
+    status : ndarray of str (...)
+        "ok" or "degenerate", per fix.
     """
 
     fisher: np.ndarray
@@ -67,6 +110,16 @@ def sym3_eigenvalues(m: np.ndarray) -> np.ndarray:
     (error ~sqrt(eps) at repeated roots), the absolute error stays ~eps x l_max^2 / l_mid,
     so condition numbers up to ~1e14 are resolved; ~10x faster than np.linalg.eigvalsh
     on stacked matrices.
+
+    Parameters
+    ----------
+    m : ndarray (..., 3, 3)
+        Symmetric positive semi-definite matrices (only the upper triangle is read).
+
+    Returns
+    -------
+    ndarray (..., 3)
+        Eigenvalues (l_min, l_mid, l_max), ascending, in the units of m.
     """
     a, b, c = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
     d, e, f = m[..., 1, 1], m[..., 1, 2], m[..., 2, 2]
@@ -106,7 +159,22 @@ def _inverse_trace_sym(m: np.ndarray, max_condition: float):
 def pdop(
     target_m: np.ndarray, anchors_m: np.ndarray, max_condition: float = DEFAULT_MAX_CONDITION
 ) -> np.ndarray:
-    """PDOP = sqrt(tr((H^T H)^-1)) (...,), inf for degenerate geometry."""
+    """PDOP = sqrt(tr((H^T H)^-1)) (...,), inf for degenerate geometry.
+
+    Parameters
+    ----------
+    target_m : array_like (..., 3)
+        Target position(s) [m].
+    anchors_m : array_like (..., M, 3)
+        Anchor positions [m], same frame as the target.
+    max_condition : float, default DEFAULT_MAX_CONDITION
+        H^T H is degenerate from this condition number on.
+
+    Returns
+    -------
+    ndarray (...)
+        PDOP [-]; inf where degenerate.
+    """
     u = unit_vectors(target_m, anchors_m)
     tr, _, _ = _inverse_trace_sym(np.einsum("...mi,...mj->...ij", u, u), max_condition)
     return np.sqrt(tr)
@@ -120,7 +188,26 @@ def range_crlb(
 ) -> BoundResult:
     """Cramér-Rao bound of range-only positioning of target (..., 3) from anchors (..., M, 3).
 
-    range_sigma_m: range noise standard deviation, scalar or (..., M) [m].
+    Parameters
+    ----------
+    target_m : array_like (..., 3)
+        Target position(s) [m].
+    anchors_m : array_like (..., M, 3)
+        Anchor positions [m], same frame as the target.
+    range_sigma_m : float or array_like (..., M)
+        Range noise standard deviation [m], > 0.
+    max_condition : float, default DEFAULT_MAX_CONDITION
+        J is degenerate from this condition number on.
+
+    Returns
+    -------
+    BoundResult
+        J, J^-1, the bound, PDOP, condition number and status, with the batch shape.
+
+    Raises
+    ------
+    ValueError
+        If any range_sigma_m is not > 0.
     """
     sig = np.asarray(range_sigma_m, dtype=float)
     if np.any(sig <= 0.0):

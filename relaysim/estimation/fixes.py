@@ -20,7 +20,32 @@ FIX_STATUSES = ("ok", "degenerate", "not-converged", "too-few-anchors")
 
 @dataclass(frozen=True)
 class FixResult:
-    """One position fix. position_m (3,) [m]; crlb_m = sigma x PDOP when sigma was given."""
+    """One position fix. position_m (3,) [m]; crlb_m = sigma x PDOP when sigma was given.
+
+    Parameters
+    ----------
+    position_m : ndarray (3,)
+        The fix [m], the anchors' frame; finite even when the status is not "ok".
+    status : str
+        One of :data:`FIX_STATUSES`.
+    message : str
+        Why the status is not "ok" ("ok" otherwise).
+    method : str
+        The method that made the fix ("lls", "gauss-newton", "three-sphere",
+        "least-squares").
+    iterations : int
+        Iterations (function evaluations for "least-squares"; 0 for direct methods).
+    n_anchors : int
+        Number of anchors (ranges) used.
+    pdop : float
+        PDOP at the fix [-]; inf where degenerate.
+    crlb_m : float or None
+        range sigma x PDOP [m], None when no range sigma was given.
+    condition : float
+        Condition number of H^T H at the fix [-].
+    residual_rms_m : float
+        RMS of the range residuals at the fix [m].
+    """
 
     position_m: np.ndarray
     status: str
@@ -35,13 +60,37 @@ class FixResult:
 
     @property
     def ok(self) -> bool:
+        """True when status == "ok"."""
         return self.status == "ok"
 
 
 @dataclass(frozen=True)
 class BatchFixResult:
-    """B fixes: position_m (B, 3) [m]; status, iterations, pdop, condition,
-    residual_rms_m (B,); crlb_m (B,) [m] or None when no range sigma was given."""
+    """B fixes of one method, the fields of :class:`FixResult` as arrays (B,).
+
+    Parameters
+    ----------
+    position_m : ndarray (B, 3)
+        The fixes [m].
+    status : ndarray of str (B,)
+        One of :data:`FIX_STATUSES` per fix.
+    message : str
+        One message for the batch: the first reason a fix is not "ok", else "ok".
+    method : str
+        The method that made the fixes.
+    iterations : ndarray of int (B,)
+        Iterations per fix.
+    n_anchors : int
+        Number of anchors per fix (M).
+    pdop : ndarray (B,)
+        PDOP [-].
+    crlb_m : ndarray (B,) or None
+        range sigma x PDOP [m], None when no range sigma was given.
+    condition : ndarray (B,)
+        Condition number of H^T H [-].
+    residual_rms_m : ndarray (B,)
+        RMS of the range residuals [m].
+    """
 
     position_m: np.ndarray
     status: np.ndarray
@@ -60,7 +109,18 @@ class BatchFixResult:
         return self.status == "ok"
 
     def fix(self, i: int) -> FixResult:
-        """The i-th fix as a :class:`FixResult`."""
+        """The i-th fix as a :class:`FixResult`.
+
+        Parameters
+        ----------
+        i : int
+            Index of the fix, 0 <= i < B.
+
+        Returns
+        -------
+        FixResult
+            The fix (position copied); its message is the batch's unless it is "ok".
+        """
         return FixResult(
             position_m=self.position_m[i].copy(),
             status=str(self.status[i]),

@@ -72,6 +72,32 @@ def three_sphere_batch(
     nearer prior_r_m (B, 3) or (3,), or on the side of the plane that prior_normal (B, 3)
     or (3,) points to; with neither, status "degenerate" (ambiguous). Where noise makes
     the spheres miss each other the in-plane point is returned (status "ok").
+    Collinear first anchors give status "degenerate".
+
+    Parameters
+    ----------
+    anchors_m : array_like (B, M, 3)
+        Anchor positions [m].
+    ranges_m : array_like (B, M)
+        Measured ranges [m].
+    prior_r_m : array_like (B, 3) or (3,), optional
+        A point near the true position [m], picking the three-sphere mirror solution.
+    prior_normal : array_like (B, 3) or (3,), optional
+        A direction pointing to the side of the anchors' plane the target is on.
+    range_sigma_m : float, optional
+        Range noise standard deviation [m], for ``crlb_m``.
+    max_condition : float, default DEFAULT_MAX_CONDITION
+        A fix is "degenerate" from this condition number of H^T H on.
+
+    Returns
+    -------
+    BatchFixResult
+        Method "three-sphere", iterations 0; "too-few-anchors" for M < 3.
+
+    Raises
+    ------
+    ValueError
+        If the anchors are not (B, M, 3) or the ranges not (B, M).
     """
     p, r = _check(anchors_m, ranges_m)
     if p.shape[1] < 3:
@@ -280,15 +306,45 @@ def gauss_newton_batch(
     max_condition: float = DEFAULT_MAX_CONDITION,
     workers: int = 1,
 ) -> BatchFixResult:
-    """Gauss-Newton (seed 000 eqs. 5-12) on B fixes at once: anchors (B, M, 3), ranges
-    (B, M) [m] -> (B, 3) fixes [m].
+    """Gauss-Newton (seed 000 eqs. 5-12) on B fixes at once, (B, 3) fixes [m].
 
-    iterations: a fixed count (status "ok" whatever the last step), or None to iterate
-    each fix until its step is below tol_m [m] (status "not-converged" after
-    max_iterations). x0_m (B, 3) or (3,): initial guess; else the three-sphere solution
-    on the first 3 anchors when a prior (prior_r_m point or prior_normal direction,
-    (B, 3) or (3,)) is given or M == 3, else the LLS solution. workers > 1 runs chunks
-    in threads (numpy releases the GIL).
+    Parameters
+    ----------
+    anchors_m : array_like (B, M, 3)
+        Anchor positions [m].
+    ranges_m : array_like (B, M)
+        Measured ranges [m].
+    x0_m : array_like (B, 3) or (3,), optional
+        Initial guess [m]; else the three-sphere solution on the first 3 anchors when a
+        prior is given or M == 3, else the LLS solution.
+    iterations : int, optional
+        A fixed count (status "ok" whatever the last step), or None to iterate each fix
+        until its step is below tol_m.
+    tol_m : float, default 1e-6
+        Step size at which a fix has converged [m] (iterations None).
+    max_iterations : int, default 50
+        Iterations after which a fix still moving is "not-converged" (iterations None).
+    prior_r_m : array_like (B, 3) or (3,), optional
+        A point near the true position [m], picking the three-sphere mirror solution.
+    prior_normal : array_like (B, 3) or (3,), optional
+        A direction pointing to the side of the anchors' plane the target is on.
+    range_sigma_m : float, optional
+        Range noise standard deviation [m], for ``crlb_m``.
+    max_condition : float, default DEFAULT_MAX_CONDITION
+        A fix is "degenerate" from this condition number of H^T H on.
+    workers : int, default 1
+        workers > 1 runs chunks of :data:`CHUNK_FIXES` fixes in threads (numpy releases
+        the GIL).
+
+    Returns
+    -------
+    BatchFixResult
+        Method "gauss-newton"; "too-few-anchors" for M < 3.
+
+    Raises
+    ------
+    ValueError
+        If the anchors are not (B, M, 3) or the ranges not (B, M).
     """
     return _chunked(
         _gauss_newton_impl,
@@ -315,11 +371,37 @@ def lls_batch(
     max_condition: float = DEFAULT_MAX_CONDITION,
     workers: int = 1,
 ) -> BatchFixResult:
-    """Linear least squares with reference anchor 1: anchors (B, M, 3), ranges (B, M)
-    [m] -> (B, 3) fixes [m] (see module docstring).
+    """Linear least squares with reference anchor 1, (B, 3) fixes [m] (see module docstring).
 
     With exactly 3 anchors: :func:`three_sphere_batch` (the prior picks the mirror).
     Anchors in one plane (or on one line) make A^T A singular: status "degenerate".
+
+    Parameters
+    ----------
+    anchors_m : array_like (B, M, 3)
+        Anchor positions [m].
+    ranges_m : array_like (B, M)
+        Measured ranges [m].
+    prior_r_m : array_like (B, 3) or (3,), optional
+        A point near the true position [m], picking the three-sphere mirror solution.
+    prior_normal : array_like (B, 3) or (3,), optional
+        A direction pointing to the side of the anchors' plane the target is on.
+    range_sigma_m : float, optional
+        Range noise standard deviation [m], for ``crlb_m``.
+    max_condition : float, default DEFAULT_MAX_CONDITION
+        A fix is "degenerate" from this condition number of H^T H on.
+    workers : int, default 1
+        workers > 1 runs chunks of :data:`CHUNK_FIXES` fixes in threads.
+
+    Returns
+    -------
+    BatchFixResult
+        Method "lls", iterations 0; "too-few-anchors" for M < 3.
+
+    Raises
+    ------
+    ValueError
+        If the anchors are not (B, M, 3) or the ranges not (B, M).
     """
     return _chunked(
         _lls_impl,
@@ -349,8 +431,32 @@ def trilaterate(
 
     kwargs go to the batch method (x0_m, iterations, prior_r_m, prior_normal,
     range_sigma_m, ...; "lls" ignores the Gauss-Newton ones). With ``fallback``, a
-    Gauss-Newton fix that did not converge is redone by Levenberg-Marquardt from the
-    same start.
+    Gauss-Newton fix that did not converge is redone by Levenberg-Marquardt, started
+    from the Gauss-Newton fix's last position.
+
+    Parameters
+    ----------
+    anchors_m : array_like (M, 3)
+        Anchor positions [m].
+    ranges_m : array_like (M,)
+        Measured ranges [m].
+    method : str, default "gauss-newton"
+        A key of :data:`FIX_METHODS`.
+    fallback : bool, default True
+        Redo a non-converged Gauss-Newton fix by :func:`least_squares_fix`.
+    **kwargs
+        Passed to the batch method; x0_m, prior_r_m and prior_normal are given as (3,).
+
+    Returns
+    -------
+    FixResult
+        The fix; after a fallback, method "least-squares" and a message starting
+        "LM fallback: ".
+
+    Raises
+    ------
+    UnknownNameError
+        If ``method`` is not a fix method.
     """
     fn = lookup(FIX_METHODS, method, "fix method")
     p = np.asarray(anchors_m, dtype=float)[None]
@@ -377,7 +483,31 @@ def trilaterate(
 def trilaterate_batch(
     anchors_m: np.ndarray, ranges_m: np.ndarray, method: str = "gauss-newton", **kwargs
 ) -> BatchFixResult:
-    """B fixes from anchors (B, M, 3) and ranges (B, M) [m] by ``method``."""
+    """B fixes from anchors (B, M, 3) and ranges (B, M) [m] by ``method``.
+
+    Parameters
+    ----------
+    anchors_m : array_like (B, M, 3)
+        Anchor positions [m].
+    ranges_m : array_like (B, M)
+        Measured ranges [m].
+    method : str, default "gauss-newton"
+        A key of :data:`FIX_METHODS`.
+    **kwargs
+        Passed to the batch method (:func:`lls_batch` or :func:`gauss_newton_batch`).
+
+    Returns
+    -------
+    BatchFixResult
+        The B fixes.
+
+    Raises
+    ------
+    UnknownNameError
+        If ``method`` is not a fix method.
+    ValueError
+        If the anchors are not (B, M, 3) or the ranges not (B, M).
+    """
     fn = lookup(FIX_METHODS, method, "fix method")
     return fn(anchors_m, ranges_m, **kwargs)
 

@@ -7,7 +7,8 @@ light-time solver (:func:`relaysim.physics.lighttime.two_way_light_time`) gives 
 epochs, the process yields a timeout to each reply's t_rx and appends a frozen
 :class:`RangeRecord`; the round's records then go into a simpy.Store.
 
-Estimators consume those records:
+Estimators consume those records (:mod:`relaysim.estimation.snapshot`, which owns the
+fixes and their gates; these processes only schedule and record):
 
 - orbiter fix: each round, the latest range of every probe whose tag is within
   ``fix_window_s`` of the round's; with >= ``min_anchors`` of them, a fix of the orbiter
@@ -16,9 +17,10 @@ Estimators consume those records:
   that probe with every ``probe_fix_downsample``-th sample kept, anchors at the known
   orbiter positions (body frame) at the tag epochs; Gauss-Newton to convergence.
 
-Measured range = c (t_rx - t_tx - d_nominal)/2 + N(0, sigma^2): a processing-delay
-jitter (unknown to the orbiter) enters as c * jitter / 2. Each fix is a
-:class:`FixRecord` with its error against the truth and the CRLB at the truth.
+The measured range and its noise model are :mod:`relaysim.estimation.measurements`'
+(a processing-delay jitter, unknown to the orbiter, enters as c * jitter / 2). Each fix
+is a :class:`~relaysim.estimation.snapshot.FixRecord` with its error against the truth
+and the CRLB at the truth.
 """
 
 from __future__ import annotations
@@ -29,9 +31,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import simpy
 
-from relaysim.estimation.bounds import range_crlb
-from relaysim.estimation.trilateration import FIX_METHODS, trilaterate
-from relaysim.physics.constants import C_M_S
+from relaysim.estimation.measurements import RangeRecord, measured_ranges, processing_delays
+from relaysim.estimation.snapshot import (
+    MAX_EPOCH_SPREAD_S,
+    RESIDUAL_GATE_SIGMA,
+    FixRecord,
+    OrbiterSnapshot,
+    probe_pass_fix,
+)
+from relaysim.estimation.trilateration import FIX_METHODS
 from relaysim.physics.lighttime import TIME_TAGS, two_way_light_time
 from relaysim.physics.registry import lookup
 from relaysim.physics.trajectory import Trajectory
@@ -113,41 +121,6 @@ class RangingConfig:
         return 0.5 * self.interval_s
 
 
-@dataclass(frozen=True)
-class RangeRecord:
-    """One exchange. Times [s]; positions body frame (x, y, z) [m]; ranges [m]."""
-
-    t_tx_s: float
-    t_rx_s: float
-    t_tag_s: float
-    orbiter: str
-    probe: str
-    r_orbiter_tx_m: tuple[float, float, float]
-    r_orbiter_rx_m: tuple[float, float, float]
-    r_probe_m: tuple[float, float, float]
-    delay_s: float
-    true_range_m: float
-    measured_range_m: float
-
-
-@dataclass(frozen=True)
-class FixRecord:
-    """One fix of ``target`` (an orbiter or a probe) at t_s; error and CRLB [m]."""
-
-    t_s: float
-    target: str
-    kind: str  # "orbiter" | "probe"
-    method: str
-    n_anchors: int
-    error_m: float
-    crlb_m: float
-    pdop: float
-    status: str
-    iterations: int
-    position_m: tuple[float, float, float]
-    message: str = ""
-
-
 @dataclass
 class RangingResult:
     """Records of one run: ranges and fixes in time order; n_events = SimPy timeouts."""
@@ -157,51 +130,6 @@ class RangingResult:
     n_events: int = 0
     status: str = "ok"
     message: str = ""
-
-
-RESIDUAL_GATE_SIGMA = 4.0
-"""A fix whose range residual RMS exceeds this many sigma (+ 1 mm) is flagged."""
-
-
-MAX_EPOCH_SPREAD_S = 1.0
-"""An orbiter fix from ranges tagged further apart than this is flagged "mixed-epochs"."""
-
-
-def _vet(res, anchors: np.ndarray, sigma: float, outward: np.ndarray | None = None):
-    """(status, message) of a fix after two sanity gates, so that a wrong answer is never
-    reported "ok": the range residual RMS against the noise (catches divergence and ranges
-    of different epochs combined), and, for an orbiter, the side of the probes it lies on
-    (catches the mirror solution below the surface)."""
-    if res.status != "ok":
-        return res.status, res.message
-    limit = RESIDUAL_GATE_SIGMA * sigma + 1e-3
-    if not res.residual_rms_m <= limit:
-        return "inconsistent", (
-            f"range residual RMS {res.residual_rms_m:.4g} m > {limit:.4g} m "
-            f"({RESIDUAL_GATE_SIGMA:g} sigma): diverged, or ranges of different epochs"
-        )
-    if outward is not None and float(np.dot(res.position_m - anchors.mean(axis=0), outward)) <= 0:
-        return "implausible", "fix below the probes' plane (mirror solution inside the body)"
-    return "ok", res.message
-
-
-def _fix_record(t_s, target, kind, res, truth_m, anchors, sigma, status, message) -> FixRecord:
-    """The record of one fix: its error against the truth and the CRLB of its geometry."""
-    bound = range_crlb(truth_m, anchors, sigma)
-    return FixRecord(
-        t_s=float(t_s),
-        target=target,
-        kind=kind,
-        method=res.method,
-        n_anchors=len(anchors),
-        error_m=float(np.linalg.norm(res.position_m - truth_m)),
-        crlb_m=float(bound.crlb_m),
-        pdop=float(bound.pdop),
-        status=status,
-        iterations=res.iterations,
-        position_m=tuple(map(float, res.position_m)),
-        message=message,
-    )
 
 
 def _tick_plan(windows_by_probe, order, t_stop_s, interval_s):
@@ -235,55 +163,91 @@ def simulate_ranging(
 ) -> RangingResult:
     """Run the ranging exchanges and estimators over [0, duration_s].
 
-    traj_by_orbiter: orbiter name -> Trajectory (rotating frame). probe_r_m: probe name ->
-    body-frame position (3,) [m] (the truth, and the anchors of orbiter fixes).
-    windows: (orbiter, probe) -> (K, 2) contact windows [start_s, end_s], sorted.
-    probe_prior_r_m: initial guess of each probe fix (default: the nominal sites,
-    i.e. probe_r_m). rng: seeded numpy Generator for noise and jitter.
+    Parameters
+    ----------
+    config : RangingConfig
+        The settings.
+    traj_by_orbiter : dict of str to Trajectory
+        Orbiter name -> trajectory (rotating frame).
+    probe_r_m : dict of str to ndarray (3,)
+        Probe name -> body-frame position [m] (the truth, and the anchors of orbiter
+        fixes).
+    windows : dict of (str, str) to ndarray (K, 2)
+        (orbiter, probe) -> contact windows [start_s, end_s], sorted.
+    omega_rad_s : float
+        The body's spin rate [rad/s]; every trajectory must spin with it.
+    duration_s : float
+        Run length [s].
+    rng : numpy.random.Generator
+        Seeded generator for the noise and the jitter.
+    probe_prior_r_m : dict of str to ndarray (3,), optional
+        Initial guess of each probe fix (default: the nominal sites, probe_r_m).
+
+    Returns
+    -------
+    RangingResult
+        Ranges and fixes in time order.
     """
     for name, tr in traj_by_orbiter.items():
         if abs(tr.omega_rad_s - omega_rad_s) > 1e-12 * abs(omega_rad_s):
             raise ValueError(f"trajectory {name!r} spins at {tr.omega_rad_s} != {omega_rad_s}")
-    env = simpy.Environment()
-    out = RangingResult()
-    order = sorted(probe_r_m)
-    r_probe = {k: np.asarray(v, dtype=float).reshape(3) for k, v in probe_r_m.items()}
-    prior = probe_prior_r_m or r_probe
-    sigma = config.range_sigma_m
-    window_s = config.window_s(len(order))
-    by_pair: dict[tuple[str, str], list[RangeRecord]] = {}
+    run = _Run(config, traj_by_orbiter, probe_r_m, windows, duration_s, rng, probe_prior_r_m)
+    for orbiter in traj_by_orbiter:
+        store = simpy.Store(run.env)
+        run.env.process(run.interrogator(orbiter, store))
+        if config.orbiter_fixes:
+            run.env.process(run.orbiter_estimator(orbiter, store))
+        if config.probe_fixes:
+            run.env.process(run.probe_estimator(orbiter))
+    run.env.run(until=duration_s + 2.0 * config.reply_guard_s)
+    out = run.out
+    out.ranges.sort(key=lambda r: (r.t_rx_s, r.orbiter, r.probe))
+    out.fixes.sort(key=lambda f: (f.t_s, f.kind, f.target))
+    bad = sum(f.status != "ok" for f in out.fixes)
+    out.message = f"{len(out.ranges)} exchanges, {len(out.fixes)} fixes ({bad} not ok)"
+    return out
 
-    def interrogator(orbiter: str, store: simpy.Store):
-        tr = traj_by_orbiter[orbiter]
-        t_stop = min(duration_s, tr.t_end_s - config.reply_guard_s)
-        wins = {p: windows.get((orbiter, p), np.zeros((0, 2))) for p in order}
-        ticks, inside = _tick_plan(wins, order, t_stop, config.interval_s)
+
+class _Run:
+    """The SimPy processes of one ranging run: they schedule the exchanges and record
+    them; the fixes and their gates are the estimators' (:mod:`relaysim.estimation.snapshot`)."""
+
+    def __init__(self, config, traj_by_orbiter, probe_r_m, windows, duration_s, rng, prior):
+        self.config, self.trajs, self.windows = config, traj_by_orbiter, windows
+        self.duration_s, self.rng = duration_s, rng
+        self.env = simpy.Environment()
+        self.out = RangingResult()
+        self.order = sorted(probe_r_m)
+        self.r_probe = {k: np.asarray(v, dtype=float).reshape(3) for k, v in probe_r_m.items()}
+        self.prior = prior or self.r_probe
+        self.by_pair: dict[tuple[str, str], list[RangeRecord]] = {}
+
+    def interrogator(self, orbiter: str, store: simpy.Store):
+        """Exchanges at the ticks with a probe in contact; each round's records to store."""
+        cfg, env, order = self.config, self.env, self.order
+        tr = self.trajs[orbiter]
+        t_stop = min(self.duration_s, tr.t_end_s - cfg.reply_guard_s)
+        wins = {p: self.windows.get((orbiter, p), np.zeros((0, 2))) for p in order}
+        ticks, inside = _tick_plan(wins, order, t_stop, cfg.interval_s)
         last = None
         for t_k, row in zip(ticks, inside, strict=True):
-            chosen = SCHEDULES[config.schedule](
-                [order[j] for j in np.flatnonzero(row)], last, order
-            )
+            chosen = SCHEDULES[cfg.schedule]([order[j] for j in np.flatnonzero(row)], last, order)
             if not chosen:
                 continue
             last = chosen[-1]
             yield env.timeout(max(t_k - env.now, 0.0))
-            out.n_events += 1
+            self.out.n_events += 1
             n = len(chosen)
-            delay = config.processing_delay_s + (
-                rng.normal(0.0, config.processing_jitter_s, n)
-                if config.processing_jitter_s > 0.0
-                else np.zeros(n)
+            delay = processing_delays(cfg.processing_delay_s, cfg.processing_jitter_s, n, self.rng)
+            rp = np.array([self.r_probe[p] for p in chosen])
+            lt = two_way_light_time(tr, rp, np.full(n, t_k), delay, cfg.time_tag)
+            measured = measured_ranges(
+                lt.two_way_range_m, delay, cfg.processing_delay_s, cfg.range_sigma_m, self.rng
             )
-            delay = np.maximum(delay, 0.0)
-            rp = np.array([r_probe[p] for p in chosen])
-            lt = two_way_light_time(tr, rp, np.full(n, t_k), delay, config.time_tag)
-            noise = rng.normal(0.0, sigma, n)
-            measured = lt.two_way_range_m + 0.5 * C_M_S * (delay - config.processing_delay_s)
-            measured = measured + noise
             recs = []
             for i in np.argsort(lt.t_rx_s, kind="stable"):
                 yield env.timeout(max(lt.t_rx_s[i] - env.now, 0.0))
-                out.n_events += 1
+                self.out.n_events += 1
                 rec = RangeRecord(
                     t_tx_s=float(lt.t_tx_s[i]),
                     t_rx_s=float(lt.t_rx_s[i]),
@@ -297,123 +261,59 @@ def simulate_ranging(
                     true_range_m=float(lt.true_range_m[i]),
                     measured_range_m=float(measured[i]),
                 )
-                out.ranges.append(rec)
-                by_pair.setdefault((orbiter, chosen[i]), []).append(rec)
+                self.out.ranges.append(rec)
+                self.by_pair.setdefault((orbiter, chosen[i]), []).append(rec)
                 recs.append(rec)
             store.put(tuple(recs))
 
-    def orbiter_estimator(orbiter: str, store: simpy.Store):
-        tr = traj_by_orbiter[orbiter]
-        latest: dict[str, RangeRecord] = {}
-        prev: tuple[float, np.ndarray] | None = None
+    def orbiter_estimator(self, orbiter: str, store: simpy.Store):
+        """Feed each round's records to the orbiter's snapshot estimator; record its fixes."""
+        cfg = self.config
+        est = OrbiterSnapshot(
+            orbiter, self.trajs[orbiter].position, cfg.range_sigma_m, cfg.fix_method,
+            cfg.window_s(len(self.order)), cfg.min_anchors, cfg.guess_max_age_s,
+            {"iterations": cfg.gn_iterations, "tol_m": cfg.gn_tol_m,
+             "max_iterations": cfg.gn_max_iterations},
+        )  # fmt: skip
         while True:
-            batch = yield store.get()
-            for rec in batch:
-                latest[rec.probe] = rec
-            t_fix = max(rec.t_tag_s for rec in batch)
-            fresh = [r for r in latest.values() if t_fix - r.t_tag_s <= window_s]
-            if len(fresh) < config.min_anchors:
-                continue
-            anchors = np.array([r.r_probe_m for r in fresh])
-            ranges = np.array([r.measured_range_m for r in fresh])
-            kw = {"range_sigma_m": sigma}
-            outward = anchors.mean(axis=0)
-            kw["prior_normal"] = outward / max(np.linalg.norm(outward), 1e-300)
-            if config.fix_method == "gauss-newton":
-                kw.update(
-                    iterations=config.gn_iterations,
-                    tol_m=config.gn_tol_m,
-                    max_iterations=config.gn_max_iterations,
-                )
-                if prev is not None and t_fix - prev[0] <= config.guess_max_age_s:
-                    kw["x0_m"] = prev[1]
-            res = trilaterate(anchors, ranges, config.fix_method, **kw)
-            status, message = _vet(res, anchors, sigma, kw["prior_normal"])
-            spread_s = t_fix - min(r.t_tag_s for r in fresh)
-            if status == "ok" and spread_s > MAX_EPOCH_SPREAD_S:
-                status = "mixed-epochs"
-                message = (
-                    f"ranges from epochs {spread_s:.4g} s apart: the orbiter's motion between "
-                    "them is not modelled (use schedule = simultaneous)"
-                )
-            out.fixes.append(
-                _fix_record(
-                    t_fix,
-                    orbiter,
-                    "orbiter",
-                    res,
-                    tr.position(t_fix),
-                    anchors,
-                    sigma,
-                    status,
-                    message,
-                )  # fmt: skip
-            )
-            if status == "ok":
-                prev = (t_fix, res.position_m)
+            fix = est.update((yield store.get()))
+            if fix is not None:
+                self.out.fixes.append(fix)
 
-    def probe_estimator(orbiter: str):
-        tr = traj_by_orbiter[orbiter]
+    def probe_estimator(self, orbiter: str):
+        """After each pass (plus the reply guard), a fix of the probe from its ranges."""
+        cfg, env, duration_s = self.config, self.env, self.duration_s
+        tr = self.trajs[orbiter]
         passes = sorted(
             (float(e), float(s), p)
-            for p in order
-            for s, e in np.asarray(windows.get((orbiter, p), np.zeros((0, 2)))).reshape(-1, 2)
+            for p in self.order
+            for s, e in np.asarray(self.windows.get((orbiter, p), np.zeros((0, 2)))).reshape(-1, 2)
             if s < duration_s
         )
+        gn = {"tol_m": cfg.gn_tol_m, "max_iterations": cfg.gn_max_iterations}
         for end, start, probe in passes:
-            yield env.timeout(max(min(end, duration_s) + config.reply_guard_s - env.now, 0.0))
-            out.n_events += 1
-            recs = [r for r in by_pair.get((orbiter, probe), []) if start <= r.t_tx_s < end]
-            recs = recs[:: config.probe_fix_downsample]
-            t_fix = min(end, duration_s)
-            truth = r_probe[probe]
-            if len(recs) < config.min_pass_samples:
-                out.fixes.append(
-                    FixRecord(
-                        t_s=t_fix,
-                        target=probe,
-                        kind="probe",
-                        method="gauss-newton",
-                        n_anchors=len(recs),
-                        error_m=np.inf,
-                        crlb_m=np.inf,
-                        pdop=np.inf,
-                        status="too-few-anchors",
-                        iterations=0,
-                        position_m=tuple(map(float, prior[probe])),
-                        message=f"{len(recs)} ranges in the pass < {config.min_pass_samples}",
-                    )
-                )
-                continue
-            anchors = np.atleast_2d(tr.position(np.array([r.t_tag_s for r in recs])))
-            ranges = np.array([r.measured_range_m for r in recs])
-            res = trilaterate(
-                anchors,
-                ranges,
-                "gauss-newton",
-                x0_m=prior[probe],
-                tol_m=config.gn_tol_m,
-                max_iterations=config.gn_max_iterations,
-                range_sigma_m=sigma,
+            yield env.timeout(max(min(end, duration_s) + cfg.reply_guard_s - env.now, 0.0))
+            self.out.n_events += 1
+            recs = [r for r in self.by_pair.get((orbiter, probe), []) if start <= r.t_tx_s < end]
+            recs = recs[:: cfg.probe_fix_downsample]
+            anchors = (
+                np.atleast_2d(tr.position(np.array([r.t_tag_s for r in recs])))
+                if len(recs) >= cfg.min_pass_samples
+                else np.zeros((0, 3))
             )
-            status, message = _vet(res, anchors, sigma)
-            out.fixes.append(
-                _fix_record(t_fix, probe, "probe", res, truth, anchors, sigma, status, message)
+            self.out.fixes.append(
+                probe_pass_fix(
+                    min(end, duration_s),
+                    probe,
+                    recs,
+                    anchors,
+                    self.prior[probe],
+                    self.r_probe[probe],
+                    cfg.range_sigma_m,
+                    cfg.min_pass_samples,
+                    gn,
+                )  # fmt: skip
             )
-
-    for orbiter in traj_by_orbiter:
-        store = simpy.Store(env)
-        env.process(interrogator(orbiter, store))
-        if config.orbiter_fixes:
-            env.process(orbiter_estimator(orbiter, store))
-        if config.probe_fixes:
-            env.process(probe_estimator(orbiter))
-    env.run(until=duration_s + 2.0 * config.reply_guard_s)
-    out.ranges.sort(key=lambda r: (r.t_rx_s, r.orbiter, r.probe))
-    out.fixes.sort(key=lambda f: (f.t_s, f.kind, f.target))
-    bad = sum(f.status != "ok" for f in out.fixes)
-    out.message = f"{len(out.ranges)} exchanges, {len(out.fixes)} fixes ({bad} not ok)"
-    return out
 
 
 STATUS_CAUSES = {
@@ -505,8 +405,6 @@ __all__ = [
     "STATUS_CAUSES",
     "ranging_notes",
     "RangingConfig",
-    "RangeRecord",
-    "FixRecord",
     "RangingResult",
     "simulate_ranging",
 ]

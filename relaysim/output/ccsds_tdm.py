@@ -15,7 +15,6 @@ import io
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 from ccsds_ndm.models.ndmxml4.ndmxml_4_0_0_master_4_0 import Tdm
@@ -32,6 +31,7 @@ from ccsds_ndm.models.ndmxml4.ndmxml_4_0_0_tdm_2_0 import (
 )
 from ccsds_ndm.ndm_io import NdmIo
 
+from ..estimation.measurements import RangeRecord
 from .ccsds import (
     DEFAULT_EPOCH,
     _check_time_system,
@@ -41,26 +41,6 @@ from .ccsds import (
     epoch_strings,
     seconds_since,
 )
-
-
-class RangeRecord(Protocol):
-    """What :func:`write_tdm` needs of a ranging record (network layer's RangeRecord).
-
-    Attributes
-    ----------
-    t_tx_s, t_rx_s : float
-        Transmit and receive times at the orbiter [s].
-    orbiter, probe : str
-        The node names.
-    measured_range_m : float
-        One-way-equivalent range c (t_rx - t_tx - d) / 2 [m].
-    """
-
-    t_tx_s: float
-    t_rx_s: float
-    orbiter: str
-    probe: str
-    measured_range_m: float
 
 
 @dataclass(frozen=True)
@@ -226,7 +206,6 @@ def read_tdm(src, epoch: str = DEFAULT_EPOCH) -> list[RangeTrack]:
 
 
 __all__ = [
-    "RangeRecord",
     "RangeTrack",
     "read_tdm",
     "write_tdm",

@@ -20,6 +20,26 @@ class Ellipsoid:
     """A uniformly rotating homogeneous triaxial ellipsoid.
 
     Attributes are SI: semi-axes [m] with a >= b >= c > 0, density [kg/m^3], spin period [s].
+
+    Parameters
+    ----------
+    name : str
+        The body's name (the catalogue key for a catalogue body).
+    a_m : float
+        Largest semi-axis, along body x [m].
+    b_m : float
+        Intermediate semi-axis, along body y [m].
+    c_m : float
+        Smallest semi-axis, along body z (the spin axis) [m].
+    density_kg_m3 : float
+        Uniform bulk density [kg/m^3].
+    spin_period_s : float
+        Rotation period about +z [s].
+
+    Raises
+    ------
+    ValueError
+        If not a >= b >= c > 0, or the density or spin period is not > 0.
     """
 
     name: str
@@ -46,10 +66,12 @@ class Ellipsoid:
 
     @property
     def volume_m3(self) -> float:
+        """Volume (4/3) pi a b c [m^3]."""
         return 4.0 / 3.0 * math.pi * self.a_m * self.b_m * self.c_m
 
     @property
     def mass_kg(self) -> float:
+        """Mass density * volume [kg]."""
         return self.density_kg_m3 * self.volume_m3
 
     @property
@@ -76,6 +98,16 @@ class Ellipsoid:
         """x^2/a^2 + y^2/b^2 + z^2/c^2 - 1 for positions r_m (N, 3) or (3,) [m], body frame.
 
         Negative inside the body, zero on the surface, positive outside.
+
+        Parameters
+        ----------
+        r_m : array_like (N, 3) or (3,)
+            Positions [m], body frame.
+
+        Returns
+        -------
+        ndarray (N,) or float
+            The shape function (dimensionless), one per position.
         """
         r = np.asarray(r_m, dtype=float)
         return np.sum((r / self.semi_axes_m) ** 2, axis=-1) - 1.0
@@ -86,6 +118,16 @@ class Ellipsoid:
         The radial altitude |r| - R(direction), where R is the ellipsoid radius in the
         direction of r. Exact on the axes; it is the quantity the seed papers call
         "distance to surface" when measured from the centre outward.
+
+        Parameters
+        ----------
+        r_m : array_like (N, 3) or (3,)
+            Positions [m], body frame (not the origin: the direction is undefined there).
+
+        Returns
+        -------
+        ndarray (N,) or float
+            Radial altitude [m]; negative inside the body.
         """
         r = np.asarray(r_m, dtype=float)
         rn = np.linalg.norm(r, axis=-1)
@@ -93,7 +135,26 @@ class Ellipsoid:
         return rn - rn / s
 
     def with_overrides(self, **changes: float | str) -> Ellipsoid:
-        """A copy with some fields replaced (validated again)."""
+        """A copy with some fields replaced (validated again).
+
+        Parameters
+        ----------
+        **changes : float or str
+            Field name -> new value (``name``, ``a_m``, ``b_m``, ``c_m``, ``density_kg_m3``,
+            ``spin_period_s``; SI units as the fields).
+
+        Returns
+        -------
+        Ellipsoid
+            The new body.
+
+        Raises
+        ------
+        TypeError
+            For a keyword that is not a field.
+        ValueError
+            If the changed body fails the field checks.
+        """
         fields = {
             "name": self.name,
             "a_m": self.a_m,
@@ -126,7 +187,23 @@ CATALOGUE: dict[str, Ellipsoid] = {
 
 
 def catalogue_body(name: str) -> Ellipsoid:
-    """The catalogue body called ``name``; an unknown name lists the valid ones."""
+    """The catalogue body called ``name``; an unknown name lists the valid ones.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`CATALOGUE` ("vesta", "eros", "gaspra", "tempel2", "ida", "nereus").
+
+    Returns
+    -------
+    Ellipsoid
+        The body.
+
+    Raises
+    ------
+    UnknownNameError
+        If ``name`` is not in the catalogue; the message lists the valid names.
+    """
     return lookup(CATALOGUE, name, "body")
 
 

@@ -36,6 +36,11 @@ class Dynamics:
         Summed; at least one.
     omega_rad_s : float
         Spin rate of the frame about +z [rad/s]; 0 for an inertial frame.
+
+    Raises
+    ------
+    ValueError
+        If ``forces`` is empty.
     """
 
     def __init__(self, forces: Sequence[ForceModel], omega_rad_s: float = 0.0):
@@ -47,7 +52,20 @@ class Dynamics:
         """Scalar fast path: y' (list of 6 floats) for one state y (6,) [m, m/s] at t [s]."""
 
     def acceleration(self, t_s: float, y: np.ndarray) -> np.ndarray:
-        """Total acceleration v' (N, 3) [m/s^2] at states y (N, 6), frame terms included."""
+        """Total acceleration v' (N, 3) [m/s^2] at states y (N, 6), frame terms included.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        y : array_like (N, 6) or (6,)
+            States (position [m], velocity [m/s]) in the dynamics' frame.
+
+        Returns
+        -------
+        ndarray (N, 3)
+            Sum of the force models plus the Coriolis and centrifugal terms [m/s^2].
+        """
         y = np.atleast_2d(np.asarray(y, dtype=float))
         a = sum(f.acceleration(t_s, y[:, :3]) for f in self.forces)
         w = self.omega_rad_s
@@ -56,12 +74,39 @@ class Dynamics:
         return a
 
     def derivative(self, t_s: float, y: np.ndarray) -> np.ndarray:
-        """y' (N, 6) at states y (N, 6), vectorised (e.g. all sigma points of a filter)."""
+        """y' (N, 6) at states y (N, 6), vectorised (e.g. all sigma points of a filter).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        y : array_like (N, 6) or (6,)
+            States (position [m], velocity [m/s]) in the dynamics' frame.
+
+        Returns
+        -------
+        ndarray (N, 6)
+            (v [m/s], v' [m/s^2]) per state.
+        """
         y = np.atleast_2d(np.asarray(y, dtype=float))
         return np.concatenate([y[:, 3:], self.acceleration(t_s, y)], axis=1)
 
     def jacobian(self, t_s: float, y: np.ndarray) -> np.ndarray:
-        """A = d y' / d y (N, 6, 6) at states y (N, 6)."""
+        """A = d y' / d y (N, 6, 6) at states y (N, 6).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        y : array_like (N, 6) or (6,)
+            States (position [m], velocity [m/s]) in the dynamics' frame.
+
+        Returns
+        -------
+        ndarray (N, 6, 6)
+            [[0, I], [G + omega^2 diag(1, 1, 0), -2 [w x]]] per state (units [1/s^2] in the
+            lower-left block, [1/s] in the lower-right, 1 in the upper-right).
+        """
         y = np.atleast_2d(np.asarray(y, dtype=float))
         w = self.omega_rad_s
         a = np.zeros((len(y), 6, 6))
@@ -77,6 +122,26 @@ class Dynamics:
         """d v' / d p (N, 3, P) for the parameters ``names`` of the force models.
 
         Each name must belong to exactly one force model (ValueError otherwise).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        r_m : array_like (N, 3) or (3,)
+            Positions [m] in the dynamics' frame.
+        names : sequence of str
+            P parameter names (e.g. ``("mu",)``), each of one force model's ``parameters``.
+
+        Returns
+        -------
+        ndarray (N, 3, P)
+            d v' / d p; column k is the partial for ``names[k]`` (units of the
+            acceleration per unit of that parameter, e.g. [1/m^2] for mu).
+
+        Raises
+        ------
+        ValueError
+            If a name belongs to no force model or to several.
         """
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         out = np.zeros((len(r), 3, len(names)))
@@ -121,7 +186,7 @@ def _scalar_rhs(forces: tuple[ForceModel, ...], w: float):
 class StmSolution:
     """States, state-transition matrices and parameter sensitivities at the asked times.
 
-    Attributes
+    Parameters
     ----------
     t_s : ndarray (K,)
         Times [s].
@@ -170,6 +235,12 @@ def propagate_stm(
     Returns
     -------
     StmSolution
+        States, Phi and sensitivities at the integrator's output times (t_s).
+
+    Raises
+    ------
+    RuntimeError
+        If the integration fails.
     """
     y0 = np.asarray(y0, dtype=float)
     t_s = np.asarray(t_s, dtype=float)

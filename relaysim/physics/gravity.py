@@ -22,7 +22,13 @@ from .registry import lookup
 
 
 class GravityModel:
-    """Base class: shape handling; subclasses implement the potential and its gradient."""
+    """Base class: shape handling; subclasses implement the potential and its gradient.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body whose field this is; its mu [m^3/s^2] is kept as ``mu_m3_s2``.
+    """
 
     name = "base"
 
@@ -31,26 +37,72 @@ class GravityModel:
         self.mu_m3_s2 = body.mu_m3_s2
 
     def potential(self, r_m: np.ndarray) -> np.ndarray:
-        """U at positions r_m (N, 3) -> (N,), or (3,) -> scalar [m^2/s^2]."""
+        """U at positions r_m (N, 3) -> (N,), or (3,) -> scalar [m^2/s^2].
+
+        Parameters
+        ----------
+        r_m : array_like (N, 3) or (3,)
+            Positions [m], body frame.
+
+        Returns
+        -------
+        ndarray (N,) or float
+            Potential U (positive, mu/r far away) [m^2/s^2].
+        """
         r = np.asarray(r_m, dtype=float)
         out = self._potential_impl(np.atleast_2d(r))
         return out[0] if r.ndim == 1 else out
 
     def acceleration(self, r_m: np.ndarray) -> np.ndarray:
-        """dU/dr at positions r_m (N, 3) -> (N, 3), or (3,) -> (3,) [m/s^2]."""
+        """dU/dr at positions r_m (N, 3) -> (N, 3), or (3,) -> (3,) [m/s^2].
+
+        Parameters
+        ----------
+        r_m : array_like (N, 3) or (3,)
+            Positions [m], body frame.
+
+        Returns
+        -------
+        ndarray (N, 3) or (3,)
+            Gravitational acceleration dU/dr [m/s^2], body frame.
+        """
         r = np.asarray(r_m, dtype=float)
         out = self._acceleration_impl(np.atleast_2d(r))
         return out[0] if r.ndim == 1 else out
 
     def gradient(self, r_m: np.ndarray) -> np.ndarray:
-        """d^2U/dr dr (the acceleration's Jacobian) at r_m (N, 3) -> (N, 3, 3), or (3,) ->
-        (3, 3) [1/s^2]; symmetric, with trace 0 outside the body."""
+        """Gravity gradient d^2U/dr dr (the acceleration's Jacobian) [1/s^2].
+
+        At r_m (N, 3) -> (N, 3, 3), or (3,) -> (3, 3); symmetric, with trace 0 outside
+        the body.
+
+        Parameters
+        ----------
+        r_m : array_like (N, 3) or (3,)
+            Positions [m], body frame.
+
+        Returns
+        -------
+        ndarray (N, 3, 3) or (3, 3)
+            d a_i / d r_j [1/s^2].
+        """
         r = np.asarray(r_m, dtype=float)
         out = self._gradient_impl(np.atleast_2d(r))
         return out[0] if r.ndim == 1 else out
 
     def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
-        """dU/dr at one position given as floats [m] -> (ax, ay, az) [m/s^2]."""
+        """dU/dr at one position given as floats [m] -> (ax, ay, az) [m/s^2].
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame.
+
+        Returns
+        -------
+        tuple of float
+            Acceleration (ax, ay, az) [m/s^2].
+        """
         a = self._acceleration_impl(np.array([[x, y, z]]))[0]
         return float(a[0]), float(a[1]), float(a[2])
 
@@ -72,7 +124,13 @@ def _point_mass_gradient(mu: float, r: np.ndarray) -> np.ndarray:
 
 
 class PointMass(GravityModel):
-    """U = mu / r."""
+    """U = mu / r.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body; only its mu [m^3/s^2] is used.
+    """
 
     name = "point"
 
@@ -84,6 +142,18 @@ class PointMass(GravityModel):
         return -self.mu_m3_s2 * r / rn[:, None] ** 3
 
     def acceleration_xyz(self, x, y, z):
+        """-mu r / |r|^3 at one position given as floats [m] -> (ax, ay, az) [m/s^2].
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame (not the origin).
+
+        Returns
+        -------
+        tuple of float
+            Acceleration (ax, ay, az) [m/s^2].
+        """
         r2 = x * x + y * y + z * z
         k = -self.mu_m3_s2 / (r2 * math.sqrt(r2))
         return k * x, k * y, k * z
@@ -96,6 +166,11 @@ class C20C22(GravityModel):
     """Second degree and order field of a homogeneous ellipsoid (design's corrected seed 003 eq. 6).
 
     U = mu/r + mu C20R^2 (3z^2 - r^2)/(2 r^5) + 3 mu C22R^2 (x^2 - y^2)/r^5.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body; its mu [m^3/s^2], C20 R0^2 and C22 R0^2 [m^2] are used.
     """
 
     name = "c20c22"
@@ -122,6 +197,18 @@ class C20C22(GravityModel):
         return np.stack(self._grad(x, y, z), axis=1)
 
     def acceleration_xyz(self, x, y, z):
+        """dU/dr of the degree-2 field at one position given as floats [m] -> (ax, ay, az).
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame (not the origin).
+
+        Returns
+        -------
+        tuple of float
+            Acceleration (ax, ay, az) [m/s^2].
+        """
         return self._grad(x, y, z, math.sqrt)
 
     def _gradient_impl(self, r):
@@ -167,6 +254,11 @@ class ExactEllipsoid(GravityModel):
     U = (3 mu / 2) [R_F(A, B, C) - (1/3) sum_i x_i^2 R_D(.., .., A_i)],  A_i = a_i^2 + lambda,
     dU/dx_i = -mu x_i R_D(A_j, A_k, A_i), with lambda the largest root of
     sum x_i^2 / (a_i^2 + lambda) = 1 outside the body and lambda = 0 inside.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body; its mu [m^3/s^2] and squared semi-axes [m^2] are used.
     """
 
     name = "ellipsoid"
@@ -176,7 +268,21 @@ class ExactEllipsoid(GravityModel):
         self.axes2_m2 = body.semi_axes_m**2
 
     def confocal_lambda(self, r: np.ndarray) -> np.ndarray:
-        """lambda >= 0 for positions r (N, 3) [m] -> (N,) [m^2]."""
+        """lambda >= 0 for positions r (N, 3) [m] -> (N,) [m^2].
+
+        The largest root of sum r_i^2 / (a_i^2 + lambda) = 1 for points outside the body
+        (Newton from below, at most 60 steps), 0 for points inside or on the surface.
+
+        Parameters
+        ----------
+        r : ndarray (N, 3)
+            Positions [m], body frame (must be 2-D).
+
+        Returns
+        -------
+        ndarray (N,)
+            Confocal ellipsoidal coordinate lambda [m^2].
+        """
         ax2 = self.axes2_m2
         outside = np.sum(r * r / ax2, axis=1) > 1.0
         out = np.zeros(len(r))
@@ -242,7 +348,25 @@ GRAVITY_MODELS: dict[str, type[GravityModel]] = {
 
 
 def gravity_model(name: str, body: Ellipsoid) -> GravityModel:
-    """The model called ``name`` for ``body``; an unknown name lists the valid ones."""
+    """The model called ``name`` for ``body``; an unknown name lists the valid ones.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`GRAVITY_MODELS` ("point", "c20c22", "ellipsoid").
+    body : Ellipsoid
+        The body whose field is built.
+
+    Returns
+    -------
+    GravityModel
+        A new model instance for ``body``.
+
+    Raises
+    ------
+    UnknownNameError
+        If ``name`` is not a gravity model; the message lists the valid names.
+    """
     return lookup(GRAVITY_MODELS, name, "gravity model")(body)
 
 

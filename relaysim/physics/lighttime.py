@@ -57,7 +57,29 @@ at (t_tx + t_rx)/2 to first order in v/c and in the exchange duration; ``transmi
 def time_tag_offset_s(
     time_tag: str, dt_up_s: np.ndarray, delay_s: np.ndarray, dt_down_s: np.ndarray
 ) -> np.ndarray:
-    """Offset of the tag epoch from t_tx [s] (N,); an unknown tag lists the valid ones."""
+    """Offset of the tag epoch from t_tx [s] (N,); an unknown tag lists the valid ones.
+
+    Parameters
+    ----------
+    time_tag : str
+        A key of :data:`TIME_TAGS` ("transmit", "midpoint", "receive").
+    dt_up_s : ndarray (N,)
+        Uplink light time t1 - t_tx [s].
+    delay_s : ndarray (N,)
+        Probe processing delay d [s].
+    dt_down_s : ndarray (N,)
+        Downlink light time t_rx - t2 [s].
+
+    Returns
+    -------
+    ndarray (N,)
+        Tag epoch minus t_tx [s]: 0, (dt_up + d + dt_down)/2 or dt_up + d + dt_down.
+
+    Raises
+    ------
+    UnknownNameError
+        If ``time_tag`` is not a time tag; the message lists the valid names.
+    """
     rule = lookup(TIME_TAGS, time_tag, "time tag")
     return rule(np.asarray(dt_up_s), np.asarray(delay_s), np.asarray(dt_down_s))
 
@@ -70,6 +92,51 @@ class LightTimeResult:
     distance at t_tag_s; two_way_range_m = c (dt_up + dt_down)/2 is the noise-free measured
     range (processing delay removed). ``max_residual_s`` is the largest light-time equation
     residual after the last iteration; status is "ok" unless it exceeds the tolerance.
+
+    Parameters
+    ----------
+    time_tag : str
+        The time-tag rule used (a key of :data:`TIME_TAGS`).
+    t_tx_s : ndarray (N,)
+        Orbiter transmit epochs [s].
+    t1_s : ndarray (N,)
+        Probe receive epochs t_tx + dt_up [s].
+    t_rx_s : ndarray (N,)
+        Orbiter receive epochs t1 + d + dt_down [s].
+    delay_s : ndarray (N,)
+        Probe processing delays d [s].
+    dt_up_s : ndarray (N,)
+        Uplink light times t1 - t_tx [s].
+    dt_down_s : ndarray (N,)
+        Downlink light times t_rx - t2 [s], t2 = t1 + d.
+    r_orbiter_tx_i_m : ndarray (N, 3)
+        Orbiter at t_tx [m], inertial.
+    r_orbiter_rx_i_m : ndarray (N, 3)
+        Orbiter at t_rx [m], inertial.
+    r_orbiter_tx_b_m : ndarray (N, 3)
+        Orbiter at t_tx [m], body frame.
+    r_orbiter_rx_b_m : ndarray (N, 3)
+        Orbiter at t_rx [m], body frame.
+    r_probe_i_m : ndarray (N, 3)
+        Probe at t1 (uplink reception) [m], inertial.
+    r_probe_b_m : ndarray (N, 3)
+        Probe [m], body frame (fixed).
+    t_tag_s : ndarray (N,)
+        Tag epochs [s].
+    r_orbiter_tag_b_m : ndarray (N, 3)
+        Orbiter at t_tag [m], body frame.
+    true_range_m : ndarray (N,)
+        Geometric orbiter-probe distance at t_tag [m].
+    two_way_range_m : ndarray (N,)
+        Noise-free measured range c (dt_up + dt_down)/2 [m].
+    iterations : int
+        Fixed-point iterations per leg.
+    max_residual_s : float
+        Largest light-time equation residual after the last iteration [s].
+    status : str
+        "ok", or "not-converged" if ``max_residual_s`` exceeds the tolerance.
+    message : str
+        Human-readable status.
     """
 
     time_tag: str
@@ -111,10 +178,36 @@ def two_way_light_time(
 ) -> LightTimeResult:
     """Solve N two-way exchanges orbiter -> probe -> orbiter.
 
-    traj: the orbiter's :class:`Trajectory` (rotating frame; inertial views used here).
-    r_probe_b_m: probe position in the body frame, (3,) or (N, 3) [m].
-    t_tx_s: orbiter transmit epochs, scalar or (N,) [s]; delay_s: probe processing delay,
-    scalar or (N,) [s]. Vectorised: one trajectory evaluation per leg per iteration.
+    Vectorised: one trajectory evaluation per leg per iteration.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The orbiter's trajectory (rotating frame; inertial views used here).
+    r_probe_b_m : ndarray (3,) or (N, 3)
+        Probe position [m], body frame.
+    t_tx_s : float or ndarray (N,)
+        Orbiter transmit epochs [s].
+    delay_s : float or ndarray (N,), default 0.0
+        Probe processing delay [s].
+    time_tag : str, default "midpoint"
+        The epoch the range is attributed to, a key of :data:`TIME_TAGS`.
+    iterations : int, default 3
+        Fixed-point iterations per leg (>= 1).
+    tol_s : float, default 1e-15
+        Residual tolerance [s] (at least 1e-15) for status "ok".
+
+    Returns
+    -------
+    LightTimeResult
+        The N exchanges (epochs, offsets, positions, ranges, convergence).
+
+    Raises
+    ------
+    ValueError
+        If ``iterations`` < 1.
+    UnknownNameError
+        If ``time_tag`` is not a time tag.
     """
     if not iterations >= 1:
         raise ValueError(f"iterations must be >= 1, got {iterations!r}")

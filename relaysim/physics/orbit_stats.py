@@ -18,6 +18,36 @@ class OrbitStats:
 
     Altitude is radial (|r| minus the body radius in that direction); radius is |r|.
     ``jacobi_rel_drift`` is max |J(t) - J(0)| / |J(0)| over the integrator's nodes.
+    Means are trapezoid time averages over the uniform samples.
+
+    Parameters
+    ----------
+    orbiter : str
+        The trajectory's (orbiter's) name.
+    status : str
+        The trajectory's status ("ok", "impact", "escape", "failed").
+    message : str
+        The trajectory's status message.
+    end_s : float
+        End of the trajectory [s] (earlier than asked after an impact or escape).
+    n_orbits : float
+        end_s / period_s; NaN when the period is 0.
+    period_s : float
+        The orbit period the statistics were asked over [s].
+    mean_speed_rotating_m_s : float
+        Mean speed in the body (rotating) frame [m/s].
+    mean_speed_inertial_m_s : float
+        Mean speed in the inertial frame [m/s].
+    min_altitude_m, mean_altitude_m, max_altitude_m : float
+        Radial altitude above the surface [m].
+    min_radius_m, mean_radius_m, max_radius_m : float
+        Distance |r| from the body's centre [m].
+    jacobi_rel_drift : float
+        max |J(t) - J(0)| / |J(0)| over the integrator's nodes (dimensionless).
+    nfev : int
+        Right-hand-side evaluations of the propagation.
+    n_samples : int
+        Number of uniform samples the statistics were computed from.
     """
 
     orbiter: str
@@ -42,7 +72,27 @@ class OrbitStats:
 def orbit_statistics(
     traj: Trajectory, body: Ellipsoid, gravity: GravityModel, period_s: float, step_s: float = 0.0
 ) -> OrbitStats:
-    """Statistics of ``traj`` sampled every ``step_s`` (0: period/2000) [s]."""
+    """Statistics of ``traj`` sampled every ``step_s`` (0: period/2000) [s].
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The propagated trajectory (body frame, SI).
+    body : Ellipsoid
+        The body (altitudes, spin rate).
+    gravity : GravityModel
+        The field the trajectory was propagated in (for the Jacobi integral).
+    period_s : float
+        Orbit period [s] for ``n_orbits`` and the default step.
+    step_s : float, default 0.0
+        Sampling step [s]; 0 or less means period_s / 2000. A zero-length trajectory
+        is sampled once, at its start.
+
+    Returns
+    -------
+    OrbitStats
+        The statistics.
+    """
     step = step_s if step_s > 0 else period_s / 2000.0
     if traj.duration_s > 0:
         t = traj.sample_times(step)

@@ -32,7 +32,20 @@ from .trajectory import QuinticHermite, StackedDop853, Trajectory, body_to_inert
 
 @dataclass(frozen=True)
 class PropagationSettings:
-    """Integrator settings. Tolerances are relative; atol scales with a and a*omega."""
+    """Integrator settings. Tolerances are relative; atol scales with a and a*omega.
+
+    Parameters
+    ----------
+    rtol : float, default 1e-11
+        Relative tolerance of the integrator.
+    atol_scale : float, default 1e-12
+        Absolute tolerances are atol_scale * a [m] for positions and atol_scale * a omega
+        [m/s] for velocities (the Fortran DOP853 takes the smaller of the two).
+    escape_radius_factor : float, default 200.0
+        The escape sphere's radius in units of the body's largest semi-axis a.
+    method : str, default "dop853"
+        The integrator, a key of :data:`INTEGRATORS`.
+    """
 
     rtol: float = 1e-11
     atol_scale: float = 1e-12
@@ -41,7 +54,20 @@ class PropagationSettings:
 
 
 def normalized_to_si(state_n: np.ndarray, body: Ellipsoid) -> np.ndarray:
-    """Seed 003 Table 1 normalised rotating state (length a, time 1/omega) -> SI (6,)."""
+    """Seed 003 Table 1 normalised rotating state (length a, time 1/omega) -> SI (6,).
+
+    Parameters
+    ----------
+    state_n : array_like (6,)
+        Rotating-frame state in units of a (position) and a omega (velocity).
+    body : Ellipsoid
+        The body supplying a [m] and omega [rad/s].
+
+    Returns
+    -------
+    ndarray (6,)
+        Rotating-frame state, position [m] and velocity [m/s].
+    """
     s = np.asarray(state_n, dtype=float)
     a = body.a_m
     v = a * body.omega_rad_s
@@ -49,7 +75,22 @@ def normalized_to_si(state_n: np.ndarray, body: Ellipsoid) -> np.ndarray:
 
 
 def jacobi_integral(state: np.ndarray, gravity: GravityModel, omega_rad_s: float) -> np.ndarray:
-    """J = |v|^2/2 - omega^2 (x^2 + y^2)/2 - U for rotating states (N, 6) or (6,) [m^2/s^2]."""
+    """J = |v|^2/2 - omega^2 (x^2 + y^2)/2 - U for rotating states (N, 6) or (6,) [m^2/s^2].
+
+    Parameters
+    ----------
+    state : array_like (N, 6) or (6,)
+        Rotating-frame states, position [m] and velocity [m/s].
+    gravity : GravityModel
+        The field giving U.
+    omega_rad_s : float
+        Spin rate of the frame [rad/s].
+
+    Returns
+    -------
+    ndarray (N,) or float
+        Jacobi integral [m^2/s^2].
+    """
     s = np.asarray(state, dtype=float)
     r = s[..., :3]
     v = s[..., 3:]
@@ -61,6 +102,23 @@ def osculating_period_s(state: np.ndarray, body: Ellipsoid) -> float:
     """Two-body period of the inertial osculating orbit at the rotating state (6,) [s].
 
     Raises ValueError when the osculating orbit is not bound (energy >= 0).
+
+    Parameters
+    ----------
+    state : array_like (6,)
+        Rotating-frame state at t = 0, position [m] and velocity [m/s].
+    body : Ellipsoid
+        The body supplying mu [m^3/s^2] and omega [rad/s].
+
+    Returns
+    -------
+    float
+        2 pi sqrt(a^3 / mu) of the inertial osculating orbit [s].
+
+    Raises
+    ------
+    ValueError
+        If the osculating orbit is unbound (specific energy >= 0).
     """
     si = body_to_inertial(np.asarray(state, dtype=float), 0.0, body.omega_rad_s)
     r = float(np.linalg.norm(si[:3]))
@@ -89,6 +147,35 @@ def propagate(
     ``gravity`` is the body's field (the one force) or the whole :class:`Dynamics`, whose
     frame must spin with the body. ``settings.method`` picks the integrator from
     :data:`INTEGRATORS`.
+
+    Parameters
+    ----------
+    name : str
+        The orbiter's name, kept on the trajectory.
+    body : Ellipsoid
+        The body (surface for the impact event, spin rate, escape sphere).
+    gravity : GravityModel or Dynamics
+        The body's field, or the whole equations of motion in the body frame.
+    state0 : array_like (6,)
+        Initial state at t = 0, position [m] and velocity [m/s], body (rotating) frame.
+    duration_s : float
+        Time to propagate [s].
+    settings : PropagationSettings, optional
+        Integrator settings; the defaults when None.
+
+    Returns
+    -------
+    Trajectory
+        Body-frame trajectory over [0, t_end]; status "ok", "impact", "escape" or
+        "failed" (an initial state inside the body or outside the escape sphere gives a
+        zero-length "impact" or "escape" trajectory).
+
+    Raises
+    ------
+    UnknownNameError
+        If ``settings.method`` is not an integrator.
+    ValueError
+        If the dynamics' frame does not spin at the body's rate.
     """
     settings = settings or PropagationSettings()
     integrate = lookup(INTEGRATORS, settings.method, "integrator")

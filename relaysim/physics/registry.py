@@ -21,6 +21,15 @@ class UnknownNameError(KeyError, ValueError):
     A subclass of both KeyError (a failed mapping lookup) and ValueError (a bad argument
     value), so callers catching either keep working.
 
+    Parameters
+    ----------
+    what : str
+        What was looked up ("gravity model", "drop policy", ...).
+    name : object
+        The name given.
+    valid : iterable of str
+        The registry's names (stored sorted).
+
     Attributes
     ----------
     what : str

@@ -21,9 +21,18 @@ from .body import Ellipsoid
 class Site:
     """A surface site (compared and hashed by identity: it holds arrays).
 
-    ``lat_rad``, ``lon_rad``: planetocentric latitude/longitude [rad];
-    ``r_m``: body-frame position (3,) [m] on the ellipsoid;
-    ``normal``: outward unit normal (3,) [-], body frame.
+    Parameters
+    ----------
+    name : str
+        The site's (probe's) name.
+    lat_rad : float
+        Planetocentric latitude [rad].
+    lon_rad : float
+        Planetocentric longitude [rad].
+    r_m : ndarray (3,)
+        Position on the ellipsoid [m], body frame.
+    normal : ndarray (3,)
+        Outward unit normal [-], body frame.
     """
 
     name: str
@@ -48,6 +57,27 @@ def site_from_latlon(body: Ellipsoid, name: str, lat_rad: float, lon_rad: float)
 
     Raises ValueError naming the argument when lat_rad is outside [-pi/2, pi/2] or
     either angle is not finite.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body the site is on.
+    name : str
+        The site's name.
+    lat_rad : float
+        Planetocentric latitude [rad], in [-pi/2, pi/2].
+    lon_rad : float
+        Planetocentric longitude [rad], any finite value (kept as given).
+
+    Returns
+    -------
+    Site
+        The site, with read-only position (3,) [m] and outward unit normal (3,).
+
+    Raises
+    ------
+    ValueError
+        If an angle is not a finite real number, or lat_rad is outside [-pi/2, pi/2].
     """
     lat = _check_angle(lat_rad, "lat_rad")
     lon = _check_angle(lon_rad, "lon_rad")
@@ -83,6 +113,28 @@ def paper_layout(
     the two probes of a pair are on opposite sides of the spin axis. Longitudes are
     wrapped to (-pi, pi]. Default names are "p1" ... "p6" (probe k is "p{k+1}"), i.e.
     p1-p3 carry the drawn angles and p4-p6 their antipodal partners.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body the probes are on.
+    lats_rad : sequence of float, shape (3,)
+        The three latitudes lat_0, lat_1, lat_2 [rad].
+    rng : numpy.random.Generator
+        Source of the three longitudes theta_k (one ``uniform`` call).
+    names : sequence of str, optional
+        Six site names, in probe order; "p1" ... "p6" when None.
+
+    Returns
+    -------
+    list of Site
+        The six sites, probe k at index k.
+
+    Raises
+    ------
+    ValueError
+        If ``lats_rad`` is not of shape (3,), ``names`` does not hold six names, or a
+        latitude is outside [-pi/2, pi/2] or not finite.
     """
     lats = np.asarray(lats_rad, dtype=float)
     if lats.shape != (3,):
@@ -102,7 +154,20 @@ def paper_layout(
 
 
 def site_arrays(sites: Sequence[Site]) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (M, 3) [m] and outward unit normals (M, 3) of ``sites``, body frame."""
+    """Positions (M, 3) [m] and outward unit normals (M, 3) of ``sites``, body frame.
+
+    Parameters
+    ----------
+    sites : sequence of Site
+        M sites (may be empty).
+
+    Returns
+    -------
+    r_m : ndarray (M, 3)
+        Positions [m], body frame.
+    normals : ndarray (M, 3)
+        Outward unit normals [-], body frame.
+    """
     r = np.array([s.r_m for s in sites], dtype=float).reshape(-1, 3)
     n = np.array([s.normal for s in sites], dtype=float).reshape(-1, 3)
     return r, n

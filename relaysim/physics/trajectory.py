@@ -14,7 +14,20 @@ import numpy as np
 
 
 def rotate_z(v: np.ndarray, angle_rad: np.ndarray | float) -> np.ndarray:
-    """Rotate vectors v (N, 3) or (3,) about +z by angle_rad (N,) or scalar."""
+    """Rotate vectors v (N, 3) or (3,) about +z by angle_rad (N,) or scalar.
+
+    Parameters
+    ----------
+    v : array_like (N, 3) or (3,)
+        Vectors (any unit).
+    angle_rad : float or ndarray (N,)
+        Rotation angles [rad], counter-clockwise about +z; broadcast against v.
+
+    Returns
+    -------
+    ndarray (N, 3) or (3,)
+        Rz(angle) v, in the unit of v.
+    """
     v = np.asarray(v, dtype=float)
     c = np.cos(angle_rad)
     s = np.sin(angle_rad)
@@ -26,7 +39,24 @@ def rotate_z(v: np.ndarray, angle_rad: np.ndarray | float) -> np.ndarray:
 
 
 def body_to_inertial(state: np.ndarray, t_s: np.ndarray | float, omega_rad_s: float) -> np.ndarray:
-    """Rotating-frame states (N, 6) or (6,) [m, m/s] at t_s -> inertial states, same shape."""
+    """Rotating-frame states (N, 6) or (6,) [m, m/s] at t_s -> inertial states, same shape.
+
+    r_I = Rz(omega t) r_B, v_I = Rz(omega t) (v_B + omega z_hat x r_B).
+
+    Parameters
+    ----------
+    state : array_like (N, 6) or (6,)
+        Body-frame states, position [m] and velocity [m/s].
+    t_s : float or ndarray (N,)
+        Epochs [s] (the frames coincide at t = 0).
+    omega_rad_s : float
+        Spin rate of the body frame about +z [rad/s].
+
+    Returns
+    -------
+    ndarray (N, 6) or (6,)
+        Inertial states [m, m/s].
+    """
     state = np.asarray(state, dtype=float)
     r = state[..., :3]
     v = state[..., 3:]
@@ -36,7 +66,22 @@ def body_to_inertial(state: np.ndarray, t_s: np.ndarray | float, omega_rad_s: fl
 
 
 def inertial_to_body(state: np.ndarray, t_s: np.ndarray | float, omega_rad_s: float) -> np.ndarray:
-    """Inverse of :func:`body_to_inertial`."""
+    """Inverse of :func:`body_to_inertial`.
+
+    Parameters
+    ----------
+    state : array_like (N, 6) or (6,)
+        Inertial states, position [m] and velocity [m/s].
+    t_s : float or ndarray (N,)
+        Epochs [s] (the frames coincide at t = 0).
+    omega_rad_s : float
+        Spin rate of the body frame about +z [rad/s].
+
+    Returns
+    -------
+    ndarray (N, 6) or (6,)
+        Body-frame (rotating) states [m, m/s].
+    """
     state = np.asarray(state, dtype=float)
     ang = -omega_rad_s * np.asarray(t_s, dtype=float)
     r = rotate_z(state[..., :3], ang)
@@ -49,11 +94,31 @@ def inertial_to_body(state: np.ndarray, t_s: np.ndarray | float, omega_rad_s: fl
 class Trajectory:
     """A propagated orbit: dense rotating-frame state on [t0_s, t_end_s].
 
-    ``status`` is ``"ok"`` (ran the full duration), ``"impact"`` (met the surface at
-    t_end_s) or ``"escape"`` (left the escape sphere at t_end_s); ``message`` says more.
-    ``t_nodes_s`` are the integrator's step times (N,), ``y_nodes`` the states there (N, 6).
-    ``interpolant`` maps times (N,) [s] to rotating-frame states (N, 6) between the nodes
-    (None for a trajectory of one instant, e.g. one that starts inside the body).
+    Parameters
+    ----------
+    name : str
+        The orbiter's name.
+    omega_rad_s : float
+        Spin rate of the body (rotating) frame about +z [rad/s].
+    t0_s : float
+        Start time [s].
+    t_end_s : float
+        End time [s] (the event time after an impact or escape).
+    status : str
+        ``"ok"`` (ran the full duration), ``"impact"`` (met the surface at t_end_s) or
+        ``"escape"`` (left the escape sphere at t_end_s); :func:`~relaysim.physics.
+        propagate.propagate` also gives ``"failed"`` when the integrator fails.
+    message : str
+        Says more about the status.
+    t_nodes_s : ndarray (N,)
+        The integrator's step times [s].
+    y_nodes : ndarray (N, 6)
+        The states there, position [m] and velocity [m/s], body frame.
+    interpolant : callable, optional
+        Maps times (N,) [s] to rotating-frame states (N, 6) between the nodes (None for a
+        trajectory of one instant, e.g. one that starts inside the body).
+    nfev : int, default 0
+        Right-hand-side evaluations of the propagation.
     """
 
     name: str
@@ -68,7 +133,24 @@ class Trajectory:
     nfev: int = 0
 
     def state(self, t_s: np.ndarray | float) -> np.ndarray:
-        """Rotating-frame state at t_s: scalar -> (6,), (N,) -> (N, 6) [m, m/s]."""
+        """Rotating-frame state at t_s: scalar -> (6,), (N,) -> (N, 6) [m, m/s].
+
+        Parameters
+        ----------
+        t_s : float or ndarray (N,)
+            Times [s] in [t0_s, t_end_s] (1e-9 s slack); any time for a trajectory of one
+            instant, which returns its one state.
+
+        Returns
+        -------
+        ndarray (6,) or (N, 6)
+            Position [m] and velocity [m/s], body frame.
+
+        Raises
+        ------
+        ValueError
+            If a time is outside the trajectory.
+        """
         t = np.asarray(t_s, dtype=float)
         if self.interpolant is None:  # a trajectory of one instant (e.g. started inside)
             y = np.broadcast_to(self.y_nodes[0], t.shape + (6,)).copy()
@@ -80,35 +162,103 @@ class Trajectory:
         return self.interpolant(t.ravel()).reshape(t.shape + (6,))
 
     def position(self, t_s: np.ndarray | float) -> np.ndarray:
-        """Rotating-frame position at t_s: scalar -> (3,), (N,) -> (N, 3) [m]."""
+        """Rotating-frame position at t_s: scalar -> (3,), (N,) -> (N, 3) [m].
+
+        Parameters
+        ----------
+        t_s : float or ndarray (N,)
+            Times [s] in [t0_s, t_end_s].
+
+        Returns
+        -------
+        ndarray (3,) or (N, 3)
+            Position [m], body frame.
+
+        Raises
+        ------
+        ValueError
+            If a time is outside the trajectory.
+        """
         return self.state(t_s)[..., :3]
 
     def state_inertial(self, t_s: np.ndarray | float) -> np.ndarray:
-        """Inertial state at t_s (frame = body frame at t=0): (6,) or (N, 6) [m, m/s]."""
+        """Inertial state at t_s (frame = body frame at t=0): (6,) or (N, 6) [m, m/s].
+
+        Parameters
+        ----------
+        t_s : float or ndarray (N,)
+            Times [s] in [t0_s, t_end_s].
+
+        Returns
+        -------
+        ndarray (6,) or (N, 6)
+            Position [m] and velocity [m/s], inertial.
+
+        Raises
+        ------
+        ValueError
+            If a time is outside the trajectory.
+        """
         return body_to_inertial(self.state(t_s), t_s, self.omega_rad_s)
 
     def position_inertial(self, t_s: np.ndarray | float) -> np.ndarray:
-        """Inertial position at t_s: (3,) or (N, 3) [m]."""
+        """Inertial position at t_s: (3,) or (N, 3) [m].
+
+        Parameters
+        ----------
+        t_s : float or ndarray (N,)
+            Times [s] in [t0_s, t_end_s].
+
+        Returns
+        -------
+        ndarray (3,) or (N, 3)
+            Position [m], inertial.
+
+        Raises
+        ------
+        ValueError
+            If a time is outside the trajectory.
+        """
         return self.state_inertial(t_s)[..., :3]
 
     @property
     def duration_s(self) -> float:
+        """Length t_end_s - t0_s of the trajectory [s]."""
         return self.t_end_s - self.t0_s
 
     def sample_times(self, step_s: float) -> np.ndarray:
-        """Uniform times from t0_s to t_end_s inclusive, spacing <= step_s, (N,) [s]."""
+        """Uniform times from t0_s to t_end_s inclusive, spacing <= step_s, (N,) [s].
+
+        Parameters
+        ----------
+        step_s : float
+            Largest spacing [s], > 0.
+
+        Returns
+        -------
+        ndarray (N,)
+            ceil(duration / step_s) + 1 times (at least 2) [s].
+        """
         n = max(int(np.ceil(self.duration_s / step_s)), 1)
         return np.linspace(self.t0_s, self.t_end_s, n + 1)
 
 
 class QuinticHermite:
-    """Quintic Hermite interpolation of states from positions, velocities and
-    accelerations at the nodes, evaluated vectorised.
+    """Quintic Hermite interpolation of states from r, v and a at the nodes, vectorised.
 
     Between two nodes the position is the unique quintic matching r, v and a at both ends
     (error O(h^6)); the velocity is its derivative (O(h^5)). Used with integrators that
-    give no dense output of their own. Nodes t (N,) [s], states y (N, 6) [m, m/s],
-    accelerations acc (N, 3) [m/s^2].
+    give no dense output of their own. Calling it with times (M,) [s] gives states (M, 6);
+    times outside the nodes are extrapolated from the first or last interval.
+
+    Parameters
+    ----------
+    t : ndarray (N,)
+        Increasing node times [s].
+    y : ndarray (N, 6)
+        States at the nodes, position [m] and velocity [m/s].
+    acc : ndarray (N, 3)
+        Accelerations at the nodes [m/s^2].
     """
 
     def __init__(self, t: np.ndarray, y: np.ndarray, acc: np.ndarray):
@@ -145,6 +295,18 @@ class StackedDop853:
     scipy's OdeSolution loops in Python over the segments a call touches; stacking the
     coefficients once makes evaluation at 1e5-1e6 times a few numpy operations. The
     polynomial is scipy's own (``Dop853DenseOutput._call_impl``), evaluated identically.
+    Calling it with times (M,) [s] gives states (M, 6).
+
+    Parameters
+    ----------
+    t_old : ndarray (S,)
+        Start time of each of the S segments, increasing [s].
+    h : ndarray (S,)
+        Step size of each segment [s].
+    y_old : ndarray (S, 6)
+        State at each segment's start [m, m/s].
+    coef : ndarray (K, S, 6)
+        The K dense-output coefficients of each segment (scipy's ``F``, reversed).
     """
 
     def __init__(self, t_old, h, y_old, coef):
@@ -152,6 +314,19 @@ class StackedDop853:
 
     @classmethod
     def build(cls, sol) -> StackedDop853 | None:
+        """Stack the segments of a solve_ivp dense output, or None if it is not all DOP853.
+
+        Parameters
+        ----------
+        sol : scipy.integrate.OdeSolution
+            The ``sol`` of a ``solve_ivp(..., method="DOP853", dense_output=True)`` result.
+
+        Returns
+        -------
+        StackedDop853 or None
+            The stacked interpolant; None when ``sol`` has no interpolants or any of them
+            is not a ``Dop853DenseOutput``.
+        """
         interps = getattr(sol, "interpolants", None)
         if not interps or any(type(p).__name__ != "Dop853DenseOutput" for p in interps):
             return None

@@ -25,6 +25,18 @@ def elevation_rad(site: Site, r_orbiter_m: np.ndarray) -> np.ndarray:
 
     Returns (N,) or a scalar array: asin(n_hat . (r_o - r_p) / |r_o - r_p|), in
     [-pi/2, pi/2]. Points at the site itself give nan.
+
+    Parameters
+    ----------
+    site : Site
+        The observing site (position and outward normal, body frame).
+    r_orbiter_m : array_like (N, 3) or (3,)
+        Points [m], body frame.
+
+    Returns
+    -------
+    ndarray (N,) or 0-d ndarray
+        Elevation above the site's tangent plane [rad].
     """
     return elevation_many_rad(site.r_m[None, :], site.normal[None, :], r_orbiter_m)[0]
 
@@ -36,6 +48,21 @@ def elevation_many_rad(
 
     r_sites_m (M, 3) [m] and normals (M, 3) unit outward normals, body frame.
     Returns (M, N) (or (M,) for a single point (3,)).
+
+    Parameters
+    ----------
+    r_sites_m : ndarray (M, 3)
+        Site positions [m], body frame.
+    normals : ndarray (M, 3)
+        Outward unit normals of the sites [-], body frame.
+    r_orbiter_m : array_like (N, 3) or (3,)
+        Points [m], body frame.
+
+    Returns
+    -------
+    ndarray (M, N) or (M,)
+        Elevation [rad] in [-pi/2, pi/2] of each point from each site; nan for a point
+        at a site.
     """
     r_o = np.asarray(r_orbiter_m, dtype=float)
     d = r_o[None, ...] - r_sites_m.reshape((-1,) + (1,) * (r_o.ndim - 1) + (3,))
@@ -64,6 +91,20 @@ def segment_clear(
     then blocked exactly when the other end is below the site's tangent plane (for
     an endpoint on the surface, B has the sign of n_hat . (q - p)). The chord between
     two distinct surface points of an ellipsoid always passes through the interior.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The occluding body.
+    p_m, q_m : array_like (N, 3) or (3,)
+        Segment endpoints [m], body frame (broadcast against each other).
+    surface_tol_m : float, default 1e-3
+        Endpoints within this height of the surface are snapped onto it [m].
+
+    Returns
+    -------
+    ndarray of bool (N,) or 0-d
+        True where the segment is clear of the interior.
     """
     axes = body.semi_axes_m
     p = np.asarray(p_m, dtype=float) / axes
@@ -87,8 +128,25 @@ def segment_clear(
 
 
 def on_surface(body: Ellipsoid, r_m: np.ndarray, surface_tol_m: float = 1e-3) -> np.ndarray:
-    """True where body-frame points r_m (N, 3) [m] lie within surface_tol_m of the surface
-    (the band that :func:`segment_clear` snaps onto it). Returns bool (N,)."""
+    """True where body-frame points r_m (N, 3) [m] lie within surface_tol_m of the surface.
+
+    The band is the one :func:`segment_clear` snaps onto the surface:
+    |x^2/a^2 + y^2/b^2 + z^2/c^2 - 1| <= 2 surface_tol_m / a.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The body.
+    r_m : array_like (N, 3) or (3,)
+        Points [m], body frame (a single point is treated as (1, 3)).
+    surface_tol_m : float, default 1e-3
+        Height tolerance [m].
+
+    Returns
+    -------
+    ndarray of bool (N,)
+        True for points in the band.
+    """
     f = np.sum((np.asarray(r_m, dtype=float).reshape(-1, 3) / body.semi_axes_m) ** 2, axis=1)
     return np.abs(f - 1.0) <= 2.0 * surface_tol_m / body.a_m
 
@@ -99,8 +157,9 @@ def visible_site_pairs(
     surface_tol_m: float = 1e-3,
     chunk_pairs: int = 1_000_000,
 ) -> np.ndarray:
-    """Index pairs (K, 2), i < j, of the sites r_sites_m (M, 3) [m] with a clear line of
-    sight between them (:func:`segment_clear`), sorted by (i, j).
+    """Index pairs (K, 2), i < j, of the sites r_sites_m (M, 3) [m] with a clear line of sight.
+
+    Line of sight as :func:`segment_clear`; pairs sorted by (i, j).
 
     Cost O(M log M) plus the output when every site is on the surface: the
     chord between two surface points f(P) = f(Q) = 0 has min f = -|Q - P|^2 / 4 < 0 at
@@ -108,6 +167,22 @@ def visible_site_pairs(
     each other, and those are found by grouping equal rows. Otherwise (a site above or
     below the surface) every pair is tested by :func:`segment_clear`, ``chunk_pairs`` at
     a time (quadratic time, memory bounded).
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The occluding body.
+    r_sites_m : array_like (M, 3)
+        Site positions [m], body frame.
+    surface_tol_m : float, default 1e-3
+        Surface snapping tolerance [m] (as :func:`segment_clear`).
+    chunk_pairs : int, default 1_000_000
+        Pairs tested per call in the general (off-surface) case.
+
+    Returns
+    -------
+    ndarray of int64 (K, 2)
+        Site index pairs (i, j), i < j, sorted; (0, 2) when fewer than two sites.
     """
     r = np.asarray(r_sites_m, dtype=float).reshape(-1, 3)
     m = len(r)
@@ -143,6 +218,19 @@ def sites_see_each_other(body: Ellipsoid, site_a: Site, site_b: Site) -> bool:
 
     On the convex ellipsoid this is False for any two distinct sites (the chord passes
     through the interior) and True for coincident sites; kept as the general test.
+
+    Parameters
+    ----------
+    body : Ellipsoid
+        The occluding body.
+    site_a, site_b : Site
+        The two sites.
+
+    Returns
+    -------
+    bool
+        Whether the segment between them is clear (:func:`segment_clear`, default
+        tolerance).
     """
     return bool(segment_clear(body, site_a.r_m, site_b.r_m))
 

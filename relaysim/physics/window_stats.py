@@ -26,6 +26,24 @@ class WindowStats:
     above the surface (Ellipsoid.altitude_approx_m) [m]; radii its distance from the
     centre [m]; "visible" statistics are time-weighted over the windows (nan when there
     are none; altitudes nan when no body is given).
+
+    Parameters
+    ----------
+    visible_fraction : float
+        Total window length / duration_s (0 without windows).
+    n_windows : int
+        Number of windows.
+    mean_window_s, max_window_s : float
+        Mean and longest window length [s].
+    max_gap_s : float
+        Longest time without contact [s], including before the first and after the last
+        window (duration_s without windows).
+    mean_range_visible_m, min_range_visible_m, max_range_visible_m : float
+        Orbiter-site distance while visible [m].
+    mean_altitude_visible_m, min_altitude_visible_m, max_altitude_visible_m : float
+        Orbiter's radial altitude while visible [m].
+    mean_radius_visible_m : float
+        Orbiter's mean distance from the centre while visible [m].
     """
 
     visible_fraction: float
@@ -82,8 +100,28 @@ def _refine_extremum(f, t, values, group, n_groups: int, sign: float) -> np.ndar
 def window_stats(
     traj, site: Site, windows: np.ndarray, duration_s: float, body: Ellipsoid | None = None
 ) -> WindowStats:
-    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s];
-    see :func:`window_stats_many`."""
+    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s].
+
+    See :func:`window_stats_many`.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame] and ``t0_s``.
+    site : Site
+        The site (body frame).
+    windows : ndarray (K, 2)
+        The site's windows [start_s, end_s] [s].
+    duration_s : float
+        Length of the span the statistics cover [s].
+    body : Ellipsoid, optional
+        For the altitudes; nan altitudes when None.
+
+    Returns
+    -------
+    WindowStats
+        The site's statistics.
+    """
     return window_stats_many(traj, [site], [windows], duration_s, body)[0]
 
 
@@ -104,6 +142,31 @@ def window_stats_many(
     radius while visible are sampled at 65 points per window and time-weighted by the
     trapezoid rule (the means); the minimum and maximum range are refined by golden
     section around the best sample (to 1 ms), altitude extremes are the sampled ones.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame] and ``t0_s``.
+    sites : sequence of Site
+        The M sites (body frame).
+    windows : sequence of ndarray (K_m, 2)
+        One array of windows [start_s, end_s] [s] per site.
+    duration_s : float
+        Length of the span the statistics cover [s].
+    body : Ellipsoid, optional
+        For the altitudes; nan altitudes when None.
+    chunk_windows : int, default 20_000
+        About this many windows are processed at once.
+
+    Returns
+    -------
+    list of WindowStats
+        One per site, in order.
+
+    Raises
+    ------
+    ValueError
+        If ``windows`` does not hold one array per site.
     """
     w_all = [np.asarray(w, dtype=float).reshape(-1, 2) for w in windows]
     if len(w_all) != len(sites):

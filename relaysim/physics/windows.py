@@ -48,6 +48,16 @@ def position_evaluator(traj) -> Callable[[np.ndarray], np.ndarray]:
 
     (:class:`~relaysim.physics.trajectory.Trajectory` evaluates its dense output
     vectorised; this adapter also accepts stubs with only ``position``.)
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        Anything with ``position(t_s)`` [m, body frame].
+
+    Returns
+    -------
+    callable
+        t_s (N,) [s] -> positions (N, 3) [m], body frame.
     """
     return lambda t: np.asarray(traj.position(np.asarray(t, dtype=float))).reshape(-1, 3)
 
@@ -69,9 +79,25 @@ def _node_rates_rad_s(traj) -> np.ndarray | None:
 
 
 def default_step_s(traj, fraction: float = 1.0 / 200.0) -> float:
-    """Shortest bracketing step [s]: ``fraction`` of the shortest of the spin period and
-    the local orbital periods 2 pi / rate (rates of :func:`_node_rates_rad_s`) at the
-    trajectory's integrator nodes ``y_nodes`` (N, 6), when it has them.
+    """Shortest bracketing step [s] over the trajectory.
+
+    ``fraction`` of the shortest of the spin period and the local orbital periods
+    2 pi / rate (rates of :func:`_node_rates_rad_s`) at the trajectory's integrator nodes
+    ``y_nodes`` (N, 6), when it has them.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    fraction : float, default 1/200
+        Fraction of the shortest period.
+
+    Returns
+    -------
+    float
+        The step [s]; (t_end_s - t0_s) / 200 when no rate is > 0 (a non-spinning body
+        without nodes).
     """
     rates = _node_rates_rad_s(traj)
     rate = abs(float(traj.omega_rad_s)) if rates is None else float(np.max(rates))
@@ -87,6 +113,26 @@ def bracket_grid_s(traj, step_s: float | None = None, fraction: float = 1.0 / 20
     integrator step [t_k, t_k+1] the spacing is ``fraction`` of 2 pi / (the faster
     angular rate at its two ends, :func:`default_step_s`'s rates), never above
     ``fraction`` of the spin period; without integrator nodes, uniform at the default.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    step_s : float, optional
+        Uniform spacing bound [s]; None for the adaptive grid.
+    fraction : float, default 1/200
+        Fraction of the local period per sample (adaptive grid and default step).
+
+    Returns
+    -------
+    ndarray (N,)
+        Increasing sample times [s], first t0_s, last t_end_s.
+
+    Raises
+    ------
+    ValueError
+        If the uniform step (given or default) is not > 0.
     """
     t0, t1 = float(traj.t0_s), float(traj.t_end_s)
     rates = _node_rates_rad_s(traj) if step_s is None else None
@@ -181,6 +227,33 @@ def find_windows_many(
     traj.t_end_s ends there. Edges are accurate to tol_s [s]. The orbiter is evaluated
     once on the bracketing grid; sites are processed in chunks of at most
     ``chunk_elements`` (sites x samples), so memory stays bounded for many sites.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    sites : sequence of Site
+        The M sites (body frame).
+    mask_rad : float, default 0.0
+        Elevation mask [rad], in (-pi/2, pi/2).
+    step_s : float, optional
+        Bracketing step [s]; None for the adaptive grid of :func:`bracket_grid_s`.
+    tol_s : float, default 1e-4
+        Accuracy of the window edges [s], > 0.
+    chunk_elements : int, default GRID_CHUNK_ELEMENTS
+        Sites x samples evaluated at once.
+
+    Returns
+    -------
+    list of ndarray (K_m, 2)
+        Per site, in order, the windows [start_s, end_s] [s]; empty (0, 2) arrays for a
+        trajectory of zero length, an empty list for no sites.
+
+    Raises
+    ------
+    ValueError
+        If tol_s is not > 0, mask_rad is not in (-pi/2, pi/2), or a step is not > 0.
     """
     if not tol_s > 0.0:
         raise ValueError(f"tol_s must be > 0, got {tol_s}")
@@ -285,7 +358,32 @@ def _pair_edges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
 def find_windows(
     traj, site: Site, mask_rad: float = 0.0, step_s: float | None = None, tol_s: float = 1e-4
 ) -> np.ndarray:
-    """Contact windows (K, 2) [start_s, end_s] of one site; see :func:`find_windows_many`."""
+    """Contact windows (K, 2) [start_s, end_s] of one site; see :func:`find_windows_many`.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    site : Site
+        The site (body frame).
+    mask_rad : float, default 0.0
+        Elevation mask [rad], in (-pi/2, pi/2).
+    step_s : float, optional
+        Bracketing step [s]; None for the adaptive grid.
+    tol_s : float, default 1e-4
+        Accuracy of the window edges [s], > 0.
+
+    Returns
+    -------
+    ndarray (K, 2)
+        Sorted, disjoint windows [start_s, end_s] [s].
+
+    Raises
+    ------
+    ValueError
+        As :func:`find_windows_many`.
+    """
     return find_windows_many(traj, [site], mask_rad, step_s, tol_s)[0]
 
 
@@ -302,6 +400,27 @@ def sample_windows_many(
     A window runs from its first to its last sample with elevation - mask > 0, so each
     edge is late/early by less than step_s. Samples up to t_stop_s (default t_end_s).
     Returns one (K, 2) [start_s, end_s] array per site.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    sites : sequence of Site
+        The M sites (body frame).
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+    step_s : float, default 1.0
+        Sampling step [s].
+    t_stop_s : float, optional
+        Last time sampled [s] (capped at t_end_s); t_end_s when None.
+    chunk : int, default 1_000_000
+        Sample times evaluated at once.
+
+    Returns
+    -------
+    list of ndarray (K_m, 2)
+        Per site, windows [first, last visible sample] [s].
     """
     pos_fn = position_evaluator(traj)
     r_sites, normals = site_arrays(sites)
@@ -324,7 +443,27 @@ def sample_windows_many(
 def sample_windows(
     traj, site: Site, mask_rad: float = 0.0, step_s: float = 1.0, t_stop_s: float | None = None
 ) -> np.ndarray:
-    """Brute-force windows (K, 2) of one site; see :func:`sample_windows_many`."""
+    """Brute-force windows (K, 2) of one site; see :func:`sample_windows_many`.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    site : Site
+        The site (body frame).
+    mask_rad : float, default 0.0
+        Elevation mask [rad].
+    step_s : float, default 1.0
+        Sampling step [s].
+    t_stop_s : float, optional
+        Last time sampled [s] (capped at t_end_s); t_end_s when None.
+
+    Returns
+    -------
+    ndarray (K, 2)
+        Windows [first, last visible sample] [s].
+    """
     return sample_windows_many(traj, [site], mask_rad, step_s, t_stop_s)[0]
 
 
