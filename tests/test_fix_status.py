@@ -23,7 +23,8 @@ from relaysim.estimation.trilateration import (
     three_sphere_batch,
     trilaterate,
 )
-from relaysim.network.ranging import STATUS_CAUSES, RangingConfig, simulate_ranging
+from relaysim.network.ranging import RangingConfig, simulate_ranging
+from relaysim.network.ranging_notes import STATUS_CAUSES
 from relaysim.physics.constants import C_M_S
 from relaysim.physics.lighttime import two_way_light_time
 from relaysim.physics.trajectory import Trajectory

@@ -236,7 +236,8 @@ ROUND_ROBIN_NOTE = (
 
 
 def test_ranging_notes_on_settings_alone():
-    from relaysim.network.ranging import RangingResult, ranging_notes
+    from relaysim.network.ranging import RangingResult
+    from relaysim.network.ranging_notes import ranging_notes
 
     # round-robin, interval 60 s, 3 anchors: ranges 2 x 60 = 120 s apart
     rr = RangingConfig()
@@ -274,7 +275,8 @@ def test_ranging_notes_on_settings_alone():
 
 def test_ranging_notes_on_a_run():
     from relaysim.estimation.measurements import RangeRecord
-    from relaysim.network.ranging import STATUS_CAUSES, RangingResult, ranging_notes
+    from relaysim.network.ranging import RangingResult
+    from relaysim.network.ranging_notes import STATUS_CAUSES, ranging_notes
 
     rec = RangeRecord(0.0, 1.0, 0.5, "relay", "p1", (0, 0, 0), (0, 0, 0), (0, 0, 0), 0.0, 1, 1)
     sim = RangingConfig(schedule="simultaneous", interval_s=20.0)

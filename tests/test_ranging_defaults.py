@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from relaysim.estimation.snapshot import MAX_EPOCH_SPREAD_S
-from relaysim.network.ranging import RangingConfig, ranging_notes
+from relaysim.network.ranging import RangingConfig
+from relaysim.network.ranging_notes import ranging_notes
 from relaysim.runner.run import render_summary, run_scenario
 from relaysim.scenario.load import load_scenario
 

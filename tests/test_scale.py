@@ -19,8 +19,9 @@ from relaysim.output.visibility_tables import LOS_LIST_MAX, sites_frame
 from relaysim.physics.body import Ellipsoid
 from relaysim.physics.surface import Site, site_from_latlon
 from relaysim.physics.visibility import segment_clear, visible_site_pairs
+from relaysim.physics.window_grid import bracket_grid_s
 from relaysim.physics.window_stats import window_stats, window_stats_many
-from relaysim.physics.windows import bracket_grid_s, find_windows_many
+from relaysim.physics.windows import find_windows_many
 from relaysim.runner.result import RunState
 from relaysim.runner.run import propagate_all
 from relaysim.runner.stages import stage_visibility

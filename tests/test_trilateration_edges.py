@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 import relaysim.estimation.trilateration as tri
+from relaysim.estimation.direct import _solve_sym3
 from relaysim.estimation.fixes import FIX_STATUSES, BatchFixResult, FixResult
 from relaysim.estimation.least_squares import least_squares_batch, least_squares_fix
 from relaysim.estimation.trilateration import (
-    _solve_sym3,
     gauss_newton_batch,
     lls_batch,
     three_sphere_batch,

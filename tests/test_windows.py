@@ -12,16 +12,15 @@ from relaysim.physics.gravity import gravity_model
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s, propagate
 from relaysim.physics.surface import paper_layout, site_from_latlon
 from relaysim.physics.visibility import elevation_rad
-from relaysim.physics.window_stats import window_stats, window_stats_many
-from relaysim.physics.windows import (
+from relaysim.physics.window_grid import (
     bracket_grid_s,
     default_step_s,
-    find_windows,
-    find_windows_many,
     position_evaluator,
     sample_windows,
     sample_windows_many,
 )
+from relaysim.physics.window_stats import window_stats, window_stats_many
+from relaysim.physics.windows import find_windows, find_windows_many
 
 
 class CircularEquatorialOrbit:

@@ -10,7 +10,8 @@ import time
 from collections.abc import Sequence
 
 from ..physics.surface import Site
-from ..physics.windows import find_windows_many, sample_windows_many
+from ..physics.window_grid import sample_windows_many
+from ..physics.windows import find_windows_many
 
 
 def benchmark_windows(

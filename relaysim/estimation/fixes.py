@@ -9,6 +9,7 @@ when a range sigma is given, the residual RMS) are computed at the final estimat
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -211,6 +212,40 @@ def _concat(parts: list[BatchFixResult]) -> BatchFixResult:
         condition=np.concatenate([r.condition for r in parts]),
         residual_rms_m=np.concatenate([r.residual_rms_m for r in parts]),
     )
+
+
+CHUNK_FIXES = 4096
+"""Fixes per chunk of the batch solvers: keeps the work arrays in cache (about 3x faster
+than one pass over a large batch, whose fresh arrays cost page faults)."""
+
+
+def _chunked(impl, anchors_m, ranges_m, per_fix: dict, kwargs: dict, workers: int):
+    """Run impl on chunks of CHUNK_FIXES fixes (in `workers` threads) and concatenate.
+
+    per_fix: keyword arrays with a leading batch axis (B, 3) to be split with the fixes.
+    """
+    p, r = _check(anchors_m, ranges_m)
+    bsz = p.shape[0]
+    per = {
+        k: (None if v is None else np.broadcast_to(np.asarray(v, dtype=float), (bsz, 3)))
+        for k, v in per_fix.items()
+    }
+    if bsz <= CHUNK_FIXES:
+        return impl(p, r, **per, **kwargs)
+    bounds = list(range(0, bsz, CHUNK_FIXES)) + [bsz]
+
+    def run(i):
+        lo, hi = bounds[i], bounds[i + 1]
+        sub = {k: (None if v is None else v[lo:hi]) for k, v in per.items()}
+        return impl(p[lo:hi], r[lo:hi], **sub, **kwargs)
+
+    n = len(bounds) - 1
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(run, range(n)))
+    else:
+        parts = [run(i) for i in range(n)]
+    return _concat(parts)
 
 
 __all__ = ["FIX_STATUSES", "FixResult", "BatchFixResult"]

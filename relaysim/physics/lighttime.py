@@ -167,6 +167,30 @@ class LightTimeResult:
         return self.two_way_range_m - self.true_range_m
 
 
+def _uplink(r_pb, r_o_tx, t_tx, w, iterations):
+    """Uplink light time dt_up (N,) [s] by fixed point (the probe moves with the body at
+    |omega x r_p|) and its last residual (N,) [s]."""
+    dt_up = np.linalg.norm(rotate_z(r_pb, w * t_tx) - r_o_tx, axis=-1) / C_M_S
+    for _ in range(iterations):
+        dt_up = np.linalg.norm(rotate_z(r_pb, w * (t_tx + dt_up)) - r_o_tx, axis=-1) / C_M_S
+    r_p_i = rotate_z(r_pb, w * (t_tx + dt_up))
+    return dt_up, np.abs(np.linalg.norm(r_p_i - r_o_tx, axis=-1) / C_M_S - dt_up)
+
+
+def _downlink(traj, r_p_reply, r_o_tx, t_tx, dt_up, d, iterations):
+    """Downlink light time dt_down (N,) [s] by fixed point (the orbiter moves at
+    |v_inertial|), the orbiter's inertial position at reception (N, 3) [m] and the last
+    update's size (N,) [s], which bounds the remaining error (contraction |v|/c)."""
+    dt_down = np.linalg.norm(r_p_reply - r_o_tx, axis=-1) / C_M_S
+    res_down = np.zeros(len(t_tx))
+    for _ in range(iterations):
+        r_o_rx = np.atleast_2d(traj.position_inertial(t_tx + (dt_up + d + dt_down)))
+        new = np.linalg.norm(r_o_rx - r_p_reply, axis=-1) / C_M_S
+        res_down = np.abs(new - dt_down)
+        dt_down = new
+    return dt_down, r_o_rx, res_down
+
+
 def two_way_light_time(
     traj: Trajectory,
     r_probe_b_m: np.ndarray,
@@ -223,25 +247,12 @@ def two_way_light_time(
     if r_o_tx.ndim == 1:
         r_o_tx = r_o_tx[None, :]
 
-    # Uplink: fixed point on dt_up (the probe moves with the body at |omega x r_p|).
-    dt_up = np.linalg.norm(rotate_z(r_pb, w * t_tx) - r_o_tx, axis=-1) / C_M_S
-    for _ in range(iterations):
-        dt_up = np.linalg.norm(rotate_z(r_pb, w * (t_tx + dt_up)) - r_o_tx, axis=-1) / C_M_S
+    dt_up, res_up = _uplink(r_pb, r_o_tx, t_tx, w, iterations)
     t1 = t_tx + dt_up
     r_p_i = rotate_z(r_pb, w * (t_tx + dt_up))
     r_p_i2 = rotate_z(r_pb, w * (t_tx + dt_up + d))  # probe at reply
-    res_up = np.abs(np.linalg.norm(r_p_i - r_o_tx, axis=-1) / C_M_S - dt_up)
-
-    # Downlink: fixed point on dt_down (the orbiter moves at |v_inertial|). The last
-    # update's size bounds the remaining error (contraction factor |v|/c).
     t2 = t_tx + dt_up + d
-    dt_down = np.linalg.norm(r_p_i2 - r_o_tx, axis=-1) / C_M_S
-    res_down = np.zeros(n)
-    for _ in range(iterations):
-        r_o_rx = np.atleast_2d(traj.position_inertial(t_tx + (dt_up + d + dt_down)))
-        new = np.linalg.norm(r_o_rx - r_p_i2, axis=-1) / C_M_S
-        res_down = np.abs(new - dt_down)
-        dt_down = new
+    dt_down, r_o_rx, res_down = _downlink(traj, r_p_i2, r_o_tx, t_tx, dt_up, d, iterations)
     t_rx = t2 + dt_down
     tag_off = time_tag_offset_s(time_tag, dt_up, d, dt_down)
     t_tag = t_tx + tag_off

@@ -15,7 +15,8 @@ import numpy as np
 
 from .body import Ellipsoid
 from .surface import Site, site_arrays
-from .windows import _golden_max, position_evaluator
+from .window_grid import position_evaluator
+from .windows import _golden_max
 
 
 @dataclass(frozen=True)

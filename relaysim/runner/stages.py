@@ -97,7 +97,8 @@ def stage_ranging(result: RunState) -> None:
         return SKIPPED
     import numpy as np
 
-    from ..network.ranging import ranging_notes, simulate_ranging
+    from ..network.ranging import simulate_ranging
+    from ..network.ranging_notes import ranging_notes
     from ..output.ranging_tables import fixes_frame, ranges_frame
 
     trajs = {n: t for n, t in result.trajectories.items() if t.duration_s > 0}
