@@ -219,10 +219,10 @@ def test_vet_gates_residuals_and_the_side_of_the_probes():
 
 
 def _fix(status, kind="orbiter", message=""):
-    from relaysim.estimation.snapshot import FixRecord
+    from relaysim.estimation.fixes import FixResult
 
-    return FixRecord(0.0, "relay", kind, "gauss-newton", 3, 1.0, 1.0, 1.0, status, 1,
-                     (0.0, 0.0, 0.0), message)  # fmt: skip
+    return FixResult(np.zeros(3), status, message, "gauss-newton", 1, 3, 1.0, 1.0, 1.0, 0.0,
+                     t_s=0.0, target="relay", kind=kind, error_m=1.0)  # fmt: skip
 
 
 ROUND_ROBIN_NOTE = (
@@ -579,7 +579,7 @@ def test_probe_positions_of_any_three_element_shape():
     res, _, _ = _kin_run(windows, sites=sites, schedule="simultaneous", interval_s=20.0)
     ref, _, _ = _kin_run(windows, schedule="simultaneous", interval_s=20.0)
     assert [r.measured_range_m for r in res.ranges] == [r.measured_range_m for r in ref.ranges]
-    assert [f.position_m for f in res.fixes] == [f.position_m for f in ref.fixes]
+    assert [tuple(f.position_m) for f in res.fixes] == [tuple(f.position_m) for f in ref.fixes]
 
 
 @settings(max_examples=60, deadline=None)

@@ -9,6 +9,7 @@ when a range sigma is given, the residual RMS) are computed at the final estimat
 
 from __future__ import annotations
 
+import math
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -21,7 +22,12 @@ FIX_STATUSES = ("ok", "degenerate", "not-converged", "too-few-anchors")
 
 @dataclass(frozen=True)
 class FixResult:
-    """One position fix. position_m (3,) [m]; crlb_m = sigma x PDOP when sigma was given.
+    """One position fix: the one record of a fix, from a solver or from a run.
+
+    A solver fills the solution fields; the run's estimators (:mod:`relaysim.estimation.
+    snapshot`) add when and whom the fix is of, and its error against the truth, and
+    then give ``pdop`` and ``crlb_m`` at the truth (the Cramér-Rao bound is a property
+    of the true geometry) instead of at the estimate.
 
     Parameters
     ----------
@@ -46,6 +52,14 @@ class FixResult:
         Condition number of H^T H at the fix [-].
     residual_rms_m : float
         RMS of the range residuals at the fix [m].
+    t_s : float, default nan
+        Epoch of the fix [s] (a run's fix; nan for a bare solve).
+    target : str, default ""
+        The node fixed (a run's fix).
+    kind : str, default ""
+        "orbiter" or "probe" (a run's fix).
+    error_m : float, default nan
+        Distance from the truth [m] (a run's fix; inf when no fix could be made).
     """
 
     position_m: np.ndarray
@@ -58,6 +72,10 @@ class FixResult:
     crlb_m: float | None
     condition: float
     residual_rms_m: float
+    t_s: float = math.nan
+    target: str = ""
+    kind: str = ""
+    error_m: float = math.nan
 
     @property
     def ok(self) -> bool:

@@ -10,18 +10,20 @@
 Every fix passes the gates of :func:`vet_fix` (a wrong answer is never reported "ok"):
 the range residual RMS against the noise, the side of the probes' plane an orbiter fix
 lies on, and, for an orbiter, the spread of the ranges' epochs (a snapshot fix does not
-model the motion between them). Each fix becomes a :class:`FixRecord` with its error
+model the motion between them). Each fix is a
+:class:`~relaysim.estimation.fixes.FixResult` with its epoch, target, error
 against the truth and the Cramér-Rao bound of its geometry at the truth.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import replace
 
 import numpy as np
 
 from .bounds import range_crlb
+from .fixes import FixResult
 from .measurements import RangeRecord
 from .trilateration import trilaterate
 
@@ -30,52 +32,6 @@ RESIDUAL_GATE_SIGMA = 4.0
 
 MAX_EPOCH_SPREAD_S = 1.0
 """An orbiter fix from ranges tagged further apart than this is flagged "mixed-epochs"."""
-
-
-@dataclass(frozen=True)
-class FixRecord:
-    """One fix of ``target`` (an orbiter or a probe) as a run records it.
-
-    Parameters
-    ----------
-    t_s : float
-        Epoch of the fix [s].
-    target : str
-        The node fixed.
-    kind : str
-        "orbiter" or "probe".
-    method : str
-        Trilateration method.
-    n_anchors : int
-        Ranges used.
-    error_m : float
-        Distance from the truth [m] (inf when no fix was made).
-    crlb_m : float
-        Cramér-Rao bound sigma x PDOP of the geometry at the truth [m].
-    pdop : float
-        Position dilution of precision at the truth.
-    status : str
-        "ok" or why the fix is not usable (see :data:`FIX_GATE_STATUSES`).
-    iterations : int
-        Solver iterations.
-    position_m : tuple of 3 float
-        The estimate, body frame [m].
-    message : str
-        What a status other than "ok" means for this fix.
-    """
-
-    t_s: float
-    target: str
-    kind: str  # "orbiter" | "probe"
-    method: str
-    n_anchors: int
-    error_m: float
-    crlb_m: float
-    pdop: float
-    status: str
-    iterations: int
-    position_m: tuple[float, float, float]
-    message: str = ""
 
 
 FIX_GATE_STATUSES = ("inconsistent", "implausible", "mixed-epochs")
@@ -118,8 +74,9 @@ def vet_fix(res, anchors_m: np.ndarray, sigma_m: float, outward: np.ndarray | No
     return "ok", res.message
 
 
-def fix_record(t_s, target, kind, res, truth_m, anchors_m, sigma_m, status, message) -> FixRecord:
-    """The record of one fix: its error against the truth and the CRLB of its geometry.
+def fix_record(t_s, target, kind, res, truth_m, anchors_m, sigma_m, status, message) -> FixResult:
+    """The run's record of one fix: its epoch and target, its error against the truth and
+    the CRLB of its geometry at the truth.
 
     Parameters
     ----------
@@ -142,21 +99,21 @@ def fix_record(t_s, target, kind, res, truth_m, anchors_m, sigma_m, status, mess
 
     Returns
     -------
-    FixRecord
+    FixResult
+        ``res`` with t_s, target, kind, error_m, status and message set, and pdop and
+        crlb_m at the truth.
     """
     bound = range_crlb(truth_m, anchors_m, sigma_m)
-    return FixRecord(
+    return replace(
+        res,
         t_s=float(t_s),
         target=target,
         kind=kind,
-        method=res.method,
         n_anchors=len(anchors_m),
         error_m=float(np.linalg.norm(res.position_m - truth_m)),
         crlb_m=float(bound.crlb_m),
         pdop=float(bound.pdop),
         status=status,
-        iterations=res.iterations,
-        position_m=tuple(map(float, res.position_m)),
         message=message,
     )
 
@@ -193,7 +150,7 @@ class OrbiterSnapshot:
         self.latest: dict[str, RangeRecord] = {}
         self.previous: tuple[float, np.ndarray] | None = None
 
-    def update(self, batch: Sequence[RangeRecord]) -> FixRecord | None:
+    def update(self, batch: Sequence[RangeRecord]) -> FixResult | None:
         """Take one round's records; the fix they allow, or None (too few fresh ranges).
 
         Parameters
@@ -203,7 +160,7 @@ class OrbiterSnapshot:
 
         Returns
         -------
-        FixRecord or None
+        FixResult or None
         """
         for rec in batch:
             self.latest[rec.probe] = rec
@@ -246,7 +203,7 @@ def probe_pass_fix(
     sigma_m: float,
     min_samples: int,
     gn_options: dict,
-) -> FixRecord:
+) -> FixResult:
     """The fix of one probe from one pass's ranges, anchored at the orbiter's positions.
 
     Parameters
@@ -272,14 +229,15 @@ def probe_pass_fix(
 
     Returns
     -------
-    FixRecord
+    FixResult
     """
     if len(records) < min_samples:
-        return FixRecord(
-            t_s=t_s, target=probe, kind="probe", method="gauss-newton",
-            n_anchors=len(records), error_m=np.inf, crlb_m=np.inf, pdop=np.inf,
-            status="too-few-anchors", iterations=0, position_m=tuple(map(float, prior_m)),
+        return FixResult(
+            position_m=np.asarray(prior_m, dtype=float).copy(), status="too-few-anchors",
             message=f"{len(records)} ranges in the pass < {min_samples}",
+            method="gauss-newton", iterations=0, n_anchors=len(records), pdop=np.inf,
+            crlb_m=np.inf, condition=np.inf, residual_rms_m=np.nan, t_s=t_s, target=probe,
+            kind="probe", error_m=np.inf,
         )  # fmt: skip
     ranges = np.array([r.measured_range_m for r in records])
     res = trilaterate(anchors_m, ranges, "gauss-newton", x0_m=prior_m, range_sigma_m=sigma_m,
@@ -292,7 +250,6 @@ __all__ = [
     "RESIDUAL_GATE_SIGMA",
     "MAX_EPOCH_SPREAD_S",
     "FIX_GATE_STATUSES",
-    "FixRecord",
     "vet_fix",
     "fix_record",
     "OrbiterSnapshot",

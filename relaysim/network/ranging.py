@@ -19,7 +19,7 @@ fixes and their gates; these processes only schedule and record):
 
 The measured range and its noise model are :mod:`relaysim.estimation.measurements`'
 (a processing-delay jitter, unknown to the orbiter, enters as c * jitter / 2). Each fix
-is a :class:`~relaysim.estimation.snapshot.FixRecord` with its error against the truth
+is a :class:`~relaysim.estimation.fixes.FixResult` with its error against the truth
 and the CRLB at the truth.
 """
 
@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import simpy
 
+from relaysim.estimation.fixes import FixResult
 from relaysim.estimation.measurements import RangeRecord, measured_ranges, processing_delays
 from relaysim.estimation.snapshot import (
-    FixRecord,
     OrbiterSnapshot,
     probe_pass_fix,
 )
@@ -124,7 +124,7 @@ class RangingResult:
     """Records of one run: ranges and fixes in time order; n_events = SimPy timeouts."""
 
     ranges: list[RangeRecord] = field(default_factory=list)
-    fixes: list[FixRecord] = field(default_factory=list)
+    fixes: list[FixResult] = field(default_factory=list)
     n_events: int = 0
     status: str = "ok"
     message: str = ""
