@@ -15,6 +15,8 @@ import warnings
 import numpy as np
 import pytest
 
+import relaysim.estimation.direct as direct
+import relaysim.estimation.fixes as fixes
 import relaysim.estimation.trilateration as tri
 from relaysim.estimation.direct import _solve_sym3
 from relaysim.estimation.fixes import FIX_STATUSES, BatchFixResult, FixResult
@@ -509,22 +511,23 @@ def test_chunks_and_threads_change_nothing(monkeypatch, workers):
     ]
     whole = [run() for run in runs]
     assert whole[0].message == COPLANAR_MSG and whole[0].status[7] == "degenerate"
-    monkeypatch.setattr(tri, "CHUNK_FIXES", 3)
+    monkeypatch.setattr(fixes, "CHUNK_FIXES", 3)
     for run, ref in zip(runs, whole, strict=True):
         _assert_same(run(), ref)
 
 
-def _spy(monkeypatch, name, delay_s=0.0):
-    """Wrap the impl `name` to record (fixes per call, thread name) of each chunk."""
+def _spy(monkeypatch, module, name, delay_s=0.0):
+    """Wrap the impl `name` of `module` to record (fixes per call, thread name) of each
+    chunk."""
     calls = []
-    impl = getattr(tri, name)
+    impl = getattr(module, name)
 
     def spy(p, r, **kw):
         calls.append((p.shape[0], threading.current_thread().name))
         time.sleep(delay_s)
         return impl(p, r, **kw)
 
-    monkeypatch.setattr(tri, name, spy)
+    monkeypatch.setattr(module, name, spy)
     return calls
 
 
@@ -533,15 +536,15 @@ def test_chunks_hold_chunk_fixes_and_threads_are_as_asked(monkeypatch, workers):
     """Ten fixes with CHUNK_FIXES = 3: chunks of 3, 3, 3, 1 fixes; by default and with
     workers=1 all in the calling thread; with workers=2 in two pool threads (each chunk
     held 20 ms, so a larger pool would show more threads)."""
-    monkeypatch.setattr(tri, "CHUNK_FIXES", 3)
+    monkeypatch.setattr(fixes, "CHUNK_FIXES", 3)
     rng = np.random.default_rng(18)
     p, x, r = _geometry(rng, 10, 4)
     kw = {} if workers is None else {"workers": workers}
-    for name, run in (
-        ("_lls_impl", lambda: lls_batch(p, r, **kw)),
-        ("_gauss_newton_impl", lambda: gauss_newton_batch(p, r, **kw)),
+    for module, name, run in (
+        (direct, "_lls_impl", lambda: lls_batch(p, r, **kw)),
+        (tri, "_gauss_newton_impl", lambda: gauss_newton_batch(p, r, **kw)),
     ):
-        calls = _spy(monkeypatch, name, delay_s=0.02)
+        calls = _spy(monkeypatch, module, name, delay_s=0.02)
         res = run()
         assert res.position_m.shape == (10, 3) and res.ok.all()
         assert sorted(n for n, _ in calls) == [1, 3, 3, 3]
@@ -554,7 +557,7 @@ def test_chunks_hold_chunk_fixes_and_threads_are_as_asked(monkeypatch, workers):
 
 def test_a_batch_larger_than_one_chunk():
     """CHUNK_FIXES + 5 noise-free fixes in threads: each the truth, none lost."""
-    b = tri.CHUNK_FIXES + 5
+    b = fixes.CHUNK_FIXES + 5
     rng = np.random.default_rng(1)
     x = rng.uniform(-2e3, 2e3, (b, 3)) + TARGET
     r = np.linalg.norm(x[:, None] - ANCHORS, axis=-1)
