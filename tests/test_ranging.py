@@ -187,7 +187,7 @@ def _fake_fix(status="ok", rms=0.0, position=(0.0, 0.0, 0.0), message="solver sa
 
 
 def test_vet_gates_residuals_and_the_side_of_the_probes():
-    from relaysim.network.ranging import _vet
+    from relaysim.estimation.snapshot import vet_fix as _vet
 
     anchors = np.array([[0.0, 0.0, 1000.0], [30.0, 0.0, 1000.0], [0.0, 30.0, 1000.0]])
     up = np.array([0.0, 0.0, 1.0])
@@ -219,10 +219,10 @@ def test_vet_gates_residuals_and_the_side_of_the_probes():
 
 
 def _fix(status, kind="orbiter", message=""):
-    from relaysim.network.ranging import FixRecord
+    from relaysim.estimation.fixes import FixResult
 
-    return FixRecord(0.0, "relay", kind, "gauss-newton", 3, 1.0, 1.0, 1.0, status, 1,
-                     (0.0, 0.0, 0.0), message)  # fmt: skip
+    return FixResult(np.zeros(3), status, message, "gauss-newton", 1, 3, 1.0, 1.0, 1.0, 0.0,
+                     t_s=0.0, target="relay", kind=kind, error_m=1.0)  # fmt: skip
 
 
 ROUND_ROBIN_NOTE = (
@@ -236,7 +236,8 @@ ROUND_ROBIN_NOTE = (
 
 
 def test_ranging_notes_on_settings_alone():
-    from relaysim.network.ranging import RangingResult, ranging_notes
+    from relaysim.network.ranging import RangingResult
+    from relaysim.network.ranging_notes import ranging_notes
 
     # round-robin, interval 60 s, 3 anchors: ranges 2 x 60 = 120 s apart
     rr = RangingConfig()
@@ -273,7 +274,9 @@ def test_ranging_notes_on_settings_alone():
 
 
 def test_ranging_notes_on_a_run():
-    from relaysim.network.ranging import STATUS_CAUSES, RangeRecord, RangingResult, ranging_notes
+    from relaysim.estimation.measurements import RangeRecord
+    from relaysim.network.ranging import RangingResult
+    from relaysim.network.ranging_notes import STATUS_CAUSES, ranging_notes
 
     rec = RangeRecord(0.0, 1.0, 0.5, "relay", "p1", (0, 0, 0), (0, 0, 0), (0, 0, 0), 0.0, 1, 1)
     sim = RangingConfig(schedule="simultaneous", interval_s=20.0)
@@ -576,7 +579,7 @@ def test_probe_positions_of_any_three_element_shape():
     res, _, _ = _kin_run(windows, sites=sites, schedule="simultaneous", interval_s=20.0)
     ref, _, _ = _kin_run(windows, schedule="simultaneous", interval_s=20.0)
     assert [r.measured_range_m for r in res.ranges] == [r.measured_range_m for r in ref.ranges]
-    assert [f.position_m for f in res.fixes] == [f.position_m for f in ref.fixes]
+    assert [tuple(f.position_m) for f in res.fixes] == [tuple(f.position_m) for f in ref.fixes]
 
 
 @settings(max_examples=60, deadline=None)
@@ -775,7 +778,7 @@ def test_round_robin_fixes_are_flagged_beyond_one_second_of_spread():
     # An orbiter that hardly moves (3e-5 m/s), so that ranges of different epochs agree;
     # round-robin over three probes, transmit tags: a fix combines ranges tagged 2
     # intervals apart. 2 x 0.5 s = 1 s is within MAX_EPOCH_SPREAD_S (ok), 2 x 0.6 s not.
-    from relaysim.network.ranging import MAX_EPOCH_SPREAD_S
+    from relaysim.estimation.snapshot import MAX_EPOCH_SPREAD_S
 
     assert MAX_EPOCH_SPREAD_S == 1.0
     sites = {p: LIFTED[p] for p in ("p1", "p2", "p3")}

@@ -6,7 +6,9 @@ Equations of motion (seed 003 eqs. 2-4), body frame spinning at omega about +z:
     y'' + 2 omega x' - omega^2 y = dU/dy
     z''                          = dU/dz
 
-Integrated by DOP853 with dense output. Terminal events end the run with status
+The right-hand side is a :class:`~relaysim.physics.dynamics.Dynamics`, the sum of the
+trajectory's force models (today one gravity field). Integrated by DOP853 with dense
+output. Terminal events end the run with status
 ``impact`` (the orbiter meets the ellipsoid surface) or ``escape`` (it leaves a sphere
 of ``escape_radius_m``); both are results, never exceptions.
 """
@@ -21,6 +23,8 @@ from scipy.integrate import ode, solve_ivp
 from scipy.optimize import brentq
 
 from .body import Ellipsoid
+from .dynamics import Dynamics
+from .forces import GravityForce
 from .gravity import GravityModel
 from .registry import lookup
 from .trajectory import QuinticHermite, StackedDop853, Trajectory, body_to_inertial
@@ -28,7 +32,20 @@ from .trajectory import QuinticHermite, StackedDop853, Trajectory, body_to_inert
 
 @dataclass(frozen=True)
 class PropagationSettings:
-    """Integrator settings. Tolerances are relative; atol scales with a and a*omega."""
+    """Integrator settings. Tolerances are relative; atol scales with a and a*omega.
+
+    Parameters
+    ----------
+    rtol : float, default 1e-11
+        Relative tolerance of the integrator.
+    atol_scale : float, default 1e-12
+        Absolute tolerances are atol_scale * a [m] for positions and atol_scale * a omega
+        [m/s] for velocities (the Fortran DOP853 takes the smaller of the two).
+    escape_radius_factor : float, default 200.0
+        The escape sphere's radius in units of the body's largest semi-axis a.
+    method : str, default "dop853"
+        The integrator, a key of :data:`INTEGRATORS`.
+    """
 
     rtol: float = 1e-11
     atol_scale: float = 1e-12
@@ -37,7 +54,20 @@ class PropagationSettings:
 
 
 def normalized_to_si(state_n: np.ndarray, body: Ellipsoid) -> np.ndarray:
-    """Seed 003 Table 1 normalised rotating state (length a, time 1/omega) -> SI (6,)."""
+    """Seed 003 Table 1 normalised rotating state (length a, time 1/omega) -> SI (6,).
+
+    Parameters
+    ----------
+    state_n : array_like (6,)
+        Rotating-frame state in units of a (position) and a omega (velocity).
+    body : Ellipsoid
+        The body supplying a [m] and omega [rad/s].
+
+    Returns
+    -------
+    ndarray (6,)
+        Rotating-frame state, position [m] and velocity [m/s].
+    """
     s = np.asarray(state_n, dtype=float)
     a = body.a_m
     v = a * body.omega_rad_s
@@ -45,7 +75,22 @@ def normalized_to_si(state_n: np.ndarray, body: Ellipsoid) -> np.ndarray:
 
 
 def jacobi_integral(state: np.ndarray, gravity: GravityModel, omega_rad_s: float) -> np.ndarray:
-    """J = |v|^2/2 - omega^2 (x^2 + y^2)/2 - U for rotating states (N, 6) or (6,) [m^2/s^2]."""
+    """J = |v|^2/2 - omega^2 (x^2 + y^2)/2 - U for rotating states (N, 6) or (6,) [m^2/s^2].
+
+    Parameters
+    ----------
+    state : array_like (N, 6) or (6,)
+        Rotating-frame states, position [m] and velocity [m/s].
+    gravity : GravityModel
+        The field giving U.
+    omega_rad_s : float
+        Spin rate of the frame [rad/s].
+
+    Returns
+    -------
+    ndarray (N,) or float
+        Jacobi integral [m^2/s^2].
+    """
     s = np.asarray(state, dtype=float)
     r = s[..., :3]
     v = s[..., 3:]
@@ -57,6 +102,23 @@ def osculating_period_s(state: np.ndarray, body: Ellipsoid) -> float:
     """Two-body period of the inertial osculating orbit at the rotating state (6,) [s].
 
     Raises ValueError when the osculating orbit is not bound (energy >= 0).
+
+    Parameters
+    ----------
+    state : array_like (6,)
+        Rotating-frame state at t = 0, position [m] and velocity [m/s].
+    body : Ellipsoid
+        The body supplying mu [m^3/s^2] and omega [rad/s].
+
+    Returns
+    -------
+    float
+        2 pi sqrt(a^3 / mu) of the inertial osculating orbit [s].
+
+    Raises
+    ------
+    ValueError
+        If the osculating orbit is unbound (specific energy >= 0).
     """
     si = body_to_inertial(np.asarray(state, dtype=float), 0.0, body.omega_rad_s)
     r = float(np.linalg.norm(si[:3]))
@@ -75,14 +137,45 @@ def osculating_period_s(state: np.ndarray, body: Ellipsoid) -> float:
 def propagate(
     name: str,
     body: Ellipsoid,
-    gravity: GravityModel,
+    gravity: GravityModel | Dynamics,
     state0: np.ndarray,
     duration_s: float,
     settings: PropagationSettings | None = None,
 ) -> Trajectory:
     """Propagate a rotating-frame SI state (6,) for duration_s; returns a :class:`Trajectory`.
 
-    ``settings.method`` picks the integrator from :data:`INTEGRATORS`.
+    ``gravity`` is the body's field (the one force) or the whole :class:`Dynamics`, whose
+    frame must spin with the body. ``settings.method`` picks the integrator from
+    :data:`INTEGRATORS`.
+
+    Parameters
+    ----------
+    name : str
+        The orbiter's name, kept on the trajectory.
+    body : Ellipsoid
+        The body (surface for the impact event, spin rate, escape sphere).
+    gravity : GravityModel or Dynamics
+        The body's field, or the whole equations of motion in the body frame.
+    state0 : array_like (6,)
+        Initial state at t = 0, position [m] and velocity [m/s], body (rotating) frame.
+    duration_s : float
+        Time to propagate [s].
+    settings : PropagationSettings, optional
+        Integrator settings; the defaults when None.
+
+    Returns
+    -------
+    Trajectory
+        Body-frame trajectory over [0, t_end]; status "ok", "impact", "escape" or
+        "failed" (an initial state inside the body or outside the escape sphere gives a
+        zero-length "impact" or "escape" trajectory).
+
+    Raises
+    ------
+    UnknownNameError
+        If ``settings.method`` is not an integrator.
+    ValueError
+        If the dynamics' frame does not spin at the body's rate.
     """
     settings = settings or PropagationSettings()
     integrate = lookup(INTEGRATORS, settings.method, "integrator")
@@ -95,7 +188,12 @@ def propagate(
     ):
         if bad:
             return Trajectory(name, w, 0.0, 0.0, status, why, np.array([0.0]), y0[None, :].copy())
-    p = _Problem(body, gravity, r_esc)
+    dynamics = gravity if isinstance(gravity, Dynamics) else Dynamics([GravityForce(gravity)], w)
+    if dynamics.omega_rad_s != w:
+        raise ValueError(
+            f"the dynamics' frame spins at {dynamics.omega_rad_s} rad/s, the body at {w} rad/s"
+        )
+    p = _Problem(body, dynamics, r_esc)
     out = integrate(p, y0, float(duration_s), settings)
     t_event, kind = out.t_event, out.event
     if out.failed:
@@ -114,28 +212,23 @@ def propagate(
 class _Problem:
     """The right-hand side and the terminal event functions of one propagation."""
 
-    def __init__(self, body: Ellipsoid, gravity: GravityModel, r_esc_m: float):
-        self.body, self.gravity, self.r_esc2 = body, gravity, r_esc_m * r_esc_m
-        self.w = body.omega_rad_s
+    def __init__(self, body: Ellipsoid, dynamics: Dynamics, r_esc_m: float):
+        self.body, self.dynamics, self.r_esc2 = body, dynamics, r_esc_m * r_esc_m
         self.inv_axes2 = 1.0 / body.semi_axes_m**2
         self.nfev = 0
-        acc, w, w2 = gravity.acceleration_xyz, self.w, self.w * self.w
+        f = dynamics.rhs
 
-        def rhs(_t, y):
+        def rhs(t, y):
             self.nfev += 1
-            x, yy, z, vx, vy, vz = y.tolist()
-            ax, ay, az = acc(x, yy, z)
-            return [vx, vy, vz, ax + 2.0 * w * vy + w2 * x, ay - 2.0 * w * vx + w2 * yy, az]
+            return f(t, y)
 
         self.rhs = rhs
 
-    def accelerations(self, y: np.ndarray) -> np.ndarray:
-        """Rotating-frame accelerations (N, 3) at states y (N, 6), vectorised."""
-        w = self.w
-        a = self.gravity.acceleration(y[:, :3])
-        a[:, 0] += 2.0 * w * y[:, 4] + w * w * y[:, 0]
-        a[:, 1] += -2.0 * w * y[:, 3] + w * w * y[:, 1]
-        return a
+    def accelerations(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Rotating-frame accelerations (N, 3) at times t (N,) and states y (N, 6)."""
+        if not any(f.time_dependent for f in self.dynamics.forces):  # one vectorised call
+            return self.dynamics.acceleration(0.0, y)
+        return np.vstack([self.dynamics.acceleration(ti, yi) for ti, yi in zip(t, y, strict=True)])
 
     def impact(self, y) -> float:
         """x^2/a^2 + y^2/b^2 + z^2/c^2 - 1: crosses zero downward at the surface."""
@@ -194,7 +287,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
     failed = not r.successful() and "event" not in hit
     t = np.array(ts)
     y = np.array(ys)
-    interp = QuinticHermite(t, y, p.accelerations(y))
+    interp = QuinticHermite(t, y, p.accelerations(t, y))
     event = hit.get("event")
     t_event = None
     if event:
@@ -202,7 +295,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
         t_event = brentq(lambda s: fn(interp(np.array([s]))[0]), t[-2], t[-1], xtol=1e-6)
         y_end = interp(np.array([t_event]))
         t, y = np.append(t[:-1], t_event), np.vstack([y[:-1], y_end])
-        interp = QuinticHermite(t, y, p.accelerations(y))
+        interp = QuinticHermite(t, y, p.accelerations(t, y))
     msg = f"scipy ode/dop853 return code {r.get_return_code()}" if failed else ""
     return _Integration(t, y, interp, p.nfev, event, t_event, failed, msg)
 

@@ -34,99 +34,14 @@ evaluator (same polynomials, no per-segment Python loop).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 
 import numpy as np
 
-from .body import Ellipsoid
 from .surface import Site, site_arrays
+from .window_grid import _h_grid, _h_pairs, bracket_grid_s, position_evaluator
 
 _GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
-
-
-def position_evaluator(traj) -> Callable[[np.ndarray], np.ndarray]:
-    """A function t_s (N,) -> body-frame positions (N, 3) [m], equal to traj.position.
-
-    (:class:`~relaysim.physics.trajectory.Trajectory` evaluates its dense output
-    vectorised; this adapter also accepts stubs with only ``position``.)
-    """
-    return lambda t: np.asarray(traj.position(np.asarray(t, dtype=float))).reshape(-1, 3)
-
-
-def _node_rates_rad_s(traj) -> np.ndarray | None:
-    """Fastest rate [rad/s] at each integrator node (N,): the spin rate, the orbiter's
-    body-frame speed over its radius |v|/r (angular plus radial motion relative to the
-    surface), and its inertial angular rate about the centre."""
-    y = getattr(traj, "y_nodes", None)
-    if y is None or len(y) < 2:
-        return None
-    r, v = y[:, :3], y[:, 3:]
-    w = np.array([0.0, 0.0, float(traj.omega_rad_s)])
-    r2 = np.sum(r * r, axis=1)
-    rates = [np.full(len(y), abs(float(traj.omega_rad_s)))]
-    rates.append(np.linalg.norm(v, axis=1) / np.sqrt(r2))
-    rates.append(np.linalg.norm(np.cross(r, v + np.cross(w, r)), axis=1) / r2)
-    return np.max(rates, axis=0)
-
-
-def default_step_s(traj, fraction: float = 1.0 / 200.0) -> float:
-    """Shortest bracketing step [s]: ``fraction`` of the shortest of the spin period and
-    the local orbital periods 2 pi / rate (rates of :func:`_node_rates_rad_s`) at the
-    trajectory's integrator nodes ``y_nodes`` (N, 6), when it has them.
-    """
-    rates = _node_rates_rad_s(traj)
-    rate = abs(float(traj.omega_rad_s)) if rates is None else float(np.max(rates))
-    if not rate > 0.0:
-        return float(traj.t_end_s - traj.t0_s) / 200.0
-    return fraction * 2.0 * math.pi / rate
-
-
-def bracket_grid_s(traj, step_s: float | None = None, fraction: float = 1.0 / 200.0):
-    """Bracketing sample times (N,) [s] from t0_s to t_end_s inclusive.
-
-    With ``step_s``: uniform, spacing <= step_s. Otherwise adaptive: within each
-    integrator step [t_k, t_k+1] the spacing is ``fraction`` of 2 pi / (the faster
-    angular rate at its two ends, :func:`default_step_s`'s rates), never above
-    ``fraction`` of the spin period; without integrator nodes, uniform at the default.
-    """
-    t0, t1 = float(traj.t0_s), float(traj.t_end_s)
-    rates = _node_rates_rad_s(traj) if step_s is None else None
-    t_nodes = getattr(traj, "t_nodes_s", None)
-    if rates is None or t_nodes is None or len(t_nodes) != len(rates):
-        step = default_step_s(traj, fraction) if step_s is None else float(step_s)
-        if not step > 0.0:
-            raise ValueError(f"step_s must be > 0, got {step_s}")
-        return np.linspace(t0, t1, max(int(math.ceil((t1 - t0) / step)), 1) + 1)
-    tn = np.asarray(t_nodes, dtype=float)
-    seg_rate = np.maximum(rates[:-1], rates[1:])
-    seg_step = fraction * 2.0 * math.pi / seg_rate
-    k = np.maximum(np.ceil(np.diff(tn) / seg_step).astype(np.int64), 1)
-    seg = np.repeat(np.arange(len(k)), k)
-    frac = (np.arange(seg.size) - np.repeat(np.cumsum(k) - k, k)) / np.repeat(k, k)
-    t = tn[seg] + frac * np.diff(tn)[seg]
-    return np.concatenate([t, [tn[-1]]])
-
-
-def _h_pairs(r_m, r_sites_m, normals, idx, sin_mask):
-    """sin(elevation) - sin(mask) for positions r_m (C, 3) against sites idx (C,).
-
-    sin is increasing on [-pi/2, pi/2], so this has the sign, the roots and the
-    extrema locations of elevation - mask; it saves the arcsin.
-    """
-    d = r_m - r_sites_m[idx]
-    return np.einsum("ij,ij->i", d, normals[idx]) / np.sqrt(np.einsum("ij,ij->i", d, d)) - sin_mask
-
-
-def _h_grid(r_m, r_sites_m, normals, sin_mask):
-    """sin(elevation) - sin(mask), (M, N), for positions r_m (N, 3) and M sites."""
-    out = np.empty((len(r_sites_m), len(r_m)))
-    for m, (p, n) in enumerate(zip(r_sites_m, normals, strict=True)):
-        d = r_m - p
-        out[m] = d @ n
-        out[m] /= np.sqrt(np.einsum("ij,ij->i", d, d))
-    out -= sin_mask
-    return out
 
 
 def _bisect(g, lo, hi, rising, tol_s):
@@ -183,6 +98,33 @@ def find_windows_many(
     traj.t_end_s ends there. Edges are accurate to tol_s [s]. The orbiter is evaluated
     once on the bracketing grid; sites are processed in chunks of at most
     ``chunk_elements`` (sites x samples), so memory stays bounded for many sites.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    sites : sequence of Site
+        The M sites (body frame).
+    mask_rad : float, default 0.0
+        Elevation mask [rad], in (-pi/2, pi/2).
+    step_s : float, optional
+        Bracketing step [s]; None for the adaptive grid of :func:`bracket_grid_s`.
+    tol_s : float, default 1e-4
+        Accuracy of the window edges [s], > 0.
+    chunk_elements : int, default GRID_CHUNK_ELEMENTS
+        Sites x samples evaluated at once.
+
+    Returns
+    -------
+    list of ndarray (K_m, 2)
+        Per site, in order, the windows [start_s, end_s] [s]; empty (0, 2) arrays for a
+        trajectory of zero length, an empty list for no sites.
+
+    Raises
+    ------
+    ValueError
+        If tol_s is not > 0, mask_rad is not in (-pi/2, pi/2), or a step is not > 0.
     """
     if not tol_s > 0.0:
         raise ValueError(f"tol_s must be > 0, got {tol_s}")
@@ -287,217 +229,36 @@ def _pair_edges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
 def find_windows(
     traj, site: Site, mask_rad: float = 0.0, step_s: float | None = None, tol_s: float = 1e-4
 ) -> np.ndarray:
-    """Contact windows (K, 2) [start_s, end_s] of one site; see :func:`find_windows_many`."""
+    """Contact windows (K, 2) [start_s, end_s] of one site; see :func:`find_windows_many`.
+
+    Parameters
+    ----------
+    traj : Trajectory or duck-typed
+        The orbiter: ``position(t_s) -> (N, 3)`` [m, body frame], ``t0_s``, ``t_end_s``,
+        ``omega_rad_s``; ``y_nodes`` (N, 6) and ``t_nodes_s`` (N,) are used when present.
+    site : Site
+        The site (body frame).
+    mask_rad : float, default 0.0
+        Elevation mask [rad], in (-pi/2, pi/2).
+    step_s : float, optional
+        Bracketing step [s]; None for the adaptive grid.
+    tol_s : float, default 1e-4
+        Accuracy of the window edges [s], > 0.
+
+    Returns
+    -------
+    ndarray (K, 2)
+        Sorted, disjoint windows [start_s, end_s] [s].
+
+    Raises
+    ------
+    ValueError
+        As :func:`find_windows_many`.
+    """
     return find_windows_many(traj, [site], mask_rad, step_s, tol_s)[0]
-
-
-def sample_windows_many(
-    traj,
-    sites: Sequence[Site],
-    mask_rad: float = 0.0,
-    step_s: float = 1.0,
-    t_stop_s: float | None = None,
-    chunk: int = 1_000_000,
-) -> list[np.ndarray]:
-    """Brute-force windows from a uniform grid t0_s, t0_s + step_s, ... (the baseline).
-
-    A window runs from its first to its last sample with elevation - mask > 0, so each
-    edge is late/early by less than step_s. Samples up to t_stop_s (default t_end_s).
-    Returns one (K, 2) [start_s, end_s] array per site.
-    """
-    pos_fn = position_evaluator(traj)
-    r_sites, normals = site_arrays(sites)
-    t0 = float(traj.t0_s)
-    t1 = float(traj.t_end_s) if t_stop_s is None else min(float(t_stop_s), float(traj.t_end_s))
-    n = int(math.floor((t1 - t0) / step_s + 1e-9)) + 1
-    vis = np.empty((len(sites), n), dtype=bool)
-    for k0 in range(0, n, chunk):
-        tt = t0 + step_s * np.arange(k0, min(k0 + chunk, n))
-        vis[:, k0 : k0 + tt.size] = _h_grid(pos_fn(tt), r_sites, normals, math.sin(mask_rad)) > 0
-    out = []
-    for v in vis:
-        edges = np.diff(v.astype(np.int8), prepend=0, append=0)
-        first = np.nonzero(edges == 1)[0]
-        last = np.nonzero(edges == -1)[0] - 1
-        out.append(np.column_stack([t0 + step_s * first, t0 + step_s * last]).astype(float))
-    return out
-
-
-def sample_windows(
-    traj, site: Site, mask_rad: float = 0.0, step_s: float = 1.0, t_stop_s: float | None = None
-) -> np.ndarray:
-    """Brute-force windows (K, 2) of one site; see :func:`sample_windows_many`."""
-    return sample_windows_many(traj, [site], mask_rad, step_s, t_stop_s)[0]
-
-
-@dataclass(frozen=True)
-class WindowStats:
-    """Contact statistics of one (orbiter, site) pair over ``duration_s``.
-
-    Ranges are orbiter-site distances [m]; altitudes are the orbiter's radial height
-    above the surface (Ellipsoid.altitude_approx_m) [m]; radii its distance from the
-    centre [m]; "visible" statistics are time-weighted over the windows (nan when there
-    are none; altitudes nan when no body is given).
-    """
-
-    visible_fraction: float
-    n_windows: int
-    mean_window_s: float
-    max_window_s: float
-    max_gap_s: float
-    mean_range_visible_m: float
-    min_range_visible_m: float
-    max_range_visible_m: float
-    mean_altitude_visible_m: float
-    min_altitude_visible_m: float
-    max_altitude_visible_m: float
-    mean_radius_visible_m: float
-
-
-def _window_samples(windows: np.ndarray, n: int = 64):
-    """n + 1 equally spaced times in each window (K, 2), vectorised.
-
-    Returns (t (K, n+1), trapezoid weights (K, n+1) [s]).
-    """
-    u = np.linspace(0.0, 1.0, n + 1)
-    length = windows[:, 1] - windows[:, 0]
-    t = windows[:, :1] + length[:, None] * u[None, :]
-    w = np.broadcast_to((length / n)[:, None], t.shape).copy()
-    w[:, 0] *= 0.5
-    w[:, -1] *= 0.5
-    return t, w
-
-
-def _refine_extremum(f, t, values, group, n_groups: int, sign: float) -> np.ndarray:
-    """Per group, the extremum (sign +1: max, -1: min) of f over its windows' sample grids.
-
-    t, values: (K, n+1) sample times [s] and values; group (K,) the group of each window;
-    f(t (G,), groups (G,)) -> (G,). The best sample of each group is refined by one
-    vectorised golden-section search between its neighbours (to 1 ms). Returns (n_groups,),
-    nan for a group without windows.
-    """
-    out = np.full(n_groups, np.nan)
-    if not len(t):
-        return out
-    i_best = np.argmax(sign * values, axis=1)  # best sample of each window
-    v_best = sign * values[np.arange(len(t)), i_best]
-    order = np.lexsort((-v_best, group))  # by group, best window first
-    first = order[np.concatenate([[True], np.diff(group[order]) != 0])]
-    k, i, g = first, i_best[first], group[first]
-    a = t[k, np.maximum(i - 1, 0)]
-    b = t[k, np.minimum(i + 1, t.shape[1] - 1)]
-    _, best = _golden_max(lambda x: sign * f(x, g), a, b, 1e-3)
-    out[g] = np.maximum(v_best[k], best) * sign
-    return out
-
-
-def window_stats(
-    traj, site: Site, windows: np.ndarray, duration_s: float, body: Ellipsoid | None = None
-) -> WindowStats:
-    """Statistics of ``windows`` (K, 2) [s] of ``site`` over [t0_s, t0_s + duration_s];
-    see :func:`window_stats_many`."""
-    return window_stats_many(traj, [site], [windows], duration_s, body)[0]
-
-
-def window_stats_many(
-    traj,
-    sites: Sequence[Site],
-    windows: Sequence[np.ndarray],
-    duration_s: float,
-    body: Ellipsoid | None = None,
-    chunk_windows: int = 20_000,
-) -> list[WindowStats]:
-    """Statistics of each site's ``windows`` (K_m, 2) [s] over [t0_s, t0_s + duration_s].
-
-    One :class:`WindowStats` per site, vectorised over sites (one trajectory evaluation
-    for the samples and one golden-section search per extremum for every group of sites
-    holding about ``chunk_windows`` windows, which bounds the memory). max_gap_s
-    includes the time before the first and after the last window. Range, altitude and
-    radius while visible are sampled at 65 points per window and time-weighted by the
-    trapezoid rule (the means); the minimum and maximum range are refined by golden
-    section around the best sample (to 1 ms), altitude extremes are the sampled ones.
-    """
-    w_all = [np.asarray(w, dtype=float).reshape(-1, 2) for w in windows]
-    if len(w_all) != len(sites):
-        raise ValueError(f"windows must hold one array per site: {len(w_all)} != {len(sites)}")
-    out, k0, held = [], 0, 0
-    for k, w in enumerate(w_all):
-        held += len(w)
-        if held >= chunk_windows or k == len(w_all) - 1:
-            out += _stats_chunk(traj, sites[k0 : k + 1], w_all[k0 : k + 1], duration_s, body)
-            k0, held = k + 1, 0
-    return out
-
-
-def _stats_chunk(traj, sites, w_all, duration_s, body) -> list[WindowStats]:
-    """:func:`window_stats_many` for one group of sites (windows w_all, one per site)."""
-    m = len(sites)
-    counts = np.array([len(w) for w in w_all], dtype=np.int64)
-    w = np.concatenate(w_all) if m else np.empty((0, 2))
-    group = np.repeat(np.arange(m), counts)
-    r_sites = site_arrays(sites)[0]
-    t0, nan = float(traj.t0_s), float("nan")
-    none = WindowStats(0.0, 0, nan, nan, float(duration_s), *[nan] * 7)
-    if not len(w):
-        return [none] * m
-    lengths = w[:, 1] - w[:, 0]
-    total = np.bincount(group, lengths, minlength=m)
-    tt, wt = _window_samples(w)
-    pos = position_evaluator(traj)
-    r = pos(tt.ravel())
-    rng = np.linalg.norm(r - np.repeat(r_sites[group], tt.shape[1], axis=0), axis=1)
-    rng = rng.reshape(tt.shape)
-    rad = np.linalg.norm(r, axis=1).reshape(tt.shape)
-    alt = (
-        body.altitude_approx_m(r).reshape(tt.shape) if body is not None else np.full(tt.shape, nan)
-    )
-
-    def range_at(x, g):
-        return np.linalg.norm(pos(x) - r_sites[g], axis=1)
-
-    r_min = _refine_extremum(range_at, tt, rng, group, m, -1.0)
-    r_max = _refine_extremum(range_at, tt, rng, group, m, +1.0)
-
-    def per_site(values):  # time-weighted mean over each site's windows
-        return np.bincount(group, np.sum(values * wt, axis=1), minlength=m)
-
-    s_rng, s_alt, s_rad = per_site(rng), per_site(alt), per_site(rad)
-    ends = np.cumsum(counts)
-    out = []
-    for k in range(m):
-        if counts[k] == 0:
-            out.append(none)
-            continue
-        sl = slice(ends[k] - counts[k], ends[k])
-        edges = np.concatenate([[t0], w[sl].ravel(), [t0 + duration_s]])
-        out.append(
-            WindowStats(
-                visible_fraction=float(total[k]) / float(duration_s),
-                n_windows=int(counts[k]),
-                mean_window_s=float(np.mean(lengths[sl])),
-                max_window_s=float(np.max(lengths[sl])),
-                max_gap_s=float(np.max(edges[1::2] - edges[0::2])),  # [t0, s0], ..., [e, end]
-                mean_range_visible_m=float(s_rng[k] / total[k]),
-                min_range_visible_m=float(r_min[k]),
-                max_range_visible_m=float(r_max[k]),
-                mean_altitude_visible_m=float(s_alt[k] / total[k]),
-                min_altitude_visible_m=float(np.min(alt[sl])),
-                max_altitude_visible_m=float(np.max(alt[sl])),
-                mean_radius_visible_m=float(s_rad[k] / total[k]),
-            )
-        )
-    return out
 
 
 __all__ = [
     "find_windows",
     "find_windows_many",
-    "sample_windows",
-    "sample_windows_many",
-    "WindowStats",
-    "window_stats",
-    "window_stats_many",
-    "default_step_s",
-    "bracket_grid_s",
-    "position_evaluator",
 ]

@@ -12,7 +12,8 @@ from ..output.visibility_tables import contacts_frame, sites_frame, visibility_f
 from ..physics.constants import C_M_S
 from ..physics.surface import site_arrays, site_from_latlon
 from ..physics.visibility import visible_site_pairs
-from ..physics.windows import find_windows_many, window_stats_many
+from ..physics.window_stats import window_stats_many
+from ..physics.windows import find_windows_many
 from .result import RunState
 
 SKIPPED = object()
@@ -96,7 +97,8 @@ def stage_ranging(result: RunState) -> None:
         return SKIPPED
     import numpy as np
 
-    from ..network.ranging import ranging_notes, simulate_ranging
+    from ..network.ranging import simulate_ranging
+    from ..network.ranging_notes import ranging_notes
     from ..output.ranging_tables import fixes_frame, ranges_frame
 
     trajs = {n: t for n, t in result.trajectories.items() if t.duration_s > 0}
