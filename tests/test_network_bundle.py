@@ -351,3 +351,50 @@ def test_bundles_due_at_a_clock_a_rounding_short_are_settled():
     link = BundleLink("p1", "relay", 10.0, owlt_s=0.3)
     link.send(Bundle("p1", "earth", 1.0, 0.0), 1e5)
     assert link.settle(np.nextafter(1e5 + 0.3, 0.0)) != [] and link.in_flight_bits == 0.0
+
+
+# --- the engine's timers and level records (issue 17) -----------------------------------
+
+
+def test_bundle_timers_by_hand():
+    # 10-bit bundles made at 1 bit/s (at 10, 20, ...), sent at 2 bit/s in [15, 37] (5 s
+    # each), 3 s light time to the relay, 1 s there (10 bit/s to Earth) and 10 s to Earth.
+    # b1: queued 10, sent 15..20, relay 23..24, Earth at 34 (latency 24); b2: 20..25,
+    # 28..29, 39 (19); b3: 30..35, 38..39, 49 (19). SimPy events: the contact process
+    # (start, 2 edges, end), one timer per bundle move (made at 20 and 30 while served;
+    # sent; arrived at the relay; sent on; arrived at Earth: 3 x 4 + 2), the source's
+    # timer for 40 made stale by the contact end, and the end of the run: 4 + 14 + 1 + 1.
+    # A timer already set for the right time is not set again, so none fires for nothing
+    # else (at 37 the bundles in flight on both hops keep theirs).
+    cfg = NetworkConfig(fidelity="bundle", bundle_bits=10.0, data_rate_bps=1.0,
+                        send_rate_bps=2.0, earth_rate_bps=10.0, earth_owlt_s=10.0,
+                        relay_pairs=False)  # fmt: skip
+    w = {("relay", "p1"): np.array([[15.0, 37.0]])}
+    res = simulate_network(cfg, w, {("relay", "p1"): 3.0}, 50.0)
+    lat = res.nodes["p1"].latency
+    assert (lat.n, lat.max_s, lat.p50_s) == (3, pytest.approx(24.0), pytest.approx(19.0))
+    assert [(e.t_s, e.kind, e.subject) for e in res.events] == [
+        (15.0, "contact-start", "p1->relay"), (24.0, "buffer-empty", "relay:earth"),
+        (25.0, "buffer-empty", "p1"), (29.0, "buffer-empty", "relay:earth"),
+        (35.0, "buffer-empty", "p1"), (37.0, "contact-end", "p1->relay"),
+        (39.0, "buffer-empty", "relay:earth")]  # fmt: skip
+    assert res.delivered_bits == 30.0 and res.nodes["p1"].final_bits == 20.0
+    assert res.event_count == 20
+
+
+def test_bundle_levels_of_a_probe_out_of_contact():
+    # p2 makes a 10-bit bundle every 5 s and sees the relay only from 15; meanwhile the
+    # saturated p1 keeps the relay busy in [0, 10] (a bundle each 2 s). p2's bundles made
+    # while it waits enter its store at their creation times: its level is a staircase,
+    # whatever the other nodes do, and every series runs forward in time.
+    w = {("relay", "p1"): np.array([[0.0, 10.0]]), ("relay", "p2"): np.array([[15.0, 16.0]])}
+    cfg = NetworkConfig(fidelity="bundle", bundle_bits=10.0,
+                        data_rate_bps={"p1": math.inf, "p2": 2.0}, send_rate_bps=5.0,
+                        earth_rate_bps=10.0, relay_pairs=False)  # fmt: skip
+    res = simulate_network(cfg, w, None, 16.0)
+    np.testing.assert_array_equal(res.timeseries["p2"], [[0, 0], [5, 0], [5, 10], [10, 10],
+                                                         [10, 20], [15, 20], [15, 30],
+                                                         [16, 30]])  # fmt: skip
+    for node, s in res.timeseries.items():
+        assert np.all(np.diff(s[:, 0]) >= 0), node
+    assert res.nodes["p1"].delivered_bits == 50.0  # made at 0, 2, 4, 6, 8; sent by 10

@@ -62,6 +62,9 @@ def test_fluid_peak_equals_closed_form(cap):
         node = res.nodes[r.probe]
         assert node.peak_bits == pytest.approx(peak, abs=1e-3 * BIT, rel=1e-12)
         assert node.final_bits == pytest.approx(final, abs=1e-3 * BIT, rel=1e-12)
+        # a probe's fluid level is continuous: one breakpoint per instant, inside [0, cap]
+        s = res.timeseries[r.probe]
+        assert np.all(np.diff(s[:, 0]) > 0) and np.all(s[:, 1] >= 0) and np.all(s[:, 1] <= cap)
 
 
 def test_closed_form_by_brute_force_steps():
@@ -429,6 +432,9 @@ def test_an_orbiter_with_two_queues_adds_them_up():
     b = simulate_network(_cfg(data_rate_bps={"p1": 0.0, "p2": 1.0}, **kw), w, None, 70.0)
     o, oa, ob = both.nodes["relay"], a.nodes["relay"], b.nodes["relay"]
     assert oa.delivered_bits > 0 and ob.delivered_bits > 0 and oa.final_bits > 0
+    # each run alone leaves one of the relay's queues unused: its ages are those of the other
+    for r in (oa, ob):
+        assert r.max_delivery_age_s > 0 and r.mean_delivery_age_s > 0
     for f in ("generated_bits", "delivered_bits", "dropped_bits", "final_bits",
               "in_flight_bits"):  # fmt: skip
         assert getattr(o, f) == pytest.approx(getattr(oa, f) + getattr(ob, f), abs=1e-9), f
@@ -521,3 +527,77 @@ def test_a_fluid_level_pushed_past_the_capacity_is_snapped_onto_it():
     assert buf.dropped_bits == pytest.approx(2e-7, rel=1e-6)
     balance = buf.accepted_bits - buf.sent_bits - buf.dropped_bits - buf.level_bits
     assert balance == pytest.approx(0.0, abs=1e-12)
+
+
+# --- the engine's own bookkeeping (issue 17) --------------------------------------------
+
+
+def test_simpy_events_of_a_hand_plan():
+    # g = 1, r = 2 bit/s, capacity 5 bit; contact [10, 14]; Earth windows [2, 3]; 20 s.
+    # Full at 5 (the Earth edges at 2 and 3 leave that time as it is: no new wakeup);
+    # drains from 10 (empty due at 15), but the contact ends at 14 at 1 bit: full again
+    # at 18, and the wakeup for 15 is stale (it fires, and is ignored). SimPy events: two
+    # contact processes (start, 2 edges, end: 4 each), wakeups at 5, 15 (stale) and 18,
+    # and the end of the run: 12.
+    w = {("relay", "p1"): np.array([[10.0, 14.0]])}
+    cfg = _cfg(data_rate_bps=1.0, send_rate_bps=2.0, capacity_bits=5.0,
+               earth_availability=np.array([[2.0, 3.0]]))  # fmt: skip
+    res = simulate_network(cfg, w, None, 20.0)
+    assert [(e.t_s, e.kind) for e in res.events] == [
+        (2.0, "contact-start"), (3.0, "contact-end"), (5.0, "buffer-full"),
+        (10.0, "contact-start"), (14.0, "contact-end"), (18.0, "buffer-full")]  # fmt: skip
+    np.testing.assert_allclose(res.timeseries["p1"], [[0, 0], [5, 5], [10, 5], [14, 1],
+                                                      [18, 5], [20, 5]])  # fmt: skip
+    assert res.event_count == 12
+
+
+def test_a_receiver_is_re_decided_at_a_downlink_edge():
+    # p1 in view [10, 100], p2 [20, 100]; 10 bit/s made, 30 bit/s sent; Earth from 40.
+    # One receiver, largest buffer first: p1 from 10 (empty at 15); at p2's edge (20) p2
+    # holds more: p2 (empty at 30, then passes its 10 bit/s on); at the Earth edge (40)
+    # the orbiter decides again: p1 (200 bit) gets it, empty at 50, then passes its own
+    # on to 100. p1 sends 150 + 50 + 300 + 500 = 1000 bit, p2 300 + 100 = 400 bit.
+    w = {("relay", "p1"): np.array([[10.0, 100.0]]), ("relay", "p2"): np.array([[20.0, 100.0]])}
+    cfg = _cfg(data_rate_bps=10.0, send_rate_bps=30.0, scheduling="largest-buffer-first",
+               earth_availability=np.array([[40.0, 120.0]]))  # fmt: skip
+    res = simulate_network(cfg, w, None, 120.0)
+    assert res.nodes["p1"].delivered_bits == pytest.approx(1000.0)
+    assert res.nodes["p2"].delivered_bits == pytest.approx(400.0)
+
+
+def test_an_orbiter_queue_drops_by_its_policy():
+    # p1 passes 1 bit/s on to the relay over [0, 100]; the relay queue (10 bit) is full at
+    # 10 s and loses 1 bit/s until Earth comes (10 bit/s from 50): 40 bit lost either way.
+    # drop-tail keeps the bits that came over [0, 10]: bit x leaves at 50 + x / 10, age
+    # 50 - 0.9 x (max 50, mean 45.5 over those 10 bit); drop-oldest keeps [40, 50]: ages
+    # 10 - 0.9 x (max 10, mean 5.5). The 10/9 bit that come while it drains average 0.5 s,
+    # the 50 - 10/9 bit after it empties 0 s: 60 bit sent in all.
+    w = {("relay", "p1"): np.array([[0.0, 100.0]])}
+    for drop, (mean, mx) in {"drop-tail": (45.5, 50.0), "drop-oldest": (5.5, 10.0)}.items():
+        cfg = _cfg(data_rate_bps=1.0, send_rate_bps=10.0, earth_rate_bps=10.0,
+                   orbiter_capacity_bits=10.0, drop_policy=drop,
+                   earth_availability=np.array([[50.0, 100.0]]))  # fmt: skip
+        o = simulate_network(cfg, w, None, 100.0).nodes["relay"]
+        assert (o.dropped_bits, o.delivered_bits) == (pytest.approx(40.0), pytest.approx(60.0))
+        assert o.max_delivery_age_s == pytest.approx(mx), drop
+        assert o.mean_delivery_age_s == pytest.approx((10 * mean + 10 / 9 * 0.5) / 60), drop
+
+
+def test_an_engine_spec_on_its_own():
+    # built without NetworkConfig: the orbiters default to those of the windows (sorted),
+    # and an orbiter the source gives no uplink rate for is a link of rate 0
+    from relaysim.network.engine import EngineSpec, NetworkEngine, SourceSpec
+
+    w = {("o2", "p1"): np.array([[20.0, 30.0]]), ("o1", "p1"): np.array([[0.0, 10.0]])}
+    src = SourceSpec("p1", 1.0, "earth", math.inf, {"o1": 2.0})
+    kw = dict(sources=(src,), windows=w, owlt_s={}, earth_rate_bps=100.0, earth_windows=None,
+              earth_owlt_s=0.0, downlink_rate_bps=1.0)  # fmt: skip
+    eng = NetworkEngine(EngineSpec(**kw))
+    assert eng.orbiters == ("o1", "o2") and eng.uplinks[("p1", "o2")].rate_bps == 0.0
+    eng.run(30.0)
+    p1 = eng.probe_buf["p1"]
+    assert (p1.sent_bits, p1.level_bits) == (pytest.approx(10.0), pytest.approx(20.0))
+    assert eng.downlinks[("o1", "earth")].arrived_bits == pytest.approx(10.0)
+    # orbiters given: kept as given, one without windows too (its queue stays empty)
+    eng = NetworkEngine(EngineSpec(orbiters=("o2", "o1", "o3"), **kw))
+    assert eng.orbiters == ("o2", "o1", "o3") and ("o3", "earth") in eng.orb_buf

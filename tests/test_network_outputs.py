@@ -61,6 +61,32 @@ def test_probe_never_visible_is_degraded_not_an_exception():
     res = simulate_network(NetworkConfig(), w, None, 10.0)
     assert res.status == "degraded" and "p1" in res.message
     assert res.nodes["p1"].final_bits == pytest.approx(20e3 * 10)
+    # two such probes (a zero-length window is no contact): one sentence each, "; "
+    w = {("o1", "p1"): np.zeros((0, 2)), ("o1", "p2"): np.array([[0.0, 5.0]]),
+         ("o1", "p3"): np.array([[3.0, 3.0]])}  # fmt: skip
+    res = simulate_network(NetworkConfig(relay_pairs=False), w, None, 10.0)
+    say = ("probe {} never sees an orbiter: eq. (7) has no finite send rate (empty in "
+           "rates.csv), its link rate is 0 and its data stays on the probe")  # fmt: skip
+    assert res.message == say.format("p1") + "; " + say.format("p3")
+    assert res.nodes["p3"].delivered_bits == 0.0 and res.nodes["p3"].final_bits == 20e3 * 10
+
+
+def test_a_send_rate_given_as_infinite_is_no_link():
+    # a non-finite send rate is never put on a link: the run is degraded, the probe keeps
+    # its data although it is in contact, and the other probe is unaffected
+    w = {("o1", "p1"): np.array([[0.0, 5.0]]), ("o1", "p2"): np.array([[0.0, 5.0]])}
+    cfg = NetworkConfig(data_rate_bps=1.0, send_rate_bps={"p1": math.inf, "p2": 2.0},
+                        relay_pairs=False)  # fmt: skip
+    res = simulate_network(cfg, w, None, 10.0)
+    assert res.status == "degraded" and res.message.startswith("probe p1 ")
+    assert res.nodes["p1"].delivered_bits == 0.0 and res.nodes["p1"].final_bits == 10.0
+    assert res.nodes["p2"].delivered_bits == pytest.approx(5.0)
+
+
+def test_an_empty_plan_runs_to_an_empty_result():
+    res = simulate_network(NetworkConfig(), {}, None, 10.0)
+    assert (res.status, res.nodes, res.rates, res.relay) == ("ok", {}, (), None)
+    assert res.generated_bits == res.delivered_bits == res.held_bits == 0.0
 
 
 @pytest.mark.parametrize("fidelity", ["fluid", "bundle"])
@@ -228,6 +254,9 @@ def test_level_recorder_by_hand():
 def test_config_checks_name_the_field():
     cases = [
         ({"visibility_basis": "x"}, "unknown visibility basis 'x'; valid: best-orbiter, union"),
+        ({"scheduling": "x"},
+         "unknown scheduling policy 'x'; valid: independent, largest-buffer-first, round-robin"),
+        ({"routing": "x"}, "unknown routing 'x'; valid: earliest-delivery, first-visible"),
         ({"relay_method": "x"}, "unknown relay method 'x'; valid: bundle, cgr, fluid, min-plus"),
         ({"fidelity": "x"}, "unknown fidelity 'x'; valid: bundle, fluid"),
         ({"bundle_bits": 0.0}, "bundle_bits must be > 0 (got 0.0)"),
@@ -237,11 +266,11 @@ def test_config_checks_name_the_field():
         ({"alpha": -0.1}, "earth_rate_bps and alpha must be >= 0"),
         ({"alpha": math.nan}, "earth_rate_bps and alpha must be >= 0"),
         ({"earth_availability": "never"}, "earth_availability: 'always' or a (K, 2) array"),
-    ]
+    ]  # fmt: skip
     for kw, msg in cases:
         with pytest.raises(ValueError) as e:
             NetworkConfig(**kw)
-        assert msg in str(e.value), kw
+        assert str(e.value).startswith(msg), kw  # the message as the user reads it
     # the edges allowed: no Earth link, no margin, tiny positive sizes, windows for Earth
     NetworkConfig(earth_rate_bps=0.0, alpha=0.0, bundle_bits=1e-9, relay_method="cgr",
                   earth_availability=np.array([[0.0, 1.0]]))  # fmt: skip
@@ -281,6 +310,25 @@ def test_probe_rates_given_per_probe_or_by_eq7():
     assert b.visible_fraction == 0.5  # best single orbiter
     one = NetworkConfig(send_rate_bps=7)
     assert [r.send_rate_bps for r in probe_rates(one, w, 100.0, ["a", "b"])] == [7.0, 7.0]
+    # None for a value is the field's default (20 kbit/s, eq. 7)
+    a, b = probe_rates(NetworkConfig(data_rate_bps=None), w, 100.0, ["a", "b"])
+    assert (a.data_rate_bps, b.data_rate_bps) == (20e3, 20e3)
+    assert a.send_rate_bps == pytest.approx((4 + 0.1) * 20e3)
+
+
+def test_capacities_per_probe_default_to_unbounded():
+    # p1 given 5 bit, p2 not listed (or every probe None): no capacity, nothing dropped
+    w = {("o1", "p1"): np.array([[8.0, 10.0]]), ("o1", "p2"): np.array([[8.0, 10.0]])}
+    for caps in ({"p1": 5.0}, None):
+        cfg = NetworkConfig(data_rate_bps=1.0, send_rate_bps=4.0, capacity_bits=caps,
+                            relay_pairs=False)  # fmt: skip
+        res = simulate_network(cfg, w, None, 10.0)
+        p2 = res.nodes["p2"]
+        assert (p2.capacity_bits, p2.dropped_bits, p2.peak_bits) == (math.inf, 0.0, 8.0)
+    p1 = simulate_network(NetworkConfig(data_rate_bps=1.0, send_rate_bps=4.0,
+                                        capacity_bits={"p1": 5.0}, relay_pairs=False),
+                          w, None, 10.0).nodes["p1"]  # fmt: skip
+    assert (p1.capacity_bits, p1.dropped_bits) == (5.0, pytest.approx(3.0))
 
 
 def test_simulate_network_argument_errors():
@@ -288,6 +336,9 @@ def test_simulate_network_argument_errors():
     for dur in (0.0, -1.0, math.nan):
         with pytest.raises(ValueError, match=r"duration_s must be > 0 \(got"):
             simulate_network(NetworkConfig(), w, None, dur)
+    # any positive duration is a run, a fraction of a second too
+    half = simulate_network(NetworkConfig(), {("o1", "p1"): np.array([[0.0, 0.25]])}, None, 0.5)
+    assert half.generated_bits == pytest.approx(20e3 * 0.5)
     with pytest.raises(ValueError, match=r"destinations\['p1'\] = 'p9': not 'earth' nor a probe"):
         simulate_network(NetworkConfig(destinations={"p1": "p9"}), w, None, 10.0)
     with pytest.raises(ValueError, match=r"windows\[\('o1', 'p2'\)\]: windows must lie inside"):
@@ -295,6 +346,80 @@ def test_simulate_network_argument_errors():
     with pytest.raises(ValueError, match="^earth: windows must be sorted"):
         earth = np.array([[3.0, 4.0], [1.0, 2.0]])
         simulate_network(NetworkConfig(earth_availability=earth), w, None, 10.0)
+
+
+def _engine_spec(**kw):
+    from relaysim.network.engine import EngineSpec
+
+    base = dict(sources=(), windows={}, owlt_s={}, earth_rate_bps=1.0, earth_windows=None,
+                earth_owlt_s=0.0, downlink_rate_bps=1.0)  # fmt: skip
+    return EngineSpec(**{**base, **kw})
+
+
+def test_engine_built_from_a_spec_names_an_unknown_choice():
+    # the engine checks its names itself (a spec need not come from NetworkConfig)
+    from relaysim.network.engine import NetworkEngine
+
+    cases = [
+        ({"fidelity": "x"}, "unknown fidelity 'x'; valid: bundle, fluid"),
+        ({"scheduling": "x"},
+         "unknown scheduling policy 'x'; valid: independent, largest-buffer-first, round-robin"),
+        ({"routing": "x"}, "unknown routing 'x'; valid: earliest-delivery, first-visible"),
+    ]  # fmt: skip
+    for kw, msg in cases:
+        with pytest.raises(ValueError) as e:
+            NetworkEngine(_engine_spec(**kw))
+        assert str(e.value) == msg, kw
+
+
+def test_counting_environment_counts_processed_events():
+    from relaysim.network.engine import CountingEnvironment
+
+    env = CountingEnvironment(5.0)
+    assert (env.now, env.event_count) == (5.0, 0)
+    env.timeout(1.0)
+    env.timeout(2.0)
+    env.run(until=10.0)  # the two timeouts, then the event that ends the run
+    assert (env.now, env.event_count) == (10.0, 3)
+
+
+def test_event_log_off_keeps_every_total():
+    w = {("relay", "p1"): np.array([[10.0, 30.0]])}
+    for fid in ("fluid", "bundle"):
+        kw = dict(fidelity=fid, data_rate_bps=1.0, send_rate_bps=3.0, bundle_bits=5.0,
+                  relay_pairs=False)  # fmt: skip
+        on = simulate_network(NetworkConfig(**kw), w, None, 40.0)
+        off = simulate_network(NetworkConfig(event_log=False, **kw), w, None, 40.0)
+        assert len(on.events) >= 3 and off.events == ()
+        assert (off.generated_bits, off.delivered_bits, off.held_bits) == (
+            on.generated_bits, on.delivered_bits, on.held_bits
+        )  # fmt: skip
+
+
+def test_relay_matrix_only_when_asked_and_with_two_probes():
+    one = {("o1", "p1"): np.array([[0.0, 5.0]])}
+    two = {**one, ("o1", "p2"): np.array([[5.0, 8.0]])}
+    assert simulate_network(NetworkConfig(), one, None, 10.0).relay is None  # no pair
+    assert simulate_network(NetworkConfig(relay_pairs=False), two, None, 10.0).relay is None
+    rel = simulate_network(NetworkConfig(), two, None, 10.0).relay
+    assert rel is not None and {(p.src, p.dst) for p in rel.pairs} == {("p1", "p2"), ("p2", "p1")}
+
+
+def test_delivery_ages_of_less_than_one_bit():
+    # the hand plan of test_every_result_field_of_a_hand_plan with every rate / 100: the
+    # same times, so the same ages (p1: mean 2.5, max 10 s; relay: mean 14.5, max 17 s),
+    # although each node sends on only 0.3 bit
+    w = {("relay", "p1"): np.array([[10.0, 30.0]])}
+    cfg = NetworkConfig(data_rate_bps=0.01, send_rate_bps=0.03, earth_rate_bps=0.02,
+                        earth_owlt_s=1.0, earth_availability=np.array([[25.0, 40.0]]),
+                        relay_pairs=False)  # fmt: skip
+    res = simulate_network(cfg, w, {("relay", "p1"): 0.5}, 40.5)
+    p, o = res.nodes["p1"], res.nodes["relay"]
+    assert (p.delivered_bits, o.delivered_bits) == (pytest.approx(0.3), pytest.approx(0.3))
+    assert (p.mean_delivery_age_s, p.max_delivery_age_s) == (pytest.approx(2.5), pytest.approx(10))
+    assert (o.mean_delivery_age_s, o.max_delivery_age_s) == (
+        pytest.approx(14.5), pytest.approx(17.0)
+    )  # fmt: skip
 
 
 def test_level_recorder_jumps_at_any_instant():

@@ -417,3 +417,37 @@ def test_uplink_light_time_longer_than_the_run_delivers_nothing():
     for method in ("min-plus", "fluid"):
         m = relay_matrix(w, R, 20.0, method, owlt=owlt)
         assert m.rate_bps("pi", "pj") == pytest.approx(0.0, abs=1e-9), method
+
+
+def test_simulate_network_relay_matrix_uses_its_light_times_and_bundles():
+    # a in view [0, 10], b [20, 40], 100 bit/s both hops, 15 s light time to b, 300-bit
+    # bundles, run 42 s: a's saturated source sends 3 whole bundles by 9 s (the 4th cut
+    # at 10); the relay sends them to b over [20, 29], arriving 15 s later at 38, 41 and
+    # 44 s: 600 bit by the end. Nothing goes back from b (a is not seen after 10 s).
+    w = {("relay", "a"): np.array([[0.0, 10.0]]), ("relay", "b"): np.array([[20.0, 40.0]])}
+    cfg = NetworkConfig(relay_method="bundle", bundle_bits=300.0, relay_link_rate_bps=100.0)
+    rel = simulate_network(cfg, w, {("relay", "b"): 15.0}, 42.0).relay
+    got = {(p.src, p.dst): p.delivered_bits for p in rel.pairs}
+    assert got == {("a", "b"): 600.0, ("b", "a"): 0.0}
+
+
+def test_probe_to_probe_event_log_names_every_link():
+    # p1 -> p2 through the relay (p2 -> Earth); a second orbiter o2 sees p1 only, so its
+    # downlink to p2 has no window and logs nothing. g = 1, send 3, relay -> p2 4 bit/s.
+    # p1: 10 bit at 10, empty at 15, 20 bit to the relay by 20; the relay's p2 queue
+    # drains from 30 (4 bit/s), empty at 35; p2 (30 bit at 30, drains 2 bit/s) is still
+    # sending at 40; p1 sees o2 over [50, 60] (30 bit at 50, 30 sent, 10 left at 60).
+    w = {("relay", "p1"): np.array([[10.0, 20.0]]), ("relay", "p2"): np.array([[30.0, 40.0]]),
+         ("o2", "p1"): np.array([[50.0, 60.0]])}  # fmt: skip
+    cfg = NetworkConfig(data_rate_bps=1.0, send_rate_bps=3.0, destinations={"p1": "p2"},
+                        relay_link_rate_bps=4.0, relay_pairs=False)  # fmt: skip
+    res = simulate_network(cfg, w, None, 70.0)
+    assert sorted((e.t_s, e.kind, e.subject) for e in res.events) == [
+        (10.0, "contact-start", "p1->relay"), (15.0, "buffer-empty", "p1"),
+        (20.0, "contact-end", "p1->relay"), (30.0, "contact-start", "p2->relay"),
+        (30.0, "contact-start", "relay->p2"), (35.0, "buffer-empty", "relay:p2"),
+        (40.0, "contact-end", "p2->relay"), (40.0, "contact-end", "relay->p2"),
+        (50.0, "contact-start", "p1->o2"), (60.0, "contact-end", "p1->o2")]  # fmt: skip
+    assert res.delivered_by_dest["p2"] == pytest.approx(20.0)
+    assert res.nodes["p2"].received_end_to_end_bits == pytest.approx(20.0)
+    assert res.nodes["o2"].final_bits == pytest.approx(30.0)  # for p2, which o2 never sees
