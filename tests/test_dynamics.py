@@ -198,3 +198,107 @@ def test_propagate_accepts_a_dynamics_and_checks_its_frame():
     np.testing.assert_array_equal(a.state(t), b.state(t))
     with pytest.raises(ValueError, match="spins at 0.0 rad/s"):
         propagate("o", body, Dynamics([GravityForce(field)], 0.0), y0, 3.0e4)
+
+
+class _LinearInTime:
+    """A test force: a uniform acceleration (k t, 0, 0) [m/s^2], time-dependent."""
+
+    name = "linear-in-time"
+    parameters = ("k",)
+    time_dependent = True
+
+    def __init__(self, k):
+        self.k = k
+
+    def acceleration(self, t_s, r_m):
+        r = np.atleast_2d(r_m)
+        return np.column_stack([np.full(len(r), self.k * t_s), np.zeros(len(r)), np.zeros(len(r))])
+
+    def gradient(self, t_s, r_m):
+        return np.zeros((len(np.atleast_2d(r_m)), 3, 3))
+
+    def partials(self, t_s, r_m, names):
+        return {
+            "k": np.column_stack(
+                [np.full(len(np.atleast_2d(r_m)), t_s), np.zeros((len(np.atleast_2d(r_m)), 2))]
+            )
+        }
+
+    def acceleration_xyz(self, t_s, x, y, z):
+        return self.k * t_s, 0.0, 0.0
+
+
+def test_several_forces_in_a_rotating_frame_sum_on_both_paths():
+    # the scalar path of a sum of forces (the integrator's) against the vectorised path,
+    # in a spinning frame, with a time-dependent force: Coriolis, centrifugal and t enter
+    body = CATALOGUE["gaspra"]
+    w = body.omega_rad_s
+    fields = [GravityForce(PointMass(body)), GravityForce(gravity_model("c20c22", body))]
+    dyn = Dynamics([*fields, _LinearInTime(1e-9)], w)
+    rng = np.random.default_rng(11)
+    for t in (0.0, 7.0e3):
+        for y in np.hstack([rng.normal(size=(5, 3)) * 2e4, rng.normal(size=(5, 3))]):
+            np.testing.assert_allclose(dyn.rhs(t, y), dyn.derivative(t, y)[0], rtol=1e-13)
+    # the one-field fast path gives the same numbers as the sum of that field alone
+    one = Dynamics(fields[1:], w)
+    y = np.array([1.5e4, -4e3, 2e3, 1.0, 3.0, -0.5])
+    np.testing.assert_allclose(one.rhs(0.0, y), one.derivative(0.0, y)[0], rtol=1e-14)
+    assert dyn.rhs(7.0e3, np.zeros(6) + 1e4)[3] == pytest.approx(
+        Dynamics(fields, w).rhs(7.0e3, np.zeros(6) + 1e4)[3] + 7.0e-6, rel=1e-12
+    )
+
+
+def test_a_time_dependent_force_through_both_integrators():
+    # propagate() (Fortran DOP853, Hermite interpolation on exact accelerations at each
+    # node's own time) and propagate_stm (solve_ivp) agree on a time-dependent force
+    body = CATALOGUE["gaspra"]
+    dyn = Dynamics([GravityForce(PointMass(body)), _LinearInTime(2e-10)], body.omega_rad_s)
+    y0 = np.array([2.0e4, 0.0, 0.0, 0.0, 4.0, 0.5])
+    t = np.linspace(0.0, 2.0e4, 6)
+    a = propagate("o", body, dyn, y0, t[-1])
+    b = propagate_stm(dyn, y0, t)
+    np.testing.assert_allclose(a.state(t)[:, :3], b.y[:, :3], rtol=0, atol=1e-3)
+    mid = t[:-1] + 1.7e3  # between nodes: the interpolant used each node's own time
+    np.testing.assert_allclose(a.state(mid)[:, :3], propagate_stm(dyn, y0, mid).y[:, :3],
+                               rtol=0, atol=1e-3)  # fmt: skip
+
+
+def test_parameter_scale_of_mu_is_mu():
+    # the tolerance scale of a parameter is |a| / |d a / d p|; for mu that is mu itself
+    from relaysim.physics.dynamics import _parameter_scales
+
+    body = CATALOGUE["gaspra"]
+    dyn = Dynamics([GravityForce(gravity_model("c20c22", body))], body.omega_rad_s)
+    y0 = np.array([2.0e4, 3.0e3, 1.0e3, 0.0, 4.0, 0.5])
+    assert _parameter_scales(dyn, y0, ("mu",))[0] == pytest.approx(body.mu_m3_s2, rel=1e-12)
+    assert _parameter_scales(dyn, y0, ()).shape == (0,)
+
+
+def test_names_defaults_and_messages_of_the_force_interface():
+    body = CATALOGUE["gaspra"]
+    pm = GravityForce(PointMass(body))
+    assert pm.name == "point" and pm.parameters == ("mu",) and not pm.time_dependent
+    assert Dynamics([pm]).omega_rad_s == 0.0  # inertial by default
+    r = np.array([[2.0e4, 1.0e3, -3.0e3]])
+    with pytest.raises(ValueError, match=r"^Dynamics needs at least one force model$"):
+        Dynamics([])
+    msg = r"^force model 'point' has no parameter cr, x; valid: mu$"
+    with pytest.raises(ValueError, match=msg):
+        pm.partials(0.0, r, ("x", "cr", "mu"))
+    two = Dynamics([pm, _LinearInTime(1e-9)])
+    with pytest.raises(ValueError, match=r"^no force model has a parameter 'cr'; valid: k, mu$"):
+        two.parameter_partials(0.0, r, ("cr",))
+    # each parameter's partial comes from its own force model, at the given time
+    got = two.parameter_partials(5.0, r, ("k", "mu"))
+    np.testing.assert_allclose(got[0, :, 0], [5.0, 0.0, 0.0])
+    np.testing.assert_allclose(got[0, :, 1], pm.acceleration(0.0, r)[0] / body.mu_m3_s2)
+
+
+def test_stm_solution_fields():
+    body = CATALOGUE["gaspra"]
+    dyn = Dynamics([GravityForce(PointMass(body))], body.omega_rad_s)
+    t = np.array([0.0, 1.0e3, 2.0e3])
+    sol = propagate_stm(dyn, np.array([2.0e4, 0.0, 0.0, 0.0, 4.0, 0.5]), t, ("mu",))
+    np.testing.assert_array_equal(sol.t_s, t)
+    assert sol.y.shape == (3, 6) and sol.phi.shape == (3, 6, 6)
+    assert sol.sensitivity.shape == (3, 6, 1) and sol.nfev > 0
