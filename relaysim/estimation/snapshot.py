@@ -34,11 +34,6 @@ MAX_EPOCH_SPREAD_S = 1.0
 """An orbiter fix from ranges tagged further apart than this is flagged "mixed-epochs"."""
 
 
-FIX_GATE_STATUSES = ("inconsistent", "implausible", "mixed-epochs")
-"""The statuses the gates add to the solvers' own
-(:data:`~relaysim.estimation.fixes.FIX_STATUSES`)."""
-
-
 def vet_fix(res, anchors_m: np.ndarray, sigma_m: float, outward: np.ndarray | None = None):
     """Status and message of a solver's fix after the residual and side gates.
 
@@ -249,7 +244,6 @@ def probe_pass_fix(
 __all__ = [
     "RESIDUAL_GATE_SIGMA",
     "MAX_EPOCH_SPREAD_S",
-    "FIX_GATE_STATUSES",
     "vet_fix",
     "fix_record",
     "OrbiterSnapshot",
