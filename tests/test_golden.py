@@ -81,6 +81,40 @@ def differences(ours: pd.DataFrame, golden: pd.DataFrame) -> list[str]:
     return out
 
 
+# Tables of a chaotic ensemble. Seed 003's Tempel 2 orbit is chaotic over its 886 days: a
+# difference in the last bit grows into another trajectory, so a perturbed member is
+# reproducible only on the same floating-point stack (a numpy or scipy release that
+# reorders a sum changes it; numpy 2.4 / scipy 1.17 moved member 8). The snapshot pins the
+# inputs and the unperturbed member (the tempel2 scenario's golden tables pin it too) cell
+# by cell, and the ensemble's statistics within their sampling error.
+ENSEMBLE_MEMBERS, ENSEMBLE_SUMMARY = "tempel2_ensemble_members.csv", "tempel2_ensemble.csv"
+MEMBER_INPUTS = ["scenario", "member", "relative_perturbation", "probe"]
+
+
+def ensemble_differences(name: str, ours: pd.DataFrame, golden: pd.DataFrame) -> list[str]:
+    """Differences of an ensemble table beyond its sampling error (see ENSEMBLE_*)."""
+    if list(ours.columns) != list(golden.columns) or len(ours) != len(golden):
+        return differences(ours, golden)
+    if name.endswith(ENSEMBLE_MEMBERS):
+        out = differences(ours[MEMBER_INPUTS], golden[MEMBER_INPUTS])
+        nominal = (golden["member"] == 0).to_numpy()
+        return out + differences(ours[nominal], golden[nominal])
+    exact = [c for c in golden.columns if c not in ("mean", "std", "min", "max")]
+    out = differences(ours[exact], golden[exact])
+    n = golden["n_members"].to_numpy(float)
+    se = golden["std"].to_numpy(float) / np.sqrt(n)  # standard error of the mean
+    dmean = np.abs(ours["mean"].to_numpy(float) - golden["mean"].to_numpy(float))
+    # 4 standard errors: both runs sample the same distribution, so their means differ
+    # by about sqrt(2) of one standard error; with n = 20 a standard deviation is known to
+    # ~16 % (1 / sqrt(2 (n - 1))), so it may move by a factor of 2 at most
+    out += [f"mean[{i}]: {dmean[i]:.3g} from golden > 4 standard errors ({4 * se[i]:.3g})"
+            for i in np.flatnonzero(dmean > 4 * se)]  # fmt: skip
+    ratio = ours["std"].to_numpy(float) / golden["std"].to_numpy(float)
+    out += [f"std[{i}]: {ratio[i]:.3g} x golden, outside [0.5, 2]"
+            for i in np.flatnonzero(~((ratio >= 0.5) & (ratio <= 2.0)))]  # fmt: skip
+    return out
+
+
 def compare_dirs(ours: Path, golden: Path, names: list[str]) -> list[str]:
     problems = []
     for name in names:
@@ -88,7 +122,10 @@ def compare_dirs(ours: Path, golden: Path, names: list[str]) -> list[str]:
         if not o.exists():
             problems.append(f"{name}: missing (golden has it)")
             continue
-        problems += [f"{name}: {d}" for d in differences(pd.read_csv(o), pd.read_csv(g))]
+        a, b = pd.read_csv(o), pd.read_csv(g)
+        ens = name.endswith((ENSEMBLE_MEMBERS, ENSEMBLE_SUMMARY))
+        found = ensemble_differences(name, a, b) if ens else differences(a, b)
+        problems += [f"{name}: {d}" for d in found]
     return problems
 
 
@@ -114,6 +151,28 @@ def test_reproduce_tables_match_the_golden_snapshot(paper):
     assert len(names) > 20
     problems = compare_dirs(paper, golden, names)
     assert not problems, "\n".join(problems[:40])
+
+
+def test_the_ensemble_comparison_allows_sampling_error_only():
+    g = pd.read_csv(GOLDEN / "paper" / ENSEMBLE_SUMMARY)
+    assert ensemble_differences(ENSEMBLE_SUMMARY, g.copy(), g) == []
+    moved = g.copy()
+    moved.loc[0, "mean"] += 3 * g.loc[0, "std"] / math.sqrt(g.loc[0, "n_members"])  # 3 se
+    moved.loc[1, "std"] *= 1.8
+    assert ensemble_differences(ENSEMBLE_SUMMARY, moved, g) == []
+    moved.loc[0, "mean"] += 2 * g.loc[0, "std"] / math.sqrt(g.loc[0, "n_members"])  # 5 se
+    moved.loc[1, "std"] *= 1.2  # 2.16 x
+    moved.loc[2, "nominal"] += 1e-6  # the unperturbed member: exact
+    found = ensemble_differences(ENSEMBLE_SUMMARY, moved, g)
+    assert [f.split("[")[0] for f in found] == ["nominal", "mean", "std"], found
+    m = pd.read_csv(GOLDEN / "paper" / ENSEMBLE_MEMBERS)
+    member = m.copy()
+    member.loc[m["member"] == 3, "n_windows"] += 7  # a perturbed member: not cell by cell
+    assert ensemble_differences(ENSEMBLE_MEMBERS, member, m) == []
+    member.loc[m["member"] == 0, "visible_fraction"] += 1e-6  # the nominal member: exact
+    member.loc[m.index[m["member"] == 2][0], "relative_perturbation"] *= 2  # an input: exact
+    found = ensemble_differences(ENSEMBLE_MEMBERS, member, m)
+    assert {f.split("[")[0] for f in found} == {"relative_perturbation", "visible_fraction"}
 
 
 def test_the_comparison_flags_a_change_beyond_the_unit_tolerance():
