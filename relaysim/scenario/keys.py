@@ -312,7 +312,11 @@ RANGING = {
         why="a 3-D fix needs at least 3 anchors",
     ),
     "fix_window_s": Key(
-        "float", 0.0, "ranges within this span form one fix [s] (0: one interval)", (0.0, 1e7)
+        "float",
+        0.0,
+        "ranges within this span form one fix [s] (0: the schedule's default, interval_s / 2 "
+        "simultaneous, interval_s x probes round-robin)",
+        (0.0, 1e7),
     ),
     "orbiter_fixes": Key("bool", True, "fix the orbiter from the probes' ranges"),
     "probe_fixes": Key("bool", True, "fix each probe from the ranges of each pass (known orbit)"),
