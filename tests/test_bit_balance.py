@@ -127,10 +127,10 @@ def test_links_and_buffers_check_their_arguments():
         with pytest.raises(ValueError) as e:
             Link("a", "b", rate)
         assert str(e.value) == f"rate_bps must be finite and >= 0 (got {rate}) on a->b"
-    for owlt in (-0.5, math.nan):
+    for owlt in (-0.5, math.inf, math.nan):
         with pytest.raises(ValueError) as e:
             Link("a", "b", 1.0, owlt)
-        assert str(e.value) == f"owlt_s must be >= 0 (got {owlt}) on a->b"
+        assert str(e.value) == f"owlt_s must be finite and >= 0 (got {owlt}) on a->b"
     for cap in (0.0, -1.0, math.nan):
         with pytest.raises(ValueError) as e:
             Buffer("q1", "a", "earth", cap)
@@ -148,9 +148,12 @@ def test_links_and_buffers_check_their_arguments():
     fl.set_departure(3.0, 1.0)
     assert fl.next_arrival_s() == 1.5 and fl.arr_bps == 0.0
     fl.advance_to(1.5)
-    assert fl.settle(1.5) is True and fl.arr_bps == 3.0 and fl.settle(1.6) is False
+    assert fl.settle(1.5) == [] and fl.arr_bps == 3.0 and fl.next_arrival_s() == math.inf
+    fl.send(0.25, 1.5)  # a remainder crosses at once: due now, it arrives whole
+    assert fl.next_arrival_s() == 1.5 and fl.settle(1.5) == [0.25] and fl.settle(1.6) == []
+    assert fl.in_flight_bits == pytest.approx(1.5) and fl.t_ref_s == 1.6  # 0.5 s at 3 bit/s
     fl.advance_to(2.0)
-    assert (fl.departed_bits, fl.arrived_bits, fl.in_flight_bits) == (3.0, 1.5, 1.5)
+    assert (fl.departed_bits, fl.arrived_bits, fl.in_flight_bits) == (3.25, 1.75, 1.5)
     now = FluidLink("a", "b", 10.0)  # no light time: at once
     now.set_departure(1.0, 1.0)
     assert now.arr_bps == 1.0 and now.next_arrival_s() == math.inf
@@ -202,6 +205,6 @@ def test_a_fluid_link_counts_from_the_start_of_the_run():
     assert (link.src, link.dst, link.name) == ("p1", "relay", "p1->relay")
     link.set_departure(8.0, 0.0)
     link.advance_to(0.25)
-    assert link.settle(0.25) is True
+    assert link.settle(0.25) == [] and link.arr_bps == 8.0
     link.advance_to(0.5)
     assert (link.departed_bits, link.arrived_bits, link.in_flight_bits) == (4.0, 2.0, 2.0)

@@ -31,6 +31,7 @@ PACKAGES = (
     "relaysim.output",
     "relaysim.physics",
     "relaysim.estimation",
+    "relaysim.network",
 )
 #: Single modules checked without walking (``relaysim`` itself would pull in every package).
 MODULES = ("relaysim", "relaysim.cli")

@@ -18,6 +18,12 @@ from __future__ import annotations
 import math
 from collections import deque
 
+INDEX_RTOL = 1e-10
+"""Bit indices agree to this fraction of their size: they are sums over every event of
+rate x time, so two ways of summing the same flow differ by rounding (1e5 events at an
+index of 1e10 bit: ~1e-1 bit). What is left of an arrival segment within it of the head
+is consumed: a sliver of rounding is no bit, and kept it would count as the oldest one."""
+
 
 class FifoAges:
     """Arrival segments still in a FIFO; the ages of what leaves its head.
@@ -32,8 +38,18 @@ class FifoAges:
         self._last_tau_s = 0.0  # arrival time of the last bit of a consumed segment
 
     def arrive(self, t0_s: float, t1_s: float, a0_bits: float, a1_bits: float) -> None:
-        """Bits of index a0..a1 arrived at a constant rate over [t0_s, t1_s] (t0 = t1:
-        all at once)."""
+        """Bits of index a0..a1 arrived at a constant rate over [t0_s, t1_s].
+
+        t0 = t1: all at once. Nothing is recorded unless a1_bits > a0_bits and
+        t1_s >= t0_s.
+
+        Parameters
+        ----------
+        t0_s, t1_s : float
+            Start and end of the arrival interval [s].
+        a0_bits, a1_bits : float
+            Arrival index before and after it [bit]; a0_bits continues the last segment.
+        """
         if not a1_bits > a0_bits or t1_s < t0_s:
             return
         rate = (a1_bits - a0_bits) / (t1_s - t0_s) if t1_s > t0_s else math.nan
@@ -45,7 +61,13 @@ class FifoAges:
         self._segs.append([t0_s, t1_s, a0_bits, a1_bits, rate])
 
     def truncate(self, a_bits: float) -> None:
-        """The arrival index fell to a_bits (arrivals refused after the fact)."""
+        """The arrival index fell to a_bits (arrivals refused after the fact).
+
+        Parameters
+        ----------
+        a_bits : float
+            The new arrival index [bit]; the arrivals of index above it are forgotten.
+        """
         segs = self._segs
         while segs and segs[-1][2] >= a_bits:
             segs.pop()
@@ -64,15 +86,32 @@ class FifoAges:
 
     def _pop_consumed(self, p_bits: float, keep_one: bool) -> None:
         segs = self._segs
+        p_bits += INDEX_RTOL * max(abs(p_bits), 1.0)  # see INDEX_RTOL
         while len(segs) > (1 if keep_one else 0) and segs[0][3] <= p_bits:
             self._last_tau_s = segs.popleft()[1]
 
     def depart(
         self, t0_s: float, t1_s: float, p0_bits: float, p1_bits: float
     ) -> tuple[float, float]:
-        """The head index moved linearly from p0 to p1 over [t0_s, t1_s] (t0 = t1: at
-        once). Returns the mean and the largest age [s] of the bits that left, the mean
-        weighted uniformly in time (NaN, NaN if the head did not move)."""
+        """The head index moved linearly from p0 to p1 over [t0_s, t1_s] (t0 = t1: at once).
+
+        Returns the mean and the largest age [s] of the bits that left, the mean weighted
+        uniformly in time (NaN, NaN if the head did not move).
+
+        Parameters
+        ----------
+        t0_s, t1_s : float
+            Start and end of the interval [s].
+        p0_bits, p1_bits : float
+            Head index before and after it [bit].
+
+        Returns
+        -------
+        mean_age_s : float
+            Mean age of the bits that left [s]; NaN if p1_bits <= p0_bits.
+        max_age_s : float
+            Largest age of the bits that left [s]; NaN if p1_bits <= p0_bits.
+        """
         span = p1_bits - p0_bits
         if not span > 0:
             return math.nan, math.nan
@@ -99,8 +138,27 @@ class FifoAges:
         self._pop_consumed(p1_bits, keep_one=False)
         return integral, largest
 
+    def clear(self) -> None:
+        """The FIFO is empty: forget every arrival (the last one's time is kept)."""
+        if self._segs:
+            self._last_tau_s = self._segs[-1][1]
+            self._segs.clear()
+
     def oldest_age_s(self, t_s: float, p_bits: float) -> float:
-        """Age [s] at t_s of the bit of index p_bits (the head); NaN if none is held."""
+        """Age [s] at t_s of the bit of index p_bits (the head); NaN if none is held.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        p_bits : float
+            The head index [bit]; segments wholly below it are discarded as consumed.
+
+        Returns
+        -------
+        float
+            Age of the head bit [s], or NaN when no arrival beyond p_bits is held.
+        """
         self._pop_consumed(p_bits, keep_one=False)
         if not self._segs:
             return math.nan

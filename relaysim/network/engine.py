@@ -1,16 +1,27 @@
-"""The SimPy run: one Environment, contact processes, an internal-event wakeup.
+"""The SimPy run: contact processes, and a timer per object at its next internal event.
 
-Processes stay thin. One process per link with windows yields timeouts to its contact
-edges and flips the link; the engine then advances every buffer and link to now (pure
-linear evolution), resolves what is due (buffer empties/fills, bundles completed, light
-time elapsed), recomputes every rate (routing, receiver scheduling, service) and
-schedules a single wakeup at the next internal event; a wakeup made stale by a later
-edge is ignored (its generation number no longer matches). The same processes serve
-both fidelities: only the buffer and link classes differ (fluid.py, bundle.py).
+The cost of a run is that of the events that happen, not of the nodes. Every buffer,
+link and source has its own timer at its next internal event (a buffer empties or
+fills, a bundle completes or is made, a parcel or a rate change reaches the far end of
+a link); the timers are SimPy timeouts, so SimPy's event heap is the priority queue, and
+a timer made stale by a later change is ignored (its generation number no longer
+matches). One process per link with windows yields timeouts to its contact edges.
 
-Topology: source probe -> uplink (probe->orbiter, in the (orbiter, probe) windows) ->
-orbiter queue for the destination -> downlink (orbiter->earth, or orbiter->probe in that
-probe's windows) -> destination.
+An event touches only what it changes. Touching a buffer brings it to now (its evolution
+since its last event is linear), resolves what is due, hands the parcels it releases to
+its outgoing link, sets its rates again and passes a changed outflow down the path:
+source probe -> uplink (probe->orbiter, in the (orbiter, probe) windows) -> orbiter queue
+for the destination -> downlink (orbiter->earth, or orbiter->probe in that probe's
+windows) -> destination (a :class:`~relaysim.network.buffers.Sink`). Data flows one way,
+so a touch reaches at most two queues downstream, and never upstream. A contact edge
+re-decides the routes it can change (the probe's own; with a route that reads the
+onward links, those of the probes that could use the orbiter's flipped downlink) and,
+with a shared receiver, the receivers of the orbiters whose candidates changed.
+
+Both fidelities run through this one path: only the classes differ (:data:`FIDELITIES`,
+the interface in :mod:`relaysim.network.buffers`). The full recompute it replaced, every
+buffer and link at every event, is kept as the naive baseline in
+:mod:`relaysim.bench.full_recompute`; both give the same results.
 """
 
 from __future__ import annotations
@@ -23,32 +34,79 @@ from functools import partial
 import numpy as np
 import simpy
 
+from relaysim.network.buffers import Buffer, Link, Sink
 from relaysim.network.bundle import BundleBuffer, BundleLink, BundleSource
-from relaysim.network.fluid import FluidBuffer, FluidLink
+from relaysim.network.fluid import FluidBuffer, FluidLink, FluidSource
 from relaysim.network.policies import SCHEDULING_POLICIES
 from relaysim.network.records import EventRecord, LevelRecorder
 from relaysim.network.routing import ROUTE_CHOICES
 from relaysim.physics.registry import lookup
 
-FIDELITIES = {"fluid": (FluidBuffer, FluidLink), "bundle": (BundleBuffer, BundleLink)}
+
+@dataclass(frozen=True)
+class Fidelity:
+    """The classes of one fidelity (the sink is common to both).
+
+    Parameters
+    ----------
+    name : str
+        The scenario name ("fluid", "bundle").
+    buffer : type
+        Its :class:`~relaysim.network.buffers.Buffer` subclass.
+    link : type
+        Its :class:`~relaysim.network.buffers.Link` subclass.
+    source : type
+        Its source class, ``source(probe, dest, data_rate_bps, bundle_bits)``.
+    """
+
+    name: str
+    buffer: type[Buffer]
+    link: type[Link]
+    source: type
+
+
+FIDELITIES = {
+    "fluid": Fidelity("fluid", FluidBuffer, FluidLink, FluidSource),
+    "bundle": Fidelity("bundle", BundleBuffer, BundleLink, BundleSource),
+}
 
 
 class CountingEnvironment(simpy.Environment):
-    """A SimPy Environment that counts the events it processes (``event_count``)."""
+    """A SimPy Environment that counts the events it processes (``event_count``).
+
+    Parameters
+    ----------
+    initial_time : float, default 0.0
+        The clock at the start [s].
+    """
 
     def __init__(self, initial_time: float = 0.0):
         super().__init__(initial_time)
         self.event_count = 0
 
     def step(self) -> None:
+        """Process the next event, counting it."""
         self.event_count += 1
         super().step()
 
 
 @dataclass(frozen=True)
 class SourceSpec:
-    """A data source at a probe: data rate [bit/s] (math.inf: saturated, it always has
-    data), destination node, buffer capacity [bit], uplink rate per orbiter [bit/s]."""
+    """A data source at a probe.
+
+    Parameters
+    ----------
+    probe : str
+        The probe.
+    data_rate_bps : float
+        Data generated [bit/s]; math.inf: saturated, it always has data.
+    dest : str
+        The destination ("earth" or another probe).
+    capacity_bits : float
+        The probe's buffer capacity [bit].
+    uplink_rate_bps : mapping of str to float
+        Orbiter -> uplink rate [bit/s] (an orbiter not listed: 0).
+    """
 
     probe: str
     data_rate_bps: float
@@ -59,7 +117,41 @@ class SourceSpec:
 
 @dataclass(frozen=True)
 class EngineSpec:
-    """Everything one run needs, in SI units (see simulate.NetworkConfig for defaults)."""
+    """Everything one run needs, in SI units (see simulate.NetworkConfig for defaults).
+
+    Parameters
+    ----------
+    sources : tuple of SourceSpec
+        One per probe.
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> (K, 2) contact windows [s].
+    owlt_s : mapping of tuple[str, str] to float
+        (orbiter, probe) -> one-way light time [s] (a pair not listed: 0).
+    earth_rate_bps : float
+        Orbiter -> Earth rate [bit/s].
+    earth_windows : numpy.ndarray or None
+        (K, 2) windows [s] of the Earth link; None: always available.
+    earth_owlt_s : float
+        Orbiter -> Earth light time [s].
+    downlink_rate_bps : float
+        Orbiter -> probe rate [bit/s].
+    orbiter_capacity_bits : float, default inf
+        Capacity of each orbiter queue (one per destination) [bit].
+    drop_policy : str, default "drop-tail"
+        A name of ``DROP_POLICIES``.
+    scheduling : str, default "independent"
+        A name of ``SCHEDULING_POLICIES``.
+    routing : str, default "first-visible"
+        A name of ``ROUTE_CHOICES``.
+    fidelity : str, default "fluid"
+        A name of :data:`FIDELITIES`.
+    bundle_bits : float, default 1000.0
+        Bundle size in bundle fidelity [bit].
+    event_log : bool, default True
+        Keep the event log.
+    orbiters : tuple of str, default ()
+        The orbiters, in routing order; () for those of ``windows``, sorted.
+    """
 
     sources: tuple[SourceSpec, ...]
     windows: Mapping[tuple[str, str], np.ndarray]  # (orbiter, probe) -> (K, 2) [s]
@@ -79,242 +171,209 @@ class EngineSpec:
 
 
 class NetworkEngine:
-    """State of one run; build it, call :meth:`run`, then read its attributes."""
+    """State of one run; build it, call :meth:`run`, then read its attributes.
+
+    Parameters
+    ----------
+    spec : EngineSpec
+        The run.
+    env : CountingEnvironment, optional
+        The SimPy environment to run in (default: a new one).
+
+    Attributes
+    ----------
+    probe_buf : dict of str to Buffer
+        Each probe's store.
+    orb_buf : dict of tuple[str, str] to Buffer
+        Each orbiter's queue per destination, by (orbiter, destination).
+    uplinks : dict of tuple[str, str] to Link
+        By (probe, orbiter), for the pairs with windows.
+    downlinks : dict of tuple[str, str] to Link
+        By (orbiter, destination).
+    sinks : dict of str to Sink
+        The destinations.
+    recorders : dict of str to LevelRecorder
+        Breakpoints of each node's total level (probes and orbiters).
+    events : list of EventRecord
+        The event log (empty when ``spec.event_log`` is False).
+    """
 
     def __init__(self, spec: EngineSpec, env: CountingEnvironment | None = None):
-        buf_cls, link_cls = lookup(FIDELITIES, spec.fidelity, "fidelity")
+        fid = lookup(FIDELITIES, spec.fidelity, "fidelity")
         self._sched = lookup(SCHEDULING_POLICIES, spec.scheduling, "scheduling policy")
         self._route = lookup(ROUTE_CHOICES, spec.routing, "routing")
         self.spec = spec
         self.env = env or CountingEnvironment()
-        self.bundle = spec.fidelity == "bundle"
         kw = {"drop_policy": spec.drop_policy}
-        orbiters = spec.orbiters or tuple(sorted({o for o, _ in spec.windows}))
-        self.orbiters = orbiters
-        self.probe_buf, self.sources, self.uplinks = {}, {}, {}
+        self.orbiters = orbiters = spec.orbiters or tuple(sorted({o for o, _ in spec.windows}))
+        self.probe_buf: dict[str, Buffer] = {}
+        self.sources, self.uplinks = {}, {}
+        self.uplinks_of: dict[str, list[Link]] = {}  # probe -> its uplinks, orbiter order
+        self._probe_index = {s.probe: k for k, s in enumerate(spec.sources)}
         for s in spec.sources:
-            b = buf_cls(s.probe, s.probe, s.dest, s.capacity_bits, **kw)
+            b = fid.buffer(s.probe, s.probe, s.dest, s.capacity_bits, **kw)
             b.saturated = math.isinf(s.data_rate_bps)
             self.probe_buf[s.probe] = b
-            if self.bundle:
-                self.sources[s.probe] = BundleSource(
-                    s.probe, s.dest, s.data_rate_bps, spec.bundle_bits
-                )
+            self.sources[s.probe] = fid.source(s.probe, s.dest, s.data_rate_bps, spec.bundle_bits)
             for o in orbiters:
                 if (o, s.probe) in spec.windows:
                     w = spec.windows[(o, s.probe)]
                     owlt = spec.owlt_s.get((o, s.probe), 0.0)
-                    rate = s.uplink_rate_bps[o] if o in s.uplink_rate_bps else 0.0
-                    self.uplinks[(s.probe, o)] = link_cls(s.probe, o, rate, owlt, w)
-        self.data_rate = {s.probe: s.data_rate_bps for s in spec.sources}
+                    rate = s.uplink_rate_bps.get(o, 0.0)
+                    self.uplinks[(s.probe, o)] = fid.link(s.probe, o, rate, owlt, w)
+            self.uplinks_of[s.probe] = [
+                self.uplinks[(s.probe, o)] for o in orbiters if (s.probe, o) in self.uplinks
+            ]
         dests = sorted({s.dest for s in spec.sources})
-        self.orb_buf, self.downlinks = {}, {}
+        self.sinks = {d: Sink(d) for d in dests}
+        self.orb_buf: dict[tuple[str, str], Buffer] = {}
+        self.downlinks: dict[tuple[str, str], Link] = {}
+        self.queues_of: dict[str, list[Buffer]] = {o: [] for o in orbiters}
         for o in orbiters:
             for d in dests:
-                self.orb_buf[(o, d)] = buf_cls(f"{o}:{d}", o, d, spec.orbiter_capacity_bits, **kw)
+                q = fid.buffer(f"{o}:{d}", o, d, spec.orbiter_capacity_bits, **kw)
+                self.orb_buf[(o, d)] = q
+                self.queues_of[o].append(q)
                 if d == "earth":
-                    link = link_cls(
-                        o, d, spec.earth_rate_bps, spec.earth_owlt_s, spec.earth_windows
-                    )
+                    args = (spec.earth_rate_bps, spec.earth_owlt_s, spec.earth_windows)
                 else:
                     w = spec.windows.get((o, d), np.zeros((0, 2)))
-                    owlt = spec.owlt_s.get((o, d), 0.0)
-                    link = link_cls(o, d, spec.downlink_rate_bps, owlt, w)
-                self.downlinks[(o, d)] = link
-        self.serving: dict[str, object] = {p: None for p in self.probe_buf}
-        self.receiver: dict[str, str | None] = {o: None for o in orbiters}
-        nodes = list(self.probe_buf) + list(orbiters)
-        self.recorders = {n: LevelRecorder() for n in nodes}
+                    args = (spec.downlink_rate_bps, spec.owlt_s.get((o, d), 0.0), w)
+                self.downlinks[(o, d)] = fid.link(o, d, *args)
+        # the wiring: what each link feeds, what each buffer sends on, which probes could
+        # use an orbiter's downlink to a destination
+        self._feeds: dict[Link, Buffer | Sink] = {}
+        for (p, o), up in self.uplinks.items():
+            self._feeds[up] = self.orb_buf[(o, self.probe_buf[p].dest)]
+        for (_o, d), dl in self.downlinks.items():
+            self._feeds[dl] = self.sinks[d]
+        self._out: dict[Buffer, Link | None] = dict.fromkeys(self.probe_buf.values())
+        for key, q in self.orb_buf.items():
+            self._out[q] = self.downlinks[key]
+        self._probes_via: dict[tuple[str, str], list[str]] = {k: [] for k in self.downlinks}
+        for p, o in self.uplinks:
+            self._probes_via[(o, self.probe_buf[p].dest)].append(p)
+        self._inflow: dict[Buffer, list] = {q: [0.0, 0] for q in self.orb_buf.values()}
+        self._applied: dict[Link, float] = {}  # arrival rate each link's far end takes in
+        self._route_of: dict[str, str | None] = dict.fromkeys(self.probe_buf)
+        self._routed: dict[str, set[str]] = {o: set() for o in orbiters}  # orbiter -> probes
+        self.receiver: dict[str, str | None] = dict.fromkeys(orbiters)
+        self.recorders = {n: LevelRecorder() for n in [*self.probe_buf, *orbiters]}
         self.events: list[EventRecord] = []
-        self.latencies_s: dict[str, list[float]] = {p: [] for p in self.probe_buf}
-        self.t_last = 0.0
-        self._gen = 0
-        self._pending_t = math.inf
-        self._timer_gen: dict[tuple, int] = {}
-        self._timer_t: dict[tuple, float] = {}
+        self._timer_t: dict[object, float] = {}
+        self._timer_gen: dict[object, int] = {}
 
-    # --- processes -------------------------------------------------------------------
+    # --- public ------------------------------------------------------------------------
 
-    def _contact_process(self, link):
-        for start_s, end_s in link.windows.tolist():
-            yield self.env.timeout(max(start_s - self.env.now, 0.0))
-            self._on_link(link, True, "contact-start")
-            yield self.env.timeout(max(end_s - self.env.now, 0.0))
-            self._on_link(link, False, "contact-end")
+    @property
+    def latencies_s(self) -> dict[str, list[float]]:
+        """Source probe -> end-to-end delays [s] of its bundles (empty lists in fluid)."""
+        out: dict[str, list[float]] = {p: [] for p in self.probe_buf}
+        for sink in self.sinks.values():
+            for p, lat in sink.latencies_s.items():
+                out[p].extend(lat)
+        return out
 
-    def _on_link(self, link, up: bool, kind: str) -> None:
-        now = self.env.now
-        self._advance_and_settle(now)
-        link.up = up
-        if self.spec.event_log:
-            self.events.append(EventRecord(now, kind, link.name))
-        edge = link.dst if link.dst in self.orbiters else link.src  # the orbiter involved
-        self._recompute(now, edge)
-        self._schedule(now)
+    def serving(self, probe: str) -> Link | None:
+        """The uplink a probe sends on now.
 
-    def _on_wakeup(self, gen: int, _event) -> None:
-        if gen != self._gen:
-            return  # superseded by a later edge: cancelled
-        now = self.env.now
-        self._pending_t = math.inf
-        self._advance_and_settle(now)
-        self._recompute(now, None)
-        self._schedule(now)
+        Parameters
+        ----------
+        probe : str
+            The probe.
 
-    def run(self, duration_s: float) -> None:
-        """Run on [0, duration_s] and bring every buffer to duration_s."""
-        for link in [*self.uplinks.values(), *self.downlinks.values()]:
-            if link.windows is not None:
-                self.env.process(self._contact_process(link))
-        self._record(0.0)
-        self._recompute(0.0, "*")
-        self._schedule(0.0)
-        self.env.run(until=duration_s)
-        self._advance_and_settle(duration_s)
-        self._record(duration_s)
+        Returns
+        -------
+        Link or None
+            Its uplink in use; None while it holds its data.
+        """
+        return self._out[self.probe_buf[probe]]
 
-    # --- pure steps --------------------------------------------------------------------
+    def all_buffers(self) -> list[Buffer]:
+        """Every buffer.
 
-    def _all_buffers(self):
+        Returns
+        -------
+        list of Buffer
+            The probes' stores, then the orbiters' queues.
+        """
         return [*self.probe_buf.values(), *self.orb_buf.values()]
 
-    def _node_level(self, node: str) -> float:
-        if node in self.probe_buf:
-            return self.probe_buf[node].level_bits
-        return sum(b.level_bits for (o, _d), b in self.orb_buf.items() if o == node)
+    def all_links(self) -> list[Link]:
+        """Every link.
 
-    def _record(self, t_s: float, nodes=None) -> None:
-        for n in self.recorders if nodes is None else nodes:
-            self.recorders[n].record(t_s, self._node_level(n))
+        Returns
+        -------
+        list of Link
+            The uplinks, then the downlinks.
+        """
+        return [*self.uplinks.values(), *self.downlinks.values()]
 
-    def _log(self, t_s: float, kinds: list[str], subject: str) -> None:
-        if self.spec.event_log:
-            self.events.extend(EventRecord(t_s, k, subject) for k in kinds)
+    def run(self, duration_s: float) -> None:
+        """Run on [0, duration_s] and bring every buffer and link to duration_s.
 
-    def _advance_and_settle(self, t_s: float) -> None:
-        """Bring every buffer and link to t_s and resolve what is due (both fidelities)."""
-        for b in self._all_buffers():
-            b.advance_to(t_s)
-        for link in [*self.uplinks.values(), *self.downlinks.values()]:
-            link.advance_to(t_s)
+        Parameters
+        ----------
+        duration_s : float
+            End of the run [s].
+        """
+        for link in self.all_links():
+            if link.windows is not None:
+                self.env.process(self._contact_process(link))
+        for n in self.recorders:
+            self._record(n, 0.0)
         for p in self.probe_buf:
-            if self.bundle:
-                self._flush_source(p, t_s)
-            self._settle_buffer(self.probe_buf[p], t_s)
-        for link in self.uplinks.values():
-            self._arrive(link, t_s)
-        for buf in self.orb_buf.values():
-            self._settle_buffer(buf, t_s)
-        for link in self.downlinks.values():
-            self._arrive(link, t_s)
-        if not self.bundle:
-            self._record(t_s)
+            self._touch(self.probe_buf[p], 0.0)
+        for q in self.orb_buf.values():
+            self._set_rates(q, 0.0)
+        self.env.run(until=duration_s)
+        self._finish(duration_s)
 
-    def _flush_source(self, p: str, t_s: float) -> None:
-        """Bundles made by t_s enter p's buffer at their creation times (the level is
-        constant in between, so the (before, after) steps are recorded exactly)."""
-        buf, rec = self.probe_buf[p], self.recorders[p]
-        for b in self.sources[p].settle(t_s):
-            buf.advance_to(b.created_s)
-            rec.record(b.created_s, buf.level_bits)
-            buf.accept(b)
-            rec.record(b.created_s, buf.level_bits)
+    # --- events ------------------------------------------------------------------------
 
-    def _settle_buffer(self, buf, t_s: float) -> None:
-        before, sent_before = buf.level_bits, buf.sent_bits
-        kinds, done = buf.settle(t_s)
-        self._log(t_s, kinds, buf.name)
-        link = (
-            self.serving[buf.node]
-            if buf.node in self.probe_buf
-            else self.downlinks[(buf.node, buf.dest)]
-        )
-        for b in done:
-            link.send(b, t_s)
-        if not self.bundle and buf.sent_bits != sent_before and link is not None:
-            self._cross_at_once(link, buf.dest, buf.sent_bits - sent_before, t_s)
-        if self.bundle and buf.level_bits != before:
-            self.recorders[buf.node].record(
-                t_s, self._node_level(buf.node) - buf.level_bits + before
-            )
-            self._record(t_s, [buf.node])
-        if done and link.owlt_s == 0:
-            self._arrive(link, t_s)
+    def _contact_process(self, link: Link):
+        for start_s, end_s in link.windows.tolist():
+            yield self.env.timeout(max(start_s - self.env.now, 0.0))
+            self._on_edge(link, True)
+            yield self.env.timeout(max(end_s - self.env.now, 0.0))
+            self._on_edge(link, False)
 
-    def _cross_at_once(self, link, dest: str, bits: float, t_s: float) -> None:
-        """Fluid: a remainder a buffer snapped out at t_s (at most 1 us of its flow, see
-        fluid._SNAP_S) crosses the link at once, so every bit stays accounted for."""
-        link.departed_bits += bits
-        link.arrived_bits += bits
-        if link.dst in self.orbiters:
-            self.orb_buf[(link.dst, dest)].inject(t_s, bits)
-
-    def _arrive(self, link, t_s: float) -> None:
-        got = link.settle(t_s)
-        if not self.bundle:
-            return
-        for b in got:
-            if link.dst in self.orbiters:
-                q = self.orb_buf[(link.dst, b.dst)]
-                q.advance_to(t_s)
-                before = self._node_level(link.dst)
-                q.accept(b, t_s)
-                self.recorders[link.dst].record(t_s, before)
-                self._record(t_s, [link.dst])
-                self._settle_buffer(q, t_s)  # a zero-length head completes at once
-                self._schedule_obj(("buf", q.name), q, t_s)
-            else:
-                self.latencies_s[b.src].append(t_s - b.created_s)
-
-    # --- bundle mode: one timer per object, O(1) work per bundle ------------------------
-
-    def _schedule_obj(self, key, obj, t_s: float) -> None:
-        if key[0] == "buf":
-            t_next = t_s + obj.time_to_next_s()
-        elif key[0] == "src":
-            served = self.probe_buf[obj.src].service_bps > 0
-            t_next = obj.next_creation_s() if served else math.inf
+    def _on_edge(self, link: Link, up: bool) -> None:
+        """A contact edge: bring the link's sender to now, flip the link, re-decide."""
+        t = self.env.now
+        uplink = link.dst in self.orbiters
+        sender = self.probe_buf[link.src] if uplink else self.orb_buf[(link.src, link.dst)]
+        self._touch(sender, t)
+        link.up = up
+        if self.spec.event_log:
+            self.events.append(EventRecord(t, "contact-start" if up else "contact-end", link.name))
+        if uplink:
+            orbiter, reroute = link.dst, [link.src]
         else:
-            t_next = obj.next_arrival_s()
-        if self._timer_t.get(key) == t_next:
+            orbiter = link.src
+            self._set_rates(sender, t)
+            reroute = self._probes_via[(orbiter, link.dst)] if self._route.uses_onward else []
+        self._decide(t, orbiter, reroute)
+
+    def _fire(self, obj, handler, gen: int, _event) -> None:
+        if self._timer_gen[obj] != gen:
+            return  # superseded by a later change
+        self._timer_t[obj] = math.inf
+        handler(obj, self.env.now)
+
+    def _reschedule(self, obj, t_next: float, handler, t_s: float) -> None:
+        """Keep one live timer for obj at t_next (inf: none)."""
+        if self._timer_t.get(obj, math.inf) == t_next:
             return
-        gen = self._timer_gen[key] = self._timer_gen.get(key, 0) + 1
-        self._timer_t[key] = t_next
+        gen = self._timer_gen[obj] = self._timer_gen.get(obj, 0) + 1
+        self._timer_t[obj] = t_next
         if math.isfinite(t_next):
             ev = self.env.timeout(max(t_next - t_s, 0.0))
-            ev.callbacks.append(partial(self._on_obj, key, obj, gen))
+            ev.callbacks.append(partial(self._fire, obj, handler, gen))
 
-    def _on_obj(self, key, obj, gen: int, _event) -> None:
-        if self._timer_gen[key] != gen:
-            return
-        now = self.env.now
-        self._timer_t[key] = math.inf
-        if key[0] == "src":
-            self._flush_source(obj.src, now)
-            buf = self.probe_buf[obj.src]
-            self._schedule_obj(("buf", buf.name), buf, now)
-        elif key[0] == "buf":
-            obj.advance_to(now)
-            self._settle_buffer(obj, now)
-            if obj.saturated:
-                self._refill(obj, now)
-            link = self.serving.get(obj.node) if obj.node in self.probe_buf else None
-            if link is not None and link.owlt_s > 0:
-                self._schedule_obj(("link", link.name), link, now)
-            elif obj.node in self.orbiters and self.downlinks[(obj.node, obj.dest)].owlt_s > 0:
-                dl = self.downlinks[(obj.node, obj.dest)]
-                self._schedule_obj(("link", dl.name), dl, now)
-        else:
-            self._arrive(obj, now)
-        self._schedule_obj(key, obj, now)
+    # --- routing and receivers (at contact edges only) ---------------------------------
 
-    def _refill(self, buf, t_s: float) -> None:
-        if buf.saturated and buf.service_bps > 0 and not buf.queue:
-            self._record(t_s, [buf.node])
-            buf.accept(self.sources[buf.node].make(t_s))
-            self._record(t_s, [buf.node])
-
-    def _next_downlink_s(self, orbiter: str, dest: str, t_s: float) -> float:
+    def _next_onward_s(self, orbiter: str, dest: str, t_s: float) -> float:
         """Earliest time >= t_s the orbiter -> dest link is available."""
         link = self.downlinks[(orbiter, dest)]
         if link.windows is None or link.up:
@@ -323,69 +382,160 @@ class NetworkEngine:
         k = int(np.searchsorted(w[:, 1], t_s, side="right"))  # first window ending after t_s
         return max(float(w[k, 0]), t_s) if k < len(w) else math.inf
 
-    def _recompute(self, t_s: float, edge: str | None) -> None:
-        requested = {}
-        for p in self.probe_buf:
-            cands = [o for o in self.orbiters if (p, o) in self.uplinks and self.uplinks[(p, o)].up]
+    def _decide(self, t_s: float, edge_orbiter: str, reroute) -> None:
+        """Re-route the probes in ``reroute``; with a shared receiver, re-choose the
+        receivers of the edge's orbiter and of every orbiter whose candidates changed;
+        then serve every probe whose link changed."""
+        changed = {edge_orbiter}
+        for p in reroute:
             dest = self.probe_buf[p].dest
-            requested[p] = self._route(cands, lambda o, d=dest: self._next_downlink_s(o, d, t_s))
-        if self._sched is not None:
-            levels = {p: b.level_bits for p, b in self.probe_buf.items()}
-            for o in self.orbiters:
-                vis = [p for p in self.probe_buf if requested[p] == o]
-                at_edge = edge in ("*", o)
-                self.receiver[o] = self._sched(vis, levels, self.receiver[o], at_edge)
-                for p in vis:
-                    if p != self.receiver[o]:
-                        requested[p] = None
-        for p, buf in self.probe_buf.items():
-            o = requested[p]
-            link = self.uplinks[(p, o)] if o is not None else None
-            self.serving[p] = link
-            rate = link.rate_bps if link is not None else 0.0
-            if self.bundle:
-                buf.set_service(rate)
-                self._refill(buf, t_s)
-            else:
-                buf.set_rates(self.data_rate[p], rate)
-                for o in self.orbiters:
-                    up = self.uplinks.get((p, o))
-                    if up is not None:
-                        up.set_departure(buf.out_bps if up is link else 0.0, t_s)
-        for (o, d), buf in self.orb_buf.items():
-            dl = self.downlinks[(o, d)]
-            rate = dl.rate_bps if dl.up else 0.0
-            if self.bundle:
-                buf.set_service(rate)
-            else:
-                inflow = sum(
-                    up.arr_bps
-                    for (p, oo), up in self.uplinks.items()
-                    if oo == o and self.probe_buf[p].dest == d
-                )
-                buf.set_rates(inflow, rate)
-                dl.set_departure(buf.out_bps, t_s)
+            cands = [up.dst for up in self.uplinks_of[p] if up.up]
+            new = self._route.choose(cands, lambda o, d=dest: self._next_onward_s(o, d, t_s))
+            old = self._route_of[p]
+            if new != old:
+                self._route_of[p] = new
+                for o, op in ((old, set.discard), (new, set.add)):
+                    if o is not None:
+                        op(self._routed[o], p)
+                        changed.add(o)
+        if self._sched is None:
+            for p in reroute:
+                self._serve(p, self._route_of[p], t_s)
+            return
+        for o in sorted(changed, key=self.orbiters.index):
+            vis = sorted(self._routed[o], key=self._probe_index.__getitem__)
+            levels = {}
+            for p in vis:
+                self._touch(self.probe_buf[p], t_s)
+                levels[p] = self.probe_buf[p].level_bits
+            self.receiver[o] = self._sched(vis, levels, self.receiver[o], o == edge_orbiter)
+            for p in vis:
+                self._serve(p, o if p == self.receiver[o] else None, t_s)
+        for p in reroute:
+            if self._route_of[p] is None:
+                self._serve(p, None, t_s)
 
-    def _schedule(self, t_s: float) -> None:
-        """Schedule the next internal event: fluid, one global wakeup; bundle, a timer
-        per buffer, link and source."""
-        if self.bundle:
-            for p, src in self.sources.items():
-                self._schedule_obj(("src", p), src, t_s)
-            for b in self._all_buffers():
-                self._schedule_obj(("buf", b.name), b, t_s)
-            for link in [*self.uplinks.values(), *self.downlinks.values()]:
-                self._schedule_obj(("link", link.name), link, t_s)
+    def _serve(self, probe: str, orbiter: str | None, t_s: float) -> None:
+        """Make the probe send on its uplink to ``orbiter`` (None: on none)."""
+        buf = self.probe_buf[probe]
+        link = self.uplinks[(probe, orbiter)] if orbiter is not None else None
+        old = self._out[buf]
+        if link is old:
             return
-        dts = [b.time_to_next_s() for b in self._all_buffers()]
-        dts += [link.next_arrival_s() - t_s for link in self.uplinks.values()]
-        dts += [link.next_arrival_s() - t_s for link in self.downlinks.values()]
-        dt = max(min(dts, default=math.inf), 0.0)
-        t_next = t_s + dt
-        if t_next == self._pending_t:
+        self._touch(buf, t_s)
+        self._out[buf] = link
+        if old is not None:
+            self._depart(old, 0.0, t_s)
+        self._set_rates(buf, t_s)
+
+    # --- the touch: bring one buffer to now and pass what changed downstream -----------
+
+    def _touch(self, buf: Buffer, t_s: float) -> None:
+        """Bring buf to t_s, take its source's parcels, resolve what is due, set its
+        rates; record its node's breakpoints."""
+        node = buf.node
+        src = self.sources.get(node) if buf is self.probe_buf.get(node) else None
+        if src is not None:
+            for parcel in src.settle(t_s):  # bundles made since the last touch, each at
+                buf.advance_to(parcel.created_s)  # its own time (the level is constant
+                self._record(node, parcel.created_s)  # in between when not served)
+                buf.receive(parcel, parcel.created_s)
+                self._record(node, parcel.created_s)
+        buf.advance_to(t_s)
+        if buf.step_levels:
+            self._record(node, t_s)
+        kinds, parcels = buf.settle(t_s)
+        if kinds and self.spec.event_log:
+            self.events.extend(EventRecord(t_s, k, buf.name) for k in kinds)
+        out = self._out[buf]
+        for parcel in parcels:
+            out.send(parcel, t_s)
+        self._set_rates(buf, t_s)
+        if parcels:
+            self._link_changed(out, t_s)
+
+    def _set_rates(self, buf: Buffer, t_s: float) -> None:
+        """Rates of buf from its inflow and its link; a saturated bundle source refills;
+        the outflow goes onto the outgoing link; timers follow."""
+        out = self._out[buf]
+        service = out.rate_bps if out is not None and out.up else 0.0
+        src = self.sources.get(buf.node) if buf is self.probe_buf.get(buf.node) else None
+        inflow = src.inflow_bps if src is not None else self._inflow[buf][0]
+        buf.set_rates(inflow, service)
+        if buf.needs_data():
+            buf.receive(src.make(t_s), t_s)
+        self._record(buf.node, t_s)
+        if out is not None:
+            self._depart(out, buf.out_bps, t_s)
+        self._reschedule(buf, buf.next_event_s(), self._touch, t_s)
+        if src is not None:
+            t_src = src.next_creation_s() if buf.service_bps > 0 else math.inf
+            self._reschedule(src, t_src, self._on_source, t_s)
+
+    def _on_source(self, src, t_s: float) -> None:
+        self._touch(self.probe_buf[src.src], t_s)
+
+    def _depart(self, link: Link, rate_bps: float, t_s: float) -> None:
+        if rate_bps != link.dep_bps:
+            link.set_departure(rate_bps, t_s)
+            self._link_changed(link, t_s)
+
+    def _link_changed(self, link: Link, t_s: float) -> None:
+        if link.next_event_s() <= t_s or link.arr_bps != self._applied.get(link, 0.0):
+            self._arrive(link, t_s)
+        else:
+            self._reschedule(link, link.next_event_s(), self._arrive, t_s)
+
+    def _arrive(self, link: Link, t_s: float) -> None:
+        """What reaches the far end of link by t_s: parcels, and a new arrival rate."""
+        before = self._applied.get(link, 0.0)  # the arrival rate the far end has now
+        parcels = link.settle(t_s)
+        self._applied[link] = link.arr_bps
+        target = self._feeds[link]
+        if isinstance(target, Sink):
+            for parcel in parcels:
+                target.receive(parcel, t_s)
+        elif parcels or link.arr_bps != before:
+            target.advance_to(t_s)
+            if target.step_levels:
+                self._record(target.node, t_s)
+            for parcel in parcels:
+                target.receive(parcel, t_s)
+            self._add_inflow(target, before, link.arr_bps)
+            self._touch(target, t_s)
+        self._reschedule(link, link.next_event_s(), self._arrive, t_s)
+
+    def _add_inflow(self, q: Buffer, old_bps: float, new_bps: float) -> None:
+        """Running sum of a queue's continuous inflow; exactly 0 when nothing flows in."""
+        if old_bps == new_bps:
             return
-        self._gen += 1
-        self._pending_t = t_next
-        if math.isfinite(dt):
-            ev = self.env.timeout(dt)
-            ev.callbacks.append(partial(self._on_wakeup, self._gen))
+        acc = self._inflow[q]
+        acc[1] += (new_bps != 0) - (old_bps != 0)
+        acc[0] = acc[0] + new_bps - old_bps if acc[1] else 0.0
+
+    # --- records -----------------------------------------------------------------------
+
+    def _node_level(self, node: str, t_s: float) -> float:
+        if node in self.probe_buf:
+            return self.probe_buf[node].level_bits
+        total = 0.0
+        for q in self.queues_of[node]:
+            q.advance_to(t_s)
+            total += q.level_bits
+        return total
+
+    def _record(self, node: str, t_s: float) -> None:
+        self.recorders[node].record(t_s, self._node_level(node, t_s))
+
+    def _finish(self, t_s: float) -> None:
+        """At the end: resolve what is due at t_s everywhere, bring every link to t_s."""
+        for buf in self.probe_buf.values():
+            self._touch(buf, t_s)
+        for link in self.uplinks.values():
+            self._arrive(link, t_s)
+        for q in self.orb_buf.values():
+            self._touch(q, t_s)
+        for link in self.all_links():
+            self._arrive(link, t_s)
+        for n in self.recorders:
+            self._record(n, t_s)

@@ -31,7 +31,44 @@ _SNAP_S = 1e-6  # a level within (1 us x its net rate) of 0 or capacity is at th
 
 
 class FluidBuffer(Buffer):
-    """A queue whose level [bit] is piecewise linear in time."""
+    """A queue whose level [bit] is piecewise linear in time.
+
+    The parameters are those of :class:`~relaysim.network.buffers.Buffer`, plus the drop
+    policy, which here changes not the level (both policies lose the same amount) but
+    which bits are lost, and so the ages of the bits sent on (tracked in ``ages``).
+
+    Parameters
+    ----------
+    name : str
+        Its name in the event log ("p1", or "relay:earth" for an orbiter's queue).
+    node : str
+        The node it lives at.
+    dest : str
+        The destination of its data ("earth" or a probe).
+    capacity_bits : float, default inf
+        Capacity [bit], > 0.
+    drop_policy : str, default "drop-tail"
+        A name in ``policies.DROP_POLICIES``: "drop-tail" (the arrivals that do not fit are
+        refused) or "drop-oldest" (the oldest bits held are discarded).
+
+    Attributes
+    ----------
+    in_bps : float
+        Inflow [bit/s] (the offered link rate for a saturated source).
+    out_bps : float
+        Outflow onto the outgoing link [bit/s].
+    drop_bps : float
+        Loss rate while full [bit/s].
+    ages : FifoAges
+        The arrival segments still held, for the ages of what leaves.
+
+    Raises
+    ------
+    ValueError
+        If capacity_bits is not > 0.
+    UnknownNameError
+        If drop_policy is not a known drop policy (a KeyError and ValueError).
+    """
 
     def __init__(
         self,
@@ -67,7 +104,19 @@ class FluidBuffer(Buffer):
             self.tally_delivery_age(self.sent_bits - self._sent_before, mean_s, max_s)
 
     def set_rates(self, in_bps: float, service_bps: float) -> None:
-        """Set the inflow and the offered link rate [bit/s]; derive outflow and loss."""
+        """Set the inflow and the offered link rate [bit/s]; derive outflow and loss.
+
+        While the buffer holds data it sends at the link rate; while empty it passes its
+        inflow through, up to the link rate; while full it loses the inflow it cannot send
+        (``drop_bps``). A saturated source's store takes the link rate as its inflow.
+
+        Parameters
+        ----------
+        in_bps : float
+            Continuous inflow [bit/s] (ignored for a saturated source).
+        service_bps : float
+            Link rate offered to this queue [bit/s].
+        """
         self.service_bps = float(service_bps)
         self.in_bps = self.service_bps if self.saturated else float(in_bps)
         if self.level_bits > 0:
@@ -79,6 +128,7 @@ class FluidBuffer(Buffer):
 
     @property
     def net_bps(self) -> float:
+        """Net rate of change of the level [bit/s]: inflow - outflow - loss."""
         return self.in_bps - self.out_bps - self.drop_bps
 
     def _advance_impl(self, dt_s: float) -> None:
@@ -91,6 +141,14 @@ class FluidBuffer(Buffer):
         self._track_ages(self.t_ref_s, self.t_ref_s + dt_s, before)
 
     def time_to_next_s(self) -> float:
+        """Time [s] from t_ref_s until the level, linear in time, reaches 0 or capacity.
+
+        Returns
+        -------
+        float
+            level / -net while emptying, (capacity - level) / net while filling [s]; inf
+            if the level is constant or already at the bound it moves towards.
+        """
         net = self.net_bps
         if net < 0 and self.level_bits > 0:
             return self.level_bits / -net
@@ -99,26 +157,56 @@ class FluidBuffer(Buffer):
         return math.inf
 
     def _settle_impl(self, t_s: float) -> tuple[list[str], list]:
-        kinds = []
+        """Snap a level within tolerance of a bound to it; the remainder snapped out of an
+        emptying buffer (at most 1 us of its flow, ``_SNAP_S``) leaves as a parcel.
+
+        A bound is an event ("buffer-empty", "buffer-full") only when the flow reached it;
+        a level pushed just past it by a parcel of rounding dust (a negative remainder
+        into an empty queue) is snapped back without one. Once empty, the queue holds no
+        bit, so the age tracker forgets every arrival (the indices agree only to
+        rounding, and a leftover sliver would otherwise count as one very old bit).
+        """
+        kinds, parcels = [], []
         before, self._sent_before = self._indices(), self.sent_bits
         net = self.net_bps
         tol = _SNAP_S * max(abs(net), 1.0)
+        snapped = False
         if self.level_bits < 0 or (net < 0 and self.level_bits <= tol):
             self.sent_bits += self.level_bits  # the remainder left with the outflow
+            if self.level_bits != 0:
+                parcels.append(self.level_bits)
             self.level_bits = 0.0
-            kinds.append("buffer-empty")
+            snapped = True
+            if net < 0:
+                kinds.append("buffer-empty")
         cap = self.capacity_bits
         if self.level_bits > cap or (net > 0 and self.level_bits >= cap - tol):
             self.dropped_bits += self.level_bits - cap
             self.level_bits = cap
-            kinds.append("buffer-full")
-        if kinds:
+            snapped = True
+            if net > 0:
+                kinds.append("buffer-full")
+        if snapped:
             self._track_ages(t_s, t_s, before)
-        return kinds, []
+            if self.level_bits == 0:
+                self.ages.clear()
+        return kinds, parcels
 
-    def inject(self, t_s: float, bits: float) -> None:
-        """Bits arriving all at once at t_s (a remainder snapped out upstream); a later
-        settle resolves a level pushed past a bound."""
+    def receive(self, parcel: float, t_s: float) -> None:
+        """Bits arriving all at once at t_s (a remainder snapped out upstream).
+
+        The state is first advanced to t_s; the bits are accepted whole, and a later
+        settle resolves a level pushed past a bound.
+
+        Parameters
+        ----------
+        parcel : float
+            The amount arriving [bit].
+        t_s : float
+            The arrival time [s].
+        """
+        self.advance_to(t_s)
+        bits = parcel
         before = self._indices()
         self.accepted_bits += bits
         self.level_bits += bits
@@ -129,24 +217,75 @@ class FluidBuffer(Buffer):
             self.ages.arrive(t_s, t_s, a0, a1)
 
     def oldest_held_age_s(self, t_s: float) -> float:
-        """Age [s] in this buffer of the oldest bit held at t_s; NaN if empty."""
+        """Age [s] in this buffer of the oldest bit held at t_s; NaN if empty.
+
+        Parameters
+        ----------
+        t_s : float
+            The time [s]; the buffer has been brought to it (:meth:`advance_to`).
+
+        Returns
+        -------
+        float
+            The age of the bit at the head of the FIFO [s]; NaN if the level is not > 0.
+        """
         if not self.level_bits > 0:
             return math.nan
         return self.ages.oldest_age_s(t_s, self._indices()[1])
 
 
 class FluidLink(Link):
-    """A hop carrying a piecewise-constant rate; changes reach the far end owlt_s later."""
+    """A hop carrying a piecewise-constant rate; changes reach the far end owlt_s later.
+
+    A parcel (a remainder snapped out of the sending buffer, at most 1 us of its flow)
+    crosses at once, so that every bit stays accounted for.
+
+    The parameters are those of :class:`~relaysim.network.buffers.Link`; what crosses is
+    the sending buffer's outflow (``dep_bps``), and the light time delays only its
+    changes.
+
+    Parameters
+    ----------
+    src : str
+        The sending node.
+    dst : str
+        The receiving node.
+    rate_bps : float
+        Link rate [bit/s], finite and >= 0.
+    owlt_s : float, default 0.0
+        One-way light time [s], >= 0: the delay of a rate change, not of a parcel.
+    windows : ndarray (K, 2), optional
+        Contact windows [start_s, end_s] [s]; None: always available (an empty array:
+        never).
+
+    Raises
+    ------
+    ValueError
+        If rate_bps is negative or not finite, or owlt_s is not >= 0.
+    """
 
     def __init__(self, src, dst, rate_bps, owlt_s=0.0, windows=None):
         super().__init__(src, dst, rate_bps, owlt_s, windows)
-        self.dep_bps = 0.0
-        self.arr_bps = 0.0
         self._pending: deque[tuple[float, float]] = deque()  # (t_s, new arrival rate)
+        self._at_once: list[float] = []
 
     def set_departure(self, rate_bps: float, t_s: float) -> None:
+        """The departure rate [bit/s] from t_s on; it arrives owlt_s later.
+
+        The link is first integrated to t_s. With owlt_s = 0 the arrival rate changes at
+        once; otherwise the change is queued until :meth:`settle` at t_s + owlt_s. An
+        unchanged rate changes nothing.
+
+        Parameters
+        ----------
+        rate_bps : float
+            The new departure rate [bit/s].
+        t_s : float
+            The time it takes effect [s].
+        """
         if rate_bps == self.dep_bps:
             return
+        self.advance_to(t_s)
         self.dep_bps = rate_bps
         if self.owlt_s == 0:
             self.arr_bps = rate_bps
@@ -157,17 +296,128 @@ class FluidLink(Link):
         self.departed_bits += self.dep_bps * dt_s
         self.arrived_bits += self.arr_bps * dt_s
 
+    def send(self, parcel: float, t_s: float) -> None:
+        """A remainder of ``parcel`` bits leaving at t_s; it arrives at once.
+
+        It is counted as departed and arrived at t_s (no light time), and handed on by the
+        next :meth:`settle`.
+
+        Parameters
+        ----------
+        parcel : float
+            The remainder [bit].
+        t_s : float
+            The departure time [s].
+        """
+        self.advance_to(t_s)
+        self.departed_bits += parcel
+        self.arrived_bits += parcel
+        self._at_once.append(parcel)
+
     def next_arrival_s(self) -> float:
+        """Time [s] of the next arrival: now if a remainder waits, else the next rate change.
+
+        Returns
+        -------
+        float
+            t_ref_s if a parcel is waiting to be handed on; else the time the next queued
+            departure-rate change reaches the far end [s]; inf if none.
+        """
+        if self._at_once:
+            return self.t_ref_s
         return self._pending[0][0] if self._pending else math.inf
 
-    def settle(self, t_s: float) -> bool:
-        """Apply the arrival-rate changes due by t_s; True if any."""
+    def settle(self, t_s: float) -> list[float]:
+        """Apply the arrival-rate changes due by t_s (``arr_bps``); return the arrivals.
+
+        The changes due by t_s (within a relative 1e-12) take effect in order; the bits
+        arrived are counted as if each had switched the rate at its own time, so that
+        they stay exact when the call comes a little before or after it.
+
+        Parameters
+        ----------
+        t_s : float
+            The event time [s].
+
+        Returns
+        -------
+        list of float
+            The parcels that arrive (remainders sent at once) [bit], in sending order.
+        """
+        self.advance_to(t_s)
         tol = 1e-12 * max(1.0, abs(t_s))
-        changed = False
         while self._pending and self._pending[0][0] <= t_s + tol:
-            self.arr_bps = self._pending.popleft()[1]
-            changed = True
-        return changed
+            t_change, rate = self._pending.popleft()
+            self.arrived_bits += (rate - self.arr_bps) * (t_s - t_change)
+            self.arr_bps = rate
+        out, self._at_once = self._at_once, []
+        return out
+
+
+class FluidSource:
+    """A probe's data as a constant rate [bit/s] (math.inf: saturated, the buffer then
+    takes what its link offers). It makes no parcels.
+
+    Parameters
+    ----------
+    src : str
+        The probe.
+    dst : str
+        The destination of its data.
+    data_rate_bps : float
+        Data generated [bit/s], >= 0 or math.inf.
+    bundle_bits : float, optional
+        Unused: the fluid has no bundles (the same signature as ``BundleSource``).
+
+    Attributes
+    ----------
+    inflow_bps : float
+        data_rate_bps, the inflow of the probe's store [bit/s].
+    """
+
+    def __init__(self, src: str, dst: str, data_rate_bps: float, bundle_bits: float = 0.0):
+        self.src, self.dst = src, dst
+        self.inflow_bps = float(data_rate_bps)
+
+    def next_creation_s(self) -> float:
+        """Inf: a continuous source has no events.
+
+        Returns
+        -------
+        float
+            math.inf.
+        """
+        return math.inf
+
+    def settle(self, t_s: float) -> list:
+        """No parcels: a continuous source feeds its buffer's inflow.
+
+        Parameters
+        ----------
+        t_s : float
+            The event time [s] (unused).
+
+        Returns
+        -------
+        list
+            An empty list.
+        """
+        return []
+
+    def make(self, t_s: float) -> None:  # pragma: no cover - a fluid buffer never asks
+        """Refuse to make a parcel on demand: a fluid buffer never asks for one.
+
+        Parameters
+        ----------
+        t_s : float
+            The time [s] (unused).
+
+        Raises
+        ------
+        RuntimeError
+            Always: a fluid source makes no parcels.
+        """
+        raise RuntimeError("a fluid source makes no parcels")
 
 
 def fluid_peak_closed_form(
@@ -179,12 +429,37 @@ def fluid_peak_closed_form(
 ) -> tuple[float, float]:
     """Peak and final level [bit] of one probe buffer, directly from its windows.
 
-    windows (K, 2) [s] on [0, duration_s]; the buffer starts empty, fills at
-    data_rate_bps, drains at send_rate_bps while in a window. The level is the reflection
-    of the net input X(t) = g t - r T_c(t) (T_c the contact time so far) at 0 (and at
+    The buffer starts empty, fills at data_rate_bps, drains at send_rate_bps while in a
+    window. The level is the reflection of the net input X(t) = g t - r T_c(t) (g the
+    data rate, r the send rate, T_c the contact time so far) at 0 (and at
     capacity_bits): L = X - min_{s<=t} X(s) for an infinite buffer, and a clip per
     segment for a finite one (the slope is constant between window edges).
-    Returns (peak_bits, final_bits).
+
+    Parameters
+    ----------
+    windows : array_like (K, 2)
+        Contact windows [start_s, end_s] [s] on [0, duration_s].
+    duration_s : float
+        Run length [s].
+    data_rate_bps : float
+        Data generated [bit/s] (g).
+    send_rate_bps : float
+        Link rate while in a window [bit/s] (r).
+    capacity_bits : float, default inf
+        Capacity [bit].
+
+    Returns
+    -------
+    peak_bits : float
+        The largest level over [0, duration_s] [bit].
+    final_bits : float
+        The level at duration_s [bit].
+
+    Raises
+    ------
+    ValueError
+        If the windows are not a valid (K, 2) plan inside [0, duration_s]
+        (:func:`~relaysim.network.contacts.validate_windows`).
     """
     w = validate_windows(windows, duration_s)
     t = np.unique(np.concatenate([[0.0, duration_s], w.ravel()]))

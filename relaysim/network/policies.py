@@ -63,12 +63,19 @@ def _admit_oldest(queue: deque, level_bits: float, capacity_bits: float, bits: f
 class DropPolicy:
     """What a full buffer loses.
 
-    ``head_drops``: fluid model, True if the lost bits leave from the head of the FIFO
-    (the oldest held), False if they are refused arrivals. ``admit(queue, level_bits,
-    capacity_bits, bits, n_busy) -> (accept, evicted)``: bundle model, the rule for one
-    arriving bundle of ``bits`` [bit] at a queue holding ``level_bits`` of
-    ``capacity_bits``, whose first ``n_busy`` bundles are on the link (not evictable);
-    it pops the evicted bundles from ``queue`` and returns them.
+    Parameters
+    ----------
+    name : str
+        The scenario name ("drop-tail", "drop-oldest").
+    head_drops : bool
+        Fluid model: True if the lost bits leave from the head of the FIFO (the oldest
+        held), False if they are refused arrivals.
+    admit : callable
+        Bundle model: ``admit(queue, level_bits, capacity_bits, bits, n_busy) ->
+        (accept, evicted)``, the rule for one arriving bundle of ``bits`` [bit] at a queue
+        holding ``level_bits`` of ``capacity_bits``, whose first ``n_busy`` bundles are on
+        the link (not evictable); it pops the evicted bundles from ``queue`` and returns
+        them.
     """
 
     name: str
@@ -104,17 +111,17 @@ def _round_robin(
     visible: Sequence[str], levels: Mapping[str, float], current: str | None, at_edge: bool
 ) -> str | None:
     """The served probe keeps the receiver until its contact ends; then the next visible
-    probe in cyclic node order that holds data, else the next visible one."""
+    probe in cyclic node order (sorted names) after the current one that holds data,
+    else the next visible one."""
     if not visible:
         return None
     if current in visible:
         return current
-    order = sorted(levels)
-    start = order.index(current) + 1 if current in order else 0
-    cyc = [order[(start + k) % len(order)] for k in range(len(order))]
-    cand = [p for p in cyc if p in visible]
-    with_data = [p for p in cand if levels[p] > 0]
-    return with_data[0] if with_data else cand[0]
+    order = sorted(visible)
+    if current is not None:  # cyclic: the names after the current one come first
+        order = [p for p in order if p > current] + [p for p in order if p < current]
+    with_data = [p for p in order if levels[p] > 0]
+    return with_data[0] if with_data else order[0]
 
 
 SCHEDULING_POLICIES: dict[str, Callable | None] = {
@@ -144,8 +151,21 @@ VISIBILITY_BASES: dict[str, Callable[[Mapping[str, np.ndarray], float], float]] 
 def send_rate_eq7_bps(visible_fraction_: float, alpha: float, data_rate_bps: float) -> float:
     """Seed 003 eq. (7): send_rate = (1/p + alpha) * data_rate [bit/s].
 
-    Undefined (NaN, never ``inf``) when p = 0: a probe that never sees an orbiter has no
-    rate that would clear its buffer; the network engine then sets its link to 0 and says so.
+    Parameters
+    ----------
+    visible_fraction_ : float
+        p, the fraction of the run the probe sees an orbiter, in [0, 1].
+    alpha : float
+        The margin, >= 0.
+    data_rate_bps : float
+        Data the probe generates [bit/s].
+
+    Returns
+    -------
+    float
+        The send rate [bit/s]; NaN (never ``inf``) when p = 0: a probe that never sees an
+        orbiter has no rate that would clear its buffer, and the network engine then sets
+        its link to 0 and says so.
     """
     if not visible_fraction_ > 0:
         return float("nan")

@@ -67,8 +67,60 @@ SCHEDULES: dict[str, Callable[[list[str], str | None, list[str]], list[str]]] = 
 
 @dataclass(frozen=True)
 class RangingConfig:
-    """Ranging settings (SI). fix_window_s None: interval_s x number of probes for
-    round-robin, interval_s / 2 for simultaneous. gn_iterations None: to convergence."""
+    """Ranging settings (SI).
+
+    fix_window_s None: interval_s x number of probes for round-robin, interval_s / 2 for
+    simultaneous (:meth:`window_s`). gn_iterations None: to convergence.
+
+    Parameters
+    ----------
+    interval_s : float, default 60.0
+        Time between ranging exchanges [s]: the ticks k * interval_s; > 0.
+    processing_delay_s : float, default 0.0
+        The probes' nominal processing delay d0 [s], known to the orbiter; >= 0.
+    processing_jitter_s : float, default 0.0
+        Standard deviation of the delay's jitter, unknown to the orbiter [s]; >= 0.
+    range_sigma_m : float, default 0.316
+        Standard deviation of the range noise [m], also the estimators' sigma; > 0.
+    schedule : str, default "round-robin"
+        A key of :data:`SCHEDULES`.
+    time_tag : str, default "midpoint"
+        A key of :data:`relaysim.physics.lighttime.TIME_TAGS`: the epoch a range is
+        tagged with.
+    fix_method : str, default "gauss-newton"
+        A key of :data:`relaysim.estimation.trilateration.FIX_METHODS`, for orbiter fixes.
+    gn_iterations : int, optional
+        Gauss-Newton iterations of an orbiter fix; None: to convergence.
+    gn_tol_m : float, default 1e-4
+        Step size at which Gauss-Newton has converged [m].
+    gn_max_iterations : int, default 50
+        Iterations after which a fix still moving is "not-converged".
+    min_anchors : int, default 3
+        Fewest probes ranged within the fix window for an orbiter fix; >= 3.
+    fix_window_s : float, optional
+        A probe's latest range joins an orbiter fix when tagged at most this long before
+        it [s]; None: the schedule's default (above).
+    guess_max_age_s : float, default 600.0
+        The previous good orbiter fix is the initial guess while at most this old [s].
+    orbiter_fixes : bool, default True
+        Whether to make orbiter fixes.
+    probe_fixes : bool, default True
+        Whether to make a probe fix after each contact window.
+    probe_fix_downsample : int, default 1
+        Every k-th range of a pass is used for its probe fix; >= 1.
+    min_pass_samples : int, default 4
+        Fewest ranges of a pass for a probe fix; >= 3.
+    reply_guard_s : float, default 1.0
+        Margin [s]: a probe fix is made this long after its window ends, and exchanges
+        stop this long before the trajectory does; > 0.
+
+    Raises
+    ------
+    UnknownNameError
+        For an unknown ``schedule``, ``time_tag`` or ``fix_method``.
+    ValueError
+        For a value outside the ranges above.
+    """
 
     interval_s: float = 60.0
     processing_delay_s: float = 0.0
@@ -112,6 +164,18 @@ class RangingConfig:
             raise ValueError(f"ranging.min_pass_samples must be >= 3, got {self.min_pass_samples}")
 
     def window_s(self, n_probes: int) -> float:
+        """The fix window [s]: fix_window_s, or the schedule's default when it is None.
+
+        Parameters
+        ----------
+        n_probes : int
+            Number of probes (the round-robin default is interval_s x max(n_probes, 1)).
+
+        Returns
+        -------
+        float
+            The fix window [s].
+        """
         if self.fix_window_s is not None:
             return self.fix_window_s
         if self.schedule == "round-robin":
@@ -121,7 +185,21 @@ class RangingConfig:
 
 @dataclass
 class RangingResult:
-    """Records of one run: ranges and fixes in time order; n_events = SimPy timeouts."""
+    """Records of one run: ranges and fixes in time order; n_events = SimPy timeouts.
+
+    Parameters
+    ----------
+    ranges : list of RangeRecord, default []
+        The exchanges, sorted by (t_rx_s, orbiter, probe).
+    fixes : list of FixResult, default []
+        Orbiter and probe fixes, sorted by (t_s, kind, target).
+    n_events : int, default 0
+        SimPy timeouts of the ranging processes.
+    status : str, default "ok"
+        The run's status.
+    message : str, default ""
+        Summary: exchanges, fixes and how many are not ok.
+    """
 
     ranges: list[RangeRecord] = field(default_factory=list)
     fixes: list[FixResult] = field(default_factory=list)
@@ -185,6 +263,11 @@ def simulate_ranging(
     -------
     RangingResult
         Ranges and fixes in time order.
+
+    Raises
+    ------
+    ValueError
+        If a trajectory does not spin at omega_rad_s.
     """
     for name, tr in traj_by_orbiter.items():
         if abs(tr.omega_rad_s - omega_rad_s) > 1e-12 * abs(omega_rad_s):

@@ -39,11 +39,27 @@ def ranging_notes(
     n_probes: int,
     body_speed_m_s: float | None = None,
 ) -> list[str]:
-    """Plain-language notes on settings that cannot give usable orbiter fixes, and on a
-    run whose orbiter fixes are all flagged (``result``; None: settings only).
+    """Plain-language notes on ranging settings and runs without usable orbiter fixes.
 
-    body_speed_m_s: the orbiter's mean speed in the body frame [m/s], to say how far it
-    moves between the ranges of one round-robin fix (optional).
+    Notes on settings that cannot give usable orbiter fixes, and on a run whose orbiter
+    fixes are all flagged (``result``; None: settings only).
+
+    Parameters
+    ----------
+    config : RangingConfig
+        The ranging settings.
+    result : RangingResult or None
+        The run's records; None: settings only.
+    n_probes : int
+        Number of probes (for the fix window and the notes' counts).
+    body_speed_m_s : float, optional
+        The orbiter's mean speed in the body frame [m/s], to say how far it moves between
+        the ranges of one round-robin fix.
+
+    Returns
+    -------
+    list of str
+        The notes, each starting "ranging: "; empty when there is nothing to say.
     """
     notes = []
     spread_s = (config.min_anchors - 1) * config.interval_s

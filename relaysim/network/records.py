@@ -14,8 +14,17 @@ import numpy as np
 
 @dataclass(frozen=True, slots=True)
 class EventRecord:
-    """One logged event: time [s], kind ("contact-start", "contact-end", "buffer-empty",
-    "buffer-full"), subject (a link "src->dst" or a buffer name)."""
+    """One logged event: time, kind and subject.
+
+    Parameters
+    ----------
+    t_s : float
+        Time of the event [s].
+    kind : str
+        "contact-start", "contact-end", "buffer-empty" or "buffer-full".
+    subject : str
+        A link "src->dst" or a buffer name.
+    """
 
     t_s: float
     kind: str
@@ -40,6 +49,19 @@ class LevelRecorder:
         self.bits: list[float] = []
 
     def record(self, t_s: float, bits: float) -> None:
+        """Add the level ``bits`` at ``t_s``, or move the last point when it adds nothing.
+
+        A repeat of the last point is ignored; at an instant already recorded twice only
+        the last level (after) is kept; a point on the line through the two before it
+        (to :attr:`RTOL`) extends that segment.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s], not before the last point's.
+        bits : float
+            The node's total buffer level at t_s [bit].
+        """
         t, b = self.t_s, self.bits
         if t and t[-1] == t_s and b[-1] == bits:
             return
@@ -55,12 +77,36 @@ class LevelRecorder:
         b.append(bits)
 
     def array(self) -> np.ndarray:
-        """(M, 2) array of [t_s, bits]."""
+        """(M, 2) array of [t_s, bits].
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, 2) breakpoints [t_s, bits] [s, bit]; (0, 2) when nothing was recorded.
+        """
         return np.column_stack([self.t_s, self.bits]) if self.t_s else np.zeros((0, 2))
 
 
 def series_peak_mean(series: np.ndarray, duration_s: float) -> tuple[float, float]:
-    """Peak [bit] and time-average [bit] over [0, duration_s] of breakpoints (M, 2)."""
+    """Peak [bit] and time-average [bit] over [0, duration_s] of breakpoints (M, 2).
+
+    The average integrates the linear interpolation of the breakpoints (trapezoids) and
+    divides by duration_s.
+
+    Parameters
+    ----------
+    series : numpy.ndarray
+        (M, 2) breakpoints [t_s, bits] [s, bit] (:meth:`LevelRecorder.array`).
+    duration_s : float
+        Run length [s].
+
+    Returns
+    -------
+    peak_bits : float
+        Largest level [bit]; 0 for no breakpoint or duration_s <= 0.
+    mean_bits : float
+        Time-average level [bit]; 0 for no breakpoint or duration_s <= 0.
+    """
     if len(series) == 0 or duration_s <= 0:
         return 0.0, 0.0
     t, b = series[:, 0], series[:, 1]
@@ -70,7 +116,21 @@ def series_peak_mean(series: np.ndarray, duration_s: float) -> tuple[float, floa
 
 @dataclass(frozen=True)
 class LatencyStats:
-    """Delivery latency of bundles [s]: count, mean, median, 95th percentile, max."""
+    """Delivery latency of bundles [s]: count, mean, median, 95th percentile, max.
+
+    Parameters
+    ----------
+    n : int
+        Number of bundles delivered.
+    mean_s : float
+        Mean latency [s] (NaN when n = 0, as the other statistics).
+    p50_s : float
+        Median latency [s].
+    p95_s : float
+        95th percentile of the latency [s].
+    max_s : float
+        Largest latency [s].
+    """
 
     n: int
     mean_s: float
@@ -80,6 +140,18 @@ class LatencyStats:
 
 
 def latency_stats(latencies_s: list[float] | np.ndarray) -> LatencyStats:
+    """Count, mean, median, 95th percentile and max of bundle latencies [s].
+
+    Parameters
+    ----------
+    latencies_s : list of float or numpy.ndarray
+        (N,) latencies [s].
+
+    Returns
+    -------
+    LatencyStats
+        The statistics; n = 0 and NaN for the others when there is none.
+    """
     lat = np.asarray(latencies_s, dtype=float)
     if lat.size == 0:
         nan = float("nan")
@@ -90,20 +162,54 @@ def latency_stats(latencies_s: list[float] | np.ndarray) -> LatencyStats:
 
 @dataclass(frozen=True)
 class NodeStats:
-    """Per node totals [bit]. generated = bits that entered the node's store (made at a
-    probe, received at an orbiter, arrived at a sink); delivered = bits it passed on to
-    the next hop, per hop (for a sink: bits that reached it). Local balance:
-    generated = delivered + dropped + final. in_flight = bits it passed on that are
-    still on its outgoing links at the end (so delivered - in_flight reached the next
-    hop); received_end_to_end = bits that reached this node as their destination
-    (summed over the nodes: the run's end-to-end delivery).
+    """Per node totals [bit], buffer levels and ages of one run.
 
-    Ages [s], the same in both fidelities: mean_delivery_age / max_delivery_age, of the
-    bits this node passed on, the time each spent in its store (at a probe: since it was
-    generated; at an orbiter: since it arrived), mean weighted by bits; final_oldest_age,
-    that of the oldest bit held at the end. NaN when undefined (nothing sent, nothing
-    held, a sink). ``latency`` (bundle mode): bundles made at this probe, from creation
-    to arrival at their destination (end to end)."""
+    Local balance: generated = delivered + dropped + final. The sum of
+    received_end_to_end over the nodes is the run's end-to-end delivery.
+
+    Ages [s] are the same in both fidelities, NaN when undefined (nothing sent, nothing
+    held, a sink).
+
+    Parameters
+    ----------
+    node : str
+        The node's name.
+    kind : str
+        "probe", "orbiter" or "sink".
+    generated_bits : float
+        Bits that entered the node's store (made at a probe, received at an orbiter,
+        arrived at a sink) [bit].
+    delivered_bits : float
+        Bits it passed on to the next hop, per hop (for a sink: bits that reached it)
+        [bit].
+    dropped_bits : float
+        Bits it dropped [bit].
+    final_bits : float
+        Bits held at the end [bit].
+    peak_bits : float
+        Peak of the node's total buffer level over the run [bit].
+    mean_bits : float
+        Time-average of the node's total buffer level over [0, duration_s] [bit].
+    capacity_bits : float, default inf
+        Buffer capacity [bit] (for an orbiter: that of each of its queues, one per
+        destination).
+    latency : LatencyStats, optional
+        Bundle mode: bundles made at this probe, from creation to arrival at their
+        destination (end to end); None otherwise.
+    in_flight_bits : float, default 0.0
+        Bits it passed on that are still on its outgoing links at the end (so
+        delivered - in_flight reached the next hop) [bit].
+    received_end_to_end_bits : float, default 0.0
+        Bits that reached this node as their destination [bit].
+    mean_delivery_age_s : float, default nan
+        Of the bits this node passed on, the mean time each spent in its store (at a
+        probe: since it was generated; at an orbiter: since it arrived), weighted by
+        bits [s].
+    max_delivery_age_s : float, default nan
+        The largest such time [s].
+    final_oldest_age_s : float, default nan
+        Age of the oldest bit held at the end [s].
+    """
 
     node: str
     kind: str  # "probe" | "orbiter" | "sink"
@@ -124,7 +230,21 @@ class NodeStats:
 
 @dataclass(frozen=True)
 class ProbeRate:
-    """A probe's send rate (seed 003 eq. 7 when auto) and the visible fraction used."""
+    """A probe's send rate (seed 003 eq. 7 when auto) and the visible fraction used.
+
+    Parameters
+    ----------
+    probe : str
+        The probe's name.
+    visible_fraction : float
+        The visible fraction p used (by the configured visibility basis).
+    alpha : float
+        The margin alpha of eq. (7).
+    data_rate_bps : float
+        Data generated at the probe [bit/s].
+    send_rate_bps : float
+        Probe -> orbiter rate [bit/s]: the given one, or eq. (7) (NaN when p = 0).
+    """
 
     probe: str
     visible_fraction: float
@@ -135,8 +255,24 @@ class ProbeRate:
 
 @dataclass(frozen=True)
 class PairRate:
-    """Seed 003 §4: bits a saturated source at src delivered to dst through the relay(s)
-    over duration_s, the effective rate, and the approximation link rate x min(p_i, p_j)."""
+    """Seed 003 §4 rates of one ordered probe pair, src -> dst, through the relay(s).
+
+    The bits a saturated source at src delivered to dst through the relay(s) over
+    duration_s, the effective rate, and the approximation link rate x min(p_i, p_j).
+
+    Parameters
+    ----------
+    src, dst : str
+        The source and destination probes.
+    link_rate_bps : float
+        Rate of both hops [bit/s].
+    delivered_bits : float
+        Bits delivered to dst over the run [bit].
+    effective_rate_bps : float
+        delivered_bits / duration_s [bit/s].
+    approx_min_p_rate_bps : float
+        link rate x min(p_src, p_dst), p the visible fractions [bit/s].
+    """
 
     src: str
     dst: str
@@ -148,8 +284,25 @@ class PairRate:
 
 @dataclass(frozen=True)
 class RelayMatrix:
-    """All ordered probe pairs of one relay experiment; event_count is the number of
-    SimPy events (0 for the pure computations)."""
+    """All ordered probe pairs of one relay experiment.
+
+    Parameters
+    ----------
+    status : str
+        "ok" (the only status :func:`~relaysim.network.relay.relay_matrix` gives).
+    message : str
+        A note on the experiment; empty from ``relay_matrix``.
+    method : str
+        The relay method used (a key of ``RELAY_METHODS``, "auto" resolved).
+    duration_s : float
+        Run length [s].
+    link_rate_bps : float
+        Rate of both hops [bit/s].
+    pairs : tuple of PairRate
+        One per ordered pair (src != dst).
+    event_count : int, default 0
+        The number of SimPy events (0 for the pure computations).
+    """
 
     status: str
     message: str
@@ -160,6 +313,23 @@ class RelayMatrix:
     event_count: int = 0
 
     def rate_bps(self, src: str, dst: str) -> float:
+        """Effective rate [bit/s] from src to dst.
+
+        Parameters
+        ----------
+        src, dst : str
+            The source and destination probes.
+
+        Returns
+        -------
+        float
+            The pair's ``effective_rate_bps`` [bit/s].
+
+        Raises
+        ------
+        KeyError
+            If there is no such pair.
+        """
         for p in self.pairs:
             if p.src == src and p.dst == dst:
                 return p.effective_rate_bps
@@ -168,10 +338,46 @@ class RelayMatrix:
 
 @dataclass(frozen=True)
 class NetworkResult:
-    """One run. Totals [bit]: generated (at probes) = delivered (at destinations) + held
-    (in every buffer at the end) + in_flight (on links, within light time) + dropped.
-    ``timeseries``: node -> (M, 2) breakpoints [t_s, bits]. ``event_count``: SimPy events
-    processed. ``events``: the event log (empty when not requested)."""
+    """One run of the network.
+
+    Totals [bit]: generated (at probes) = delivered (at destinations) + held (in every
+    buffer at the end) + in_flight (on links, within light time) + dropped.
+
+    Parameters
+    ----------
+    status : str
+        "ok", or "degraded" (see ``message``).
+    message : str
+        Empty, or why the run is degraded.
+    fidelity : str
+        "fluid" or "bundle".
+    duration_s : float
+        Run length [s].
+    nodes : dict of str to NodeStats
+        Node name -> its totals.
+    timeseries : dict of str to numpy.ndarray
+        Node -> (M, 2) breakpoints [t_s, bits].
+    rates : tuple of ProbeRate
+        The probes' send rates.
+    generated_bits : float
+        Bits generated at the probes [bit].
+    delivered_bits : float
+        Bits delivered at their destinations [bit].
+    held_bits : float
+        Bits in every buffer at the end [bit].
+    in_flight_bits : float
+        Bits on links at the end, within light time [bit].
+    dropped_bits : float
+        Bits dropped [bit].
+    event_count : int
+        SimPy events processed.
+    events : tuple of EventRecord, default ()
+        The event log (empty when not requested).
+    relay : RelayMatrix, optional
+        The §4 relay matrix, or None when not computed.
+    delivered_by_dest : dict of str to float, default {}
+        Destination -> bits delivered there [bit].
+    """
 
     status: str
     message: str

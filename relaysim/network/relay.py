@@ -38,7 +38,21 @@ from relaysim.physics.registry import lookup
 
 
 def as_pair_windows(windows: Mapping, orbiter: str = "relay") -> dict[tuple[str, str], np.ndarray]:
-    """Accept {probe: (K, 2)} (one orbiter, named ``orbiter``) or {(orbiter, probe): (K, 2)}."""
+    """Accept {probe: (K, 2)} (one orbiter, named ``orbiter``) or {(orbiter, probe): (K, 2)}.
+
+    Parameters
+    ----------
+    windows : mapping
+        {probe: (K, 2)} or {(orbiter, probe): (K, 2)} windows [s] (a key that is not a
+        tuple is a probe of ``orbiter``).
+    orbiter : str, default "relay"
+        The orbiter of the str keys.
+
+    Returns
+    -------
+    dict of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> (K, 2) float windows [s].
+    """
     out = {}
     for key, w in windows.items():
         k = key if isinstance(key, tuple) else (orbiter, key)
@@ -54,7 +68,29 @@ def min_plus_delivered_bits(
     owlt_up_s: float = 0.0,
     owlt_down_s: float = 0.0,
 ) -> float:
-    """Exact delivered bits of the one-orbiter tandem fluid queue (module docstring)."""
+    """Exact delivered bits of the one-orbiter tandem fluid queue (module docstring).
+
+    Parameters
+    ----------
+    src_windows : numpy.ndarray
+        (K, 2) windows [s] of the source probe with the orbiter, sorted and disjoint.
+    dst_windows : numpy.ndarray
+        (K, 2) windows [s] of the destination probe with the orbiter, sorted and disjoint.
+    rate_bps : float
+        Rate of both hops [bit/s].
+    duration_s : float
+        Run length T [s].
+    owlt_up_s : float, default 0.0
+        Source -> orbiter one-way light time [s].
+    owlt_down_s : float, default 0.0
+        Orbiter -> destination one-way light time [s].
+
+    Returns
+    -------
+    float
+        Bits delivered to the destination by duration_s [bit] (0 if duration_s <=
+        owlt_down_s).
+    """
     t_end = duration_s - owlt_down_s
     if t_end <= 0:
         return 0.0
@@ -133,10 +169,37 @@ def relay_matrix(
 ) -> RelayMatrix:
     """Effective rates for every ordered probe pair (seed 003 §4, Tables 4-9).
 
-    windows: {probe: (K, 2)} for one orbiter or {(orbiter, probe): (K, 2)} [s];
-    link_rate_bps both hops; owlt {(orbiter, probe): s} (default 0). Returns a
-    :class:`RelayMatrix` whose pairs carry delivered bits, effective rate [bit/s] and
-    the approximation link rate x min(p_i, p_j) (p: visible fraction, union over orbiters).
+    Parameters
+    ----------
+    windows : mapping
+        {probe: (K, 2)} for one orbiter or {(orbiter, probe): (K, 2)} [s].
+    link_rate_bps : float
+        Rate of both hops [bit/s], > 0.
+    duration_s : float
+        Run length [s], > 0.
+    method : str, default "auto"
+        A key of :data:`RELAY_METHODS`, or "auto": "min-plus" with one orbiter, else
+        "cgr".
+    owlt : mapping of tuple[str, str] to float, optional
+        {(orbiter, probe): one-way light time [s]} (default 0).
+    bundle_bits : float, default 1000.0
+        Bundle size of the "bundle" method [bit].
+    probes : list of str, optional
+        The probes to pair, in order; None: every probe of ``windows``, sorted.
+
+    Returns
+    -------
+    RelayMatrix
+        Its pairs carry delivered bits, effective rate [bit/s] and the approximation
+        link rate x min(p_i, p_j) (p: visible fraction, union over orbiters).
+
+    Raises
+    ------
+    ValueError
+        If link_rate_bps or duration_s is not > 0, or "min-plus" is asked for with other
+        than one orbiter.
+    UnknownNameError
+        For an unknown ``method``.
     """
     if not link_rate_bps > 0 or not duration_s > 0:
         raise ValueError("link_rate_bps and duration_s must be > 0")

@@ -19,10 +19,33 @@ fluid), so with one orbiter this equals the exact tandem-queue result.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from relaysim.network.contacts import contact_time_s
+
+
+@dataclass(frozen=True)
+class Route:
+    """A routing choice: which of the orbiters a probe sees now it hands its data to.
+
+    Parameters
+    ----------
+    name : str
+        The scenario name.
+    choose : callable
+        ``choose(candidates, next_onward_s) -> orbiter or None``: candidates in orbiter
+        order; ``next_onward_s(orbiter)`` the earliest time [s] that orbiter's onward link
+        is available.
+    uses_onward : bool
+        True if ``choose`` reads ``next_onward_s``, so that the engine re-decides it at the
+        onward links' contact edges too, not only at the probe's own.
+    """
+
+    name: str
+    choose: Callable[[Sequence[str], Callable[[str], float]], str | None]
+    uses_onward: bool
 
 
 def _first_visible(cands: Sequence[str], next_onward_s: Callable[[str], float]) -> str | None:
@@ -35,14 +58,27 @@ def _earliest_delivery(cands: Sequence[str], next_onward_s: Callable[[str], floa
     return min(cands, key=next_onward_s)  # min keeps the first among ties
 
 
-ROUTE_CHOICES: dict[str, Callable] = {
-    "first-visible": _first_visible,
-    "earliest-delivery": _earliest_delivery,
+ROUTE_CHOICES: dict[str, Route] = {
+    "first-visible": Route("first-visible", _first_visible, False),
+    "earliest-delivery": Route("earliest-delivery", _earliest_delivery, True),
 }
 
 
 def elementary_intervals(plans: Sequence[np.ndarray], duration_s: float) -> np.ndarray:
-    """Breakpoints (M+1,) [s]: 0, duration_s and every window edge of every plan."""
+    """The cut of [0, duration_s] at every window edge of every plan.
+
+    Parameters
+    ----------
+    plans : sequence of numpy.ndarray
+        Contact windows, each (K, 2) [s].
+    duration_s : float
+        Length of the run [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        Breakpoints (M+1,) [s], sorted and unique: 0, duration_s and every edge inside.
+    """
     edges = [np.array([0.0, duration_s])] + [np.asarray(w, float).ravel() for w in plans]
     t = np.unique(np.concatenate(edges))
     return t[(t >= 0) & (t <= duration_s)]
@@ -62,9 +98,28 @@ def cgr_delivered_bits(
 ) -> tuple[float, dict[str, float]]:
     """Bits a saturated source delivers through orbiters by duration_s, routed by CGR.
 
-    up_windows: orbiter -> (K, 2) [s] windows of the source probe; down_windows: orbiter
-    -> windows of the destination probe. The source has one transmitter (one orbiter at a
-    time). Returns (delivered_bits, bits carried per orbiter).
+    The source has one transmitter (one orbiter at a time); see the module docstring for
+    the routing rule.
+
+    Parameters
+    ----------
+    up_windows : mapping of str to numpy.ndarray
+        Orbiter -> (K, 2) [s] windows of the source probe.
+    down_windows : mapping of str to numpy.ndarray
+        Orbiter -> (K, 2) [s] windows of the destination probe.
+    uplink_rate_bps : float
+        Source -> orbiter rate [bit/s].
+    downlink_rate_bps : float
+        Orbiter -> destination rate [bit/s].
+    duration_s : float
+        Length of the run [s].
+
+    Returns
+    -------
+    delivered_bits : float
+        Bits that reached the destination by duration_s [bit].
+    carried : dict of str to float
+        Bits carried by each orbiter [bit].
     """
     orbiters = sorted(set(up_windows) | set(down_windows))
     t = elementary_intervals([*up_windows.values(), *down_windows.values()], duration_s)
@@ -103,15 +158,40 @@ def cgr_delivered_bits(
 
 
 def orbiters_of(windows: Mapping[tuple[str, str], np.ndarray]) -> list[str]:
+    """The orbiters of a contact plan, sorted.
+
+    Parameters
+    ----------
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> (K, 2) [s] windows.
+
+    Returns
+    -------
+    list of str
+        The orbiter names.
+    """
     return sorted({o for o, _ in windows})
 
 
 def probes_of(windows: Mapping[tuple[str, str], np.ndarray]) -> list[str]:
+    """The probes of a contact plan, sorted.
+
+    Parameters
+    ----------
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> (K, 2) [s] windows.
+
+    Returns
+    -------
+    list of str
+        The probe names.
+    """
     return sorted({p for _, p in windows})
 
 
 __all__ = [
     "ROUTE_CHOICES",
+    "Route",
     "cgr_delivered_bits",
     "elementary_intervals",
     "orbiters_of",

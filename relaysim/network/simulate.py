@@ -39,31 +39,63 @@ PerProbe = float | Mapping[str, float]
 
 @dataclass(frozen=True)
 class NetworkConfig:
-    """Network settings, SI units. A ``PerProbe`` field is one value for every probe or a
-    {probe: value} mapping (probes not listed fall back to the field's default).
+    """Network settings, SI units.
 
-    fidelity: "fluid" (default, exact piecewise-linear) | "bundle".
-    data_rate_bps: data generated per probe, default 20e3 (seed 003); math.inf = saturated.
-    alpha: margin of seed 003 eq. (7), default 0.1.
-    send_rate_bps: probe -> orbiter rate; None (default) = auto by eq. (7).
-    visibility_basis: p of eq. (7): "best-orbiter" (default) | "union" (any orbiter).
-    capacity_bits: probe buffer capacity, default math.inf.
-    drop_policy: "drop-tail" (default) | "drop-oldest".
-    bundle_bits: bundle size in bundle fidelity, default 1000.
-    destinations: {probe: "earth" | other probe}; default None = every probe to "earth".
-    earth_rate_bps: orbiter -> Earth rate, default 1e6.
-    earth_availability: "always" (default) or (K, 2) windows [s] of the Earth link.
-    earth_owlt_s: orbiter -> Earth light time, default 0 (bits within it are in flight).
-    orbiter_capacity_bits: capacity of each orbiter queue (one per destination), default inf.
-    scheduling: "independent" (default: a channel per probe, seed 003) |
-        "largest-buffer-first" | "round-robin" (one probe per orbiter receiver).
-    routing: orbiter choice of a probe seeing several: "first-visible" (default) |
-        "earliest-delivery".
-    relay_link_rate_bps: orbiter -> probe rate, and both hops of the §4 relay matrix,
-        default 100e3 (seed 003).
-    relay_method: "auto" (default) | "min-plus" | "cgr" | "fluid" | "bundle".
-    relay_pairs: compute the §4 relay matrix in simulate_network, default True.
-    event_log: keep the event log (contact edges, buffer empty/full), default True.
+    A ``PerProbe`` field is one value for every probe or a {probe: value} mapping (probes
+    not listed fall back to the field's default).
+
+    Parameters
+    ----------
+    fidelity : str, default "fluid"
+        "fluid" (exact piecewise-linear) | "bundle".
+    data_rate_bps : float or mapping of str to float, default 20e3
+        Data generated per probe [bit/s] (seed 003); math.inf = saturated. PerProbe.
+    alpha : float, default 0.1
+        Margin of seed 003 eq. (7), >= 0.
+    send_rate_bps : float or mapping of str to float, optional
+        Probe -> orbiter rate [bit/s]; None = auto by eq. (7). PerProbe.
+    visibility_basis : str, default "best-orbiter"
+        p of eq. (7): "best-orbiter" | "union" (any orbiter).
+    capacity_bits : float or mapping of str to float, default math.inf
+        Probe buffer capacity [bit]. PerProbe.
+    drop_policy : str, default "drop-tail"
+        "drop-tail" | "drop-oldest".
+    bundle_bits : float, default 1000.0
+        Bundle size in bundle fidelity [bit], > 0.
+    destinations : mapping of str to str, optional
+        {probe: "earth" | other probe}; None = every probe to "earth".
+    earth_rate_bps : float, default 1e6
+        Orbiter -> Earth rate [bit/s], >= 0.
+    earth_availability : str or numpy.ndarray, default "always"
+        "always" or (K, 2) windows [s] of the Earth link.
+    earth_owlt_s : float, default 0.0
+        Orbiter -> Earth light time [s] (bits within it are in flight).
+    orbiter_capacity_bits : float, default math.inf
+        Capacity of each orbiter queue (one per destination) [bit], > 0.
+    scheduling : str, default "independent"
+        "independent" (a channel per probe, seed 003) | "largest-buffer-first" |
+        "round-robin" (one probe per orbiter receiver).
+    routing : str, default "first-visible"
+        Orbiter choice of a probe seeing several: "first-visible" | "earliest-delivery".
+    relay_link_rate_bps : float, default 100e3
+        Orbiter -> probe rate, and both hops of the §4 relay matrix [bit/s] (seed 003),
+        > 0.
+    relay_method : str, default "auto"
+        "auto" | "min-plus" | "cgr" | "fluid" | "bundle".
+    relay_pairs : bool, default True
+        Compute the §4 relay matrix in simulate_network.
+    event_log : bool, default True
+        Keep the event log (contact edges, buffer empty/full).
+
+    Raises
+    ------
+    UnknownNameError
+        For an unknown fidelity, drop policy, scheduling policy, routing, visibility
+        basis or relay method.
+    ValueError
+        If bundle_bits, relay_link_rate_bps or orbiter_capacity_bits is not > 0,
+        earth_rate_bps or alpha not >= 0, or earth_availability a string other than
+        "always".
     """
 
     fidelity: str = "fluid"
@@ -110,7 +142,24 @@ def _per_probe(value, probe: str, default):
 
 
 def probe_rates(cfg: NetworkConfig, windows, duration_s: float, probes) -> tuple[ProbeRate, ...]:
-    """Visible fraction, data rate and send rate (given, or eq. 7) of every probe."""
+    """Visible fraction, data rate and send rate (given, or eq. 7) of every probe.
+
+    Parameters
+    ----------
+    cfg : NetworkConfig
+        The settings (visibility basis, alpha, data and send rates).
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> (K, 2) windows [s].
+    duration_s : float
+        Run length [s].
+    probes : iterable of str
+        The probes, in output order.
+
+    Returns
+    -------
+    tuple of ProbeRate
+        One per probe; the send rate is NaN for eq. (7) with a visible fraction of 0.
+    """
     basis = VISIBILITY_BASES[cfg.visibility_basis]
     out = []
     for q in probes:
@@ -127,13 +176,37 @@ def simulate_network(
     windows: Mapping[tuple[str, str], np.ndarray],
     owlt: Mapping[tuple[str, str], float] | None,
     duration_s: float,
+    *,
+    engine: type = NetworkEngine,
 ) -> NetworkResult:
     """Run the network on [0, duration_s].
 
-    windows {(orbiter, probe): (K, 2) [s]}, sorted disjoint, on [0, duration_s];
-    owlt {(orbiter, probe): one-way light time [s]} or None (0). Returns a
-    :class:`NetworkResult` (status "ok", or "degraded" with a message, e.g. a probe that
-    never sees an orbiter, whose eq. (7) send rate is undefined and set to 0).
+    Parameters
+    ----------
+    config : NetworkConfig
+        The settings.
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        {(orbiter, probe): (K, 2) [s]}, sorted disjoint, on [0, duration_s].
+    owlt : mapping of tuple[str, str] to float or None
+        {(orbiter, probe): one-way light time [s]} or None (0).
+    duration_s : float
+        Run length [s], > 0.
+    engine : type, default NetworkEngine
+        The engine class, built from an ``EngineSpec`` (the benchmark passes the naive
+        baseline, :class:`relaysim.bench.full_recompute.FullRecomputeEngine`).
+
+    Returns
+    -------
+    NetworkResult
+        Status "ok", or "degraded" with a message, e.g. a probe that never sees an
+        orbiter, whose eq. (7) send rate is undefined and set to 0.
+
+    Raises
+    ------
+    ValueError
+        If duration_s is not > 0, a window array (or the Earth windows) is invalid
+        (:func:`~relaysim.network.contacts.validate_windows`), or a destination is
+        neither "earth" nor a probe.
     """
     if not duration_s > 0:
         raise ValueError(f"duration_s must be > 0 (got {duration_s})")
@@ -177,7 +250,7 @@ def simulate_network(
         event_log=config.event_log,
         orbiters=tuple(orbiters),
     )
-    eng = NetworkEngine(spec)
+    eng = engine(spec)
     eng.run(duration_s)
     relay = None
     if config.relay_pairs and len(probes) > 1:
@@ -200,24 +273,24 @@ def _ages(bufs, t_s: float) -> dict[str, float]:
     }
 
 
-def _result(eng: NetworkEngine, cfg, rates, relay, duration_s: float, message: str):
+def _result(eng, cfg, rates, relay, duration_s: float, message: str):
     nodes, series = {}, {}
     by_dest: dict[str, float] = {}
     for (_o, d), link in eng.downlinks.items():
         by_dest[d] = by_dest.get(d, 0.0) + link.arrived_bits
+    latencies = eng.latencies_s if cfg.fidelity == "bundle" else None
     for q, b in eng.probe_buf.items():
         s = series[q] = eng.recorders[q].array()
         peak, mean = series_peak_mean(s, duration_s)
-        lat = latency_stats(eng.latencies_s[q]) if eng.bundle else None
-        ups = [link for (p, _o), link in eng.uplinks.items() if p == q]
+        lat = latency_stats(latencies[q]) if latencies is not None else None
         nodes[q] = NodeStats(
             q, "probe", b.accepted_bits, b.sent_bits, b.dropped_bits, b.level_bits, peak, mean,
-            b.capacity_bits, lat, sum(u.in_flight_bits for u in ups), by_dest.get(q, 0.0),
-            **_ages([b], duration_s),
+            b.capacity_bits, lat, sum(u.in_flight_bits for u in eng.uplinks_of[q]),
+            by_dest.get(q, 0.0), **_ages([b], duration_s),
         )  # fmt: skip
     for o in eng.orbiters:
-        bufs = [b for (oo, _d), b in eng.orb_buf.items() if oo == o]
-        downs = [link for (oo, _d), link in eng.downlinks.items() if oo == o]
+        bufs = eng.queues_of[o]
+        downs = [eng.downlinks[(o, b.dest)] for b in bufs]
         s = series[o] = eng.recorders[o].array()
         peak, mean = series_peak_mean(s, duration_s)
         nodes[o] = NodeStats(
@@ -231,8 +304,8 @@ def _result(eng: NetworkEngine, cfg, rates, relay, duration_s: float, message: s
         nodes["earth"] = NodeStats(
             "earth", "sink", e, e, 0.0, 0.0, 0.0, 0.0, received_end_to_end_bits=e
         )
-    bufs = eng._all_buffers()
-    links = [*eng.uplinks.values(), *eng.downlinks.values()]
+    bufs = eng.all_buffers()
+    links = eng.all_links()
     return NetworkResult(
         status="degraded" if message else "ok",
         message=message,

@@ -30,8 +30,31 @@ def network_graph(
     earth_rate_bps: float = math.inf,
     duration_s: float = math.inf,
 ) -> nx.MultiDiGraph:
-    """Build the graph from {(orbiter, probe): (K, 2) windows [s]}; ``earth_windows`` None
-    means the orbiter->earth link is always up on [0, duration_s]."""
+    """Build the graph from {(orbiter, probe): (K, 2) windows [s]}.
+
+    ``earth_windows`` None means the orbiter->earth link is always up on [0, duration_s].
+
+    Parameters
+    ----------
+    windows : mapping of tuple[str, str] to numpy.ndarray
+        (orbiter, probe) -> (K, 2) [start_s, end_s] contact windows [s], sorted.
+    owlt_s : mapping of tuple[str, str] to float, optional
+        (orbiter, probe) -> one-way light time [s]; a pair not listed (or None): 0.
+    link_rate_bps : float, default inf
+        Rate of every probe<->orbiter edge [bit/s].
+    earth_windows : numpy.ndarray, optional
+        (K, 2) windows [s] of every orbiter->earth edge; None: always up.
+    earth_rate_bps : float, default inf
+        Rate of every orbiter->earth edge [bit/s].
+    duration_s : float, default inf
+        Run length [s], the end of the always-up Earth window.
+
+    Returns
+    -------
+    networkx.MultiDiGraph
+        Nodes with a ``kind`` attribute; edges with ``windows``, ``rate_bps`` and
+        ``owlt_s`` (0 on the orbiter->earth edges).
+    """
     g = nx.MultiDiGraph()
     g.add_node("earth", kind="sink")
     owlt_s = owlt_s or {}
@@ -50,8 +73,22 @@ def network_graph(
 
 
 def first_up_s(windows: np.ndarray, t_s: float) -> float:
-    """The first instant >= t_s at which one of the windows (K, 2), sorted, is up (inf if
-    none): t_s itself inside a window, else the next window's start."""
+    """The first instant >= t_s at which one of the windows (K, 2), sorted, is up.
+
+    t_s itself inside a window, else the next window's start (inf if none).
+
+    Parameters
+    ----------
+    windows : numpy.ndarray
+        (K, 2) [start_s, end_s] windows [s], sorted and disjoint.
+    t_s : float
+        Time [s].
+
+    Returns
+    -------
+    float
+        The first up instant [s]; inf if no window ends at or after t_s.
+    """
     if len(windows) == 0:
         return math.inf
     k = int(np.searchsorted(windows[:, 1], t_s, side="left"))
@@ -63,9 +100,29 @@ def first_up_s(windows: np.ndarray, t_s: float) -> float:
 def earliest_arrival(
     g: nx.MultiDiGraph, src: str, dst: str, t0_s: float = 0.0, via: str = "orbiter"
 ) -> tuple[float, list[str]]:
-    """Earliest time data present at ``src`` from ``t0_s`` can reach ``dst``, and the node
-    path (inf and [] if never). Intermediate nodes must be of kind ``via`` (a probe does
-    not relay for another probe)."""
+    """Earliest time data present at ``src`` from ``t0_s`` can reach ``dst``, and the path.
+
+    Intermediate nodes must be of kind ``via`` (a probe does not relay for another
+    probe).
+
+    Parameters
+    ----------
+    g : networkx.MultiDiGraph
+        The graph of :func:`network_graph`.
+    src, dst : str
+        Source and destination nodes.
+    t0_s : float, default 0.0
+        Time the data is present at src [s].
+    via : str, default "orbiter"
+        The ``kind`` every intermediate node must have.
+
+    Returns
+    -------
+    t_s : float
+        Earliest arrival time at dst [s]; inf if never.
+    path : list of str
+        The nodes from src to dst; [] if never.
+    """
     best = {src: t0_s}
     prev: dict[str, str] = {}
     heap = [(t0_s, src)]
