@@ -120,8 +120,9 @@ def test_a_remainder_snapped_out_of_a_buffer_is_not_lost():
 
 
 def test_links_and_buffers_check_their_arguments():
-    from relaysim.network.buffers import Buffer, Link
-    from relaysim.network.fluid import FluidLink
+    from relaysim.network.buffers import Buffer
+    from relaysim.network.fluid_link import FluidLink
+    from relaysim.network.links import Link
 
     for rate in (-1.0, math.inf, math.nan):
         with pytest.raises(ValueError) as e:
@@ -198,7 +199,7 @@ def test_a_snapped_remainder_balances_at_every_node():
 
 
 def test_a_fluid_link_counts_from_the_start_of_the_run():
-    from relaysim.network.fluid import FluidLink
+    from relaysim.network.fluid_link import FluidLink
 
     # 8 bit/s from t = 0 over a 0.25 s light time: by 0.5 s, 4 bit left, 2 bit arrived
     link = FluidLink("p1", "relay", 10.0, 0.25)

@@ -156,7 +156,7 @@ def test_bundle_conservation_random(seed, cap, drop, owlt_s, sched):
 
 
 def test_bundle_source_makes_bundles_on_time_and_on_demand():
-    from relaysim.network.bundle import BundleSource
+    from relaysim.network.bundle_link import BundleSource
 
     # 20 bit/s, 50-bit bundles: the n-th is complete at n x 2.5 s
     src = BundleSource("p1", "earth", 20.0, 50.0)
@@ -257,7 +257,8 @@ def test_bundles_smaller_than_the_completion_tolerance():
 
 
 def test_bundle_link_defaults_and_light_time():
-    from relaysim.network.bundle import Bundle, BundleLink
+    from relaysim.network.bundle import Bundle
+    from relaysim.network.bundle_link import BundleLink
 
     b = Bundle("p1", "earth", 2.0, 0.0)
     link = BundleLink("p1", "relay", 10.0)  # no light time, always up
@@ -342,7 +343,8 @@ def test_bundle_buffer_names_an_unknown_drop_policy():
 def test_bundles_due_at_a_clock_a_rounding_short_are_settled():
     # SimPy's clock and a due time computed another way (n x bits / rate, t_send + owlt)
     # may differ in their last bits: a clock one ulp short of the due time settles it
-    from relaysim.network.bundle import Bundle, BundleLink, BundleSource
+    from relaysim.network.bundle import Bundle
+    from relaysim.network.bundle_link import BundleLink, BundleSource
 
     src = BundleSource("p1", "earth", 1e-3, 1.0)  # the n-th bundle at n x 1000 s
     due = 1001 * 1.0 / 1e-3

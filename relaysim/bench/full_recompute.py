@@ -17,7 +17,8 @@ from functools import partial
 import numpy as np
 
 from ..network.engine import CountingEnvironment, EngineSpec
-from ..network.fluid import FluidBuffer, FluidLink
+from ..network.fluid import FluidBuffer
+from ..network.fluid_link import FluidLink
 from ..network.policies import SCHEDULING_POLICIES
 from ..network.records import EventRecord, LevelRecorder
 from ..network.routing import ROUTE_CHOICES

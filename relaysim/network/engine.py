@@ -1,173 +1,37 @@
 """The SimPy run: contact processes, and a timer per object at its next internal event.
 
 The cost of a run is that of the events that happen, not of the nodes. Every buffer,
-link and source has its own timer at its next internal event (a buffer empties or
-fills, a bundle completes or is made, a parcel or a rate change reaches the far end of
-a link); the timers are SimPy timeouts, so SimPy's event heap is the priority queue, and
-a timer made stale by a later change is ignored (its generation number no longer
-matches). One process per link with windows yields timeouts to its contact edges.
+link and source has a timer (a SimPy timeout; a stale one is ignored by its generation
+number) at its next internal event: a buffer empties or fills, a bundle completes or is
+made, a parcel or a rate change reaches the far end of a link. A process per link with
+windows yields to its contact edges. An event touches only what it changes: touching a
+buffer brings it to now, resolves what is due, hands its parcels to its outgoing link,
+sets its rates and passes a changed outflow down the path (probe -> uplink -> orbiter
+queue per destination -> downlink -> a :class:`~relaysim.network.links.Sink`), never
+upstream. A contact edge re-decides only the routes it can change and, with a shared
+receiver, the receivers of the orbiters whose candidates changed.
 
-An event touches only what it changes. Touching a buffer brings it to now (its evolution
-since its last event is linear), resolves what is due, hands the parcels it releases to
-its outgoing link, sets its rates again and passes a changed outflow down the path:
-source probe -> uplink (probe->orbiter, in the (orbiter, probe) windows) -> orbiter queue
-for the destination -> downlink (orbiter->earth, or orbiter->probe in that probe's
-windows) -> destination (a :class:`~relaysim.network.buffers.Sink`). Data flows one way,
-so a touch reaches at most two queues downstream, and never upstream. A contact edge
-re-decides the routes it can change (the probe's own; with a route that reads the
-onward links, those of the probes that could use the orbiter's flipped downlink) and,
-with a shared receiver, the receivers of the orbiters whose candidates changed.
-
-Both fidelities run through this one path: only the classes differ (:data:`FIDELITIES`,
-the interface in :mod:`relaysim.network.buffers`). The full recompute it replaced, every
-buffer and link at every event, is kept as the naive baseline in
+Both fidelities run through this one path (:data:`FIDELITIES`, the interface in
+:mod:`relaysim.network.buffers`). The full recompute it replaced is the naive baseline in
 :mod:`relaysim.bench.full_recompute`; both give the same results.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
-import simpy
 
-from relaysim.network.buffers import Buffer, Link, Sink
-from relaysim.network.bundle import BundleBuffer, BundleLink, BundleSource
-from relaysim.network.fluid import FluidBuffer, FluidLink, FluidSource
+from relaysim.network.buffers import Buffer
+from relaysim.network.links import Link, Sink
 from relaysim.network.policies import SCHEDULING_POLICIES
 from relaysim.network.records import EventRecord, LevelRecorder
 from relaysim.network.routing import ROUTE_CHOICES
+from relaysim.network.spec import FIDELITIES, CountingEnvironment, EngineSpec, SourceSpec
 from relaysim.physics.registry import lookup
 
-
-@dataclass(frozen=True)
-class Fidelity:
-    """The classes of one fidelity (the sink is common to both).
-
-    Parameters
-    ----------
-    name : str
-        The scenario name ("fluid", "bundle").
-    buffer : type
-        Its :class:`~relaysim.network.buffers.Buffer` subclass.
-    link : type
-        Its :class:`~relaysim.network.buffers.Link` subclass.
-    source : type
-        Its source class, ``source(probe, dest, data_rate_bps, bundle_bits)``.
-    """
-
-    name: str
-    buffer: type[Buffer]
-    link: type[Link]
-    source: type
-
-
-FIDELITIES = {
-    "fluid": Fidelity("fluid", FluidBuffer, FluidLink, FluidSource),
-    "bundle": Fidelity("bundle", BundleBuffer, BundleLink, BundleSource),
-}
-
-
-class CountingEnvironment(simpy.Environment):
-    """A SimPy Environment that counts the events it processes (``event_count``).
-
-    Parameters
-    ----------
-    initial_time : float, default 0.0
-        The clock at the start [s].
-    """
-
-    def __init__(self, initial_time: float = 0.0):
-        super().__init__(initial_time)
-        self.event_count = 0
-
-    def step(self) -> None:
-        """Process the next event, counting it."""
-        self.event_count += 1
-        super().step()
-
-
-@dataclass(frozen=True)
-class SourceSpec:
-    """A data source at a probe.
-
-    Parameters
-    ----------
-    probe : str
-        The probe.
-    data_rate_bps : float
-        Data generated [bit/s]; math.inf: saturated, it always has data.
-    dest : str
-        The destination ("earth" or another probe).
-    capacity_bits : float
-        The probe's buffer capacity [bit].
-    uplink_rate_bps : mapping of str to float
-        Orbiter -> uplink rate [bit/s] (an orbiter not listed: 0).
-    """
-
-    probe: str
-    data_rate_bps: float
-    dest: str
-    capacity_bits: float
-    uplink_rate_bps: Mapping[str, float]
-
-
-@dataclass(frozen=True)
-class EngineSpec:
-    """Everything one run needs, in SI units (see simulate.NetworkConfig for defaults).
-
-    Parameters
-    ----------
-    sources : tuple of SourceSpec
-        One per probe.
-    windows : mapping of tuple[str, str] to numpy.ndarray
-        (orbiter, probe) -> (K, 2) contact windows [s].
-    owlt_s : mapping of tuple[str, str] to float
-        (orbiter, probe) -> one-way light time [s] (a pair not listed: 0).
-    earth_rate_bps : float
-        Orbiter -> Earth rate [bit/s].
-    earth_windows : numpy.ndarray or None
-        (K, 2) windows [s] of the Earth link; None: always available.
-    earth_owlt_s : float
-        Orbiter -> Earth light time [s].
-    downlink_rate_bps : float
-        Orbiter -> probe rate [bit/s].
-    orbiter_capacity_bits : float, default inf
-        Capacity of each orbiter queue (one per destination) [bit].
-    drop_policy : str, default "drop-tail"
-        A name of ``DROP_POLICIES``.
-    scheduling : str, default "independent"
-        A name of ``SCHEDULING_POLICIES``.
-    routing : str, default "first-visible"
-        A name of ``ROUTE_CHOICES``.
-    fidelity : str, default "fluid"
-        A name of :data:`FIDELITIES`.
-    bundle_bits : float, default 1000.0
-        Bundle size in bundle fidelity [bit].
-    event_log : bool, default True
-        Keep the event log.
-    orbiters : tuple of str, default ()
-        The orbiters, in routing order; () for those of ``windows``, sorted.
-    """
-
-    sources: tuple[SourceSpec, ...]
-    windows: Mapping[tuple[str, str], np.ndarray]  # (orbiter, probe) -> (K, 2) [s]
-    owlt_s: Mapping[tuple[str, str], float]
-    earth_rate_bps: float
-    earth_windows: np.ndarray | None  # None: always available
-    earth_owlt_s: float
-    downlink_rate_bps: float  # orbiter -> probe
-    orbiter_capacity_bits: float = math.inf
-    drop_policy: str = "drop-tail"
-    scheduling: str = "independent"
-    routing: str = "first-visible"
-    fidelity: str = "fluid"
-    bundle_bits: float = 1000.0
-    event_log: bool = True
-    orbiters: tuple[str, ...] = field(default=())
+__all__ = ["FIDELITIES", "CountingEnvironment", "EngineSpec", "NetworkEngine", "SourceSpec"]
 
 
 class NetworkEngine:
@@ -215,15 +79,11 @@ class NetworkEngine:
             b.saturated = math.isinf(s.data_rate_bps)
             self.probe_buf[s.probe] = b
             self.sources[s.probe] = fid.source(s.probe, s.dest, s.data_rate_bps, spec.bundle_bits)
-            for o in orbiters:
-                if (o, s.probe) in spec.windows:
-                    w = spec.windows[(o, s.probe)]
-                    owlt = spec.owlt_s.get((o, s.probe), 0.0)
-                    rate = s.uplink_rate_bps.get(o, 0.0)
-                    self.uplinks[(s.probe, o)] = fid.link(s.probe, o, rate, owlt, w)
-            self.uplinks_of[s.probe] = [
-                self.uplinks[(s.probe, o)] for o in orbiters if (s.probe, o) in self.uplinks
-            ]
+            ups = self.uplinks_of[s.probe] = []
+            for o in (o for o in orbiters if (o, s.probe) in spec.windows):
+                owlt, rate = spec.owlt_s.get((o, s.probe), 0.0), s.uplink_rate_bps.get(o, 0.0)
+                ups.append(fid.link(s.probe, o, rate, owlt, spec.windows[(o, s.probe)]))
+                self.uplinks[(s.probe, o)] = ups[-1]
         dests = sorted({s.dest for s in spec.sources})
         self.sinks = {d: Sink(d) for d in dests}
         self.orb_buf: dict[tuple[str, str], Buffer] = {}
@@ -240,8 +100,7 @@ class NetworkEngine:
                     w = spec.windows.get((o, d), np.zeros((0, 2)))
                     args = (spec.downlink_rate_bps, spec.owlt_s.get((o, d), 0.0), w)
                 self.downlinks[(o, d)] = fid.link(o, d, *args)
-        # the wiring: what each link feeds, what each buffer sends on, which probes could
-        # use an orbiter's downlink to a destination
+        # wiring: what a link feeds, what a buffer sends on, who may use a downlink
         self._feeds: dict[Link, Buffer | Sink] = {}
         for (p, o), up in self.uplinks.items():
             self._feeds[up] = self.orb_buf[(o, self.probe_buf[p].dest)]

@@ -1,26 +1,22 @@
 """Two-way ranging exchanges and position fixes as SimPy processes.
 
-Per orbiter, an interrogator process visits the ticks k * interval_s at which at least
-one probe is in contact (``windows``), so the event loop has events only at exchanges.
-At a tick the schedule (registry :data:`SCHEDULES`) picks the probes to range, the
-light-time solver (:func:`relaysim.physics.lighttime.two_way_light_time`) gives the
-epochs, the process yields a timeout to each reply's t_rx and appends a frozen
-:class:`RangeRecord`; the round's records then go into a simpy.Store.
-
-Estimators consume those records (:mod:`relaysim.estimation.snapshot`, which owns the
-fixes and their gates; these processes only schedule and record):
+Per orbiter, an interrogator visits the ticks k * interval_s at which a probe is in
+contact (``windows``): events only at exchanges. At a tick the schedule (:data:`SCHEDULES`)
+picks the probes, the light-time solver (``physics.lighttime.two_way_light_time``) gives
+the epochs, the process yields to each reply's t_rx and appends a frozen
+:class:`RangeRecord`; the round's records go into a simpy.Store. Estimators consume them
+(:mod:`relaysim.estimation.snapshot` owns the fixes and their gates):
 
 - orbiter fix: each round, the latest range of every probe whose tag is within
   ``fix_window_s`` of the round's; with >= ``min_anchors`` of them, a fix of the orbiter
   (anchors: the probes, body frame) by ``fix_method``, the previous fix as initial guess.
-- probe fix: after each contact window (plus ``reply_guard_s``), the window's ranges of
-  that probe with every ``probe_fix_downsample``-th sample kept, anchors at the known
-  orbiter positions (body frame) at the tag epochs; Gauss-Newton to convergence.
+- probe fix: after each contact window (plus ``reply_guard_s``), every
+  ``probe_fix_downsample``-th range of the pass, anchors at the known orbiter positions
+  (body frame) at the tags; Gauss-Newton to convergence.
 
-The measured range and its noise model are :mod:`relaysim.estimation.measurements`'
-(a processing-delay jitter, unknown to the orbiter, enters as c * jitter / 2). Each fix
-is a :class:`~relaysim.estimation.fixes.FixResult` with its error against the truth
-and the CRLB at the truth.
+The range and its noise are :mod:`relaysim.estimation.measurements`' (a delay jitter
+unknown to the orbiter enters as c * jitter / 2); a fix is a
+:class:`~relaysim.estimation.fixes.FixResult` with its error and the CRLB at the truth.
 """
 
 from __future__ import annotations
@@ -397,9 +393,4 @@ class _Run:
             )
 
 
-__all__ = [
-    "SCHEDULES",
-    "RangingConfig",
-    "RangingResult",
-    "simulate_ranging",
-]
+__all__ = ["SCHEDULES", "RangingConfig", "RangingResult", "simulate_ranging"]

@@ -1,8 +1,7 @@
 """Frozen records appended during a run, and the result dataclasses built afterwards.
 
-Buffer time series are breakpoints (t_s, bits): in fluid mode the level is piecewise
-linear between them (exact); in bundle mode it is a step function, recorded as two
-points (before, after) at each jump, so linear interpolation is exact in both cases.
+Buffer time series are breakpoints (t_s, bits), exact under linear interpolation: a fluid
+level is piecewise linear; a bundle level is a step function, two points at each jump.
 """
 
 from __future__ import annotations
@@ -36,13 +35,12 @@ class LevelRecorder:
 
     A fluid level is piecewise linear, so only the instants where its slope changes (or
     it jumps) are kept: a point in line with the two before it moves the last point
-    instead of adding one. Memory then grows with the node's own changes, not with every
-    event of the network (the engine records every node at every event).
+    instead of adding one, and memory grows with the node's own changes.
     """
 
     RTOL = 1e-10
     """A point within this fraction of the level (or of 1 bit) of the line through the two
-    before it is on that line: float rounding of a level accumulated over many events."""
+    before it is on it (float rounding of a level summed over many events)."""
 
     def __init__(self) -> None:
         self.t_s: list[float] = []
@@ -122,12 +120,8 @@ class LatencyStats:
     ----------
     n : int
         Number of bundles delivered.
-    mean_s : float
-        Mean latency [s] (NaN when n = 0, as the other statistics).
-    p50_s : float
-        Median latency [s].
-    p95_s : float
-        95th percentile of the latency [s].
+    mean_s, p50_s, p95_s : float
+        Mean, median and 95th percentile of the latency [s] (NaN when n = 0, as max_s).
     max_s : float
         Largest latency [s].
     """
