@@ -90,14 +90,20 @@ def test_hostile_inputs_refused_before_any_work(duration, sets, key, tmp_path, c
     assert "Traceback" not in err and not out.exists()
 
 
-def test_network_time_estimate_refuses_long_many_probe_runs(tmp_path):
-    """1,000 probes: 10 orbits pass (about 500 s measured), 30 are refused by the fluid
-    engine's estimated time (events x nodes), naming the duration."""
-    sc = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False, orbits=10)))
-    assert sc.cost.network_s < cost.MAX_NETWORK_S
-    with pytest.raises(ScenarioError) as exc:
-        load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False, orbits=30)))
-    assert any(": duration_orbits: " in p and "network simulation" in p for p in exc.value.problems)
+def test_network_time_estimate_is_per_event(tmp_path):
+    """The engine's cost is per event (it touches only what an event changes), so the
+    estimate grows with the windows, that is linearly in probes, and names the duration
+    when it passes the limit."""
+    a = load_scenario_path(str(_many_probes(tmp_path, 100, matrix=False, orbits=10))).cost
+    b = load_scenario_path(str(_many_probes(tmp_path, 400, matrix=False, orbits=10))).cost
+    assert b.network_s == pytest.approx(4 * a.network_s, rel=1e-9)
+    assert b.network_s == pytest.approx(b.network_events * cost.NETWORK_S_PER_EVENT)
+    sc = load_scenario_path(str(_many_probes(tmp_path, 100, matrix=False, orbits=10)))
+    events = cost.MAX_NETWORK_S / cost.NETWORK_S_PER_EVENT * 1.01
+    est = dataclasses.replace(sc.cost, network_s=events * cost.NETWORK_S_PER_EVENT)
+    problems = cost.cost_problems(sc, est)
+    assert [k for k, _ in problems] == ["duration_orbits"], problems
+    assert "s of network simulation" in problems[0][1]
 
 
 def _many_probes(tmp_path: Path, n: int, matrix: bool, orbits: float = 10) -> Path:
@@ -114,11 +120,21 @@ def _many_probes(tmp_path: Path, n: int, matrix: bool, orbits: float = 10) -> Pa
     return path
 
 
-def test_thousand_probes_pass_without_the_matrix_and_are_refused_with_it(tmp_path):
-    sc = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False)))
-    assert len(sc.probes) == 1000 and sc.cost.relay_pairs == 0
+def test_the_relay_matrix_estimate_follows_its_method(tmp_path):
+    # one orbiter: every pair at once, a pass over the edges per source (1,000 probes
+    # pass); several: CGR pair by pair, refused when its time passes the limit
+    sc = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=True)))
+    assert sc.cost.relay_pairs == 999000 and sc.cost.relay_s < 60.0
+    off = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False)))
+    assert off.cost.relay_pairs == 0 and off.cost.relay_s == 0.0
+    path = _many_probes(tmp_path, 1000, matrix=True)
+    text = path.read_text().replace(
+        "[[probes]]", '[[orbiters]]\nname = "relay2"\n'
+        "state_normalized = [1.6, 0.0, 0.0, 0.0, -3.2, 0.9]\n\n[[probes]]", 1,
+    )  # fmt: skip
+    path.write_text(text)
     with pytest.raises(ScenarioError) as exc:
-        load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=True)))
+        load_scenario_path(str(path))
     (msg,) = exc.value.problems
     assert ": relay.matrix: estimated " in msg and "999000 probe pairs" in msg
     assert "relay.matrix = false" in msg

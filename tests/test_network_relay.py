@@ -1,5 +1,7 @@
 """Seed 003 §4 relay: min-plus vs SimPy fluid vs CGR vs brute force; the min(p) bound."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -451,3 +453,25 @@ def test_probe_to_probe_event_log_names_every_link():
     assert res.delivered_by_dest["p2"] == pytest.approx(20.0)
     assert res.nodes["p2"].received_end_to_end_bits == pytest.approx(20.0)
     assert res.nodes["o2"].final_bits == pytest.approx(30.0)  # for p2, which o2 never sees
+
+
+def test_the_vectorised_matrix_equals_the_pair_by_pair_min_plus():
+    # every ordered pair at once (min_plus.min_plus_matrix) against the per-pair formula,
+    # with light times, a probe without windows and windows running past the end
+    from relaysim.network.contacts import synthetic_contact_plan
+    from relaysim.network.min_plus import min_plus_matrix
+
+    for seed, n, cut in ((0, 7, 1.0), (4, 12, 0.7)):
+        w, duration = synthetic_contact_plan(n, 20, seed=seed)
+        ws = [w[("relay", f"p{k + 1}")] for k in range(n)]
+        ws[2] = np.zeros((0, 2))
+        rng = np.random.default_rng(seed)
+        up, down = rng.uniform(0.0, 30.0, n), rng.uniform(0.0, 30.0, n)
+        t = cut * duration  # cut < 1: the windows run past the end
+        got = min_plus_matrix(ws, R, t, up, down)
+        for i in range(n):
+            assert math.isnan(got[i, i])
+            for j in (j for j in range(n) if j != i):
+                ref = min_plus_delivered_bits(ws[i], ws[j], R, t, up[i], down[j])
+                assert got[i, j] == pytest.approx(ref, rel=1e-12, abs=1e-9 * R * t), (i, j)
+    assert min_plus_matrix(ws[:2], R, 10.0, None, [20.0, 20.0])[0, 1] == 0.0  # T' < 0

@@ -32,6 +32,7 @@ import numpy as np
 
 from relaysim.network.contacts import contact_time_s, union_windows, visible_fraction
 from relaysim.network.engine import EngineSpec, NetworkEngine, SourceSpec
+from relaysim.network.min_plus import min_plus_matrix
 from relaysim.network.records import PairRate, RelayMatrix
 from relaysim.network.routing import cgr_delivered_bits, orbiters_of, probes_of
 from relaysim.physics.registry import lookup
@@ -119,6 +120,23 @@ def _pair_min_plus(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
         ),
         0,
     )
+
+
+def _min_plus_all(w, probes, orbs, rate, duration_s, owlt):
+    """The per-pair function of method "min-plus", read from the vectorised matrix."""
+    if len(orbs) != 1:
+        raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
+    o = orbs[0]
+    empty = np.zeros((0, 2))
+    m = min_plus_matrix(
+        [w.get((o, q), empty) for q in probes],
+        rate,
+        duration_s,
+        [owlt.get((o, q), 0.0) for q in probes],
+        [owlt.get((o, q), 0.0) for q in probes],
+    )
+    index = {q: k for k, q in enumerate(probes)}
+    return lambda _w, i, j, *_: (float(m[index[i], index[j]]), 0)
 
 
 def _pair_cgr(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
@@ -214,6 +232,8 @@ def relay_matrix(
         q: visible_fraction(union_windows([w[(o, q)] for o in orbs if (o, q) in w]), duration_s)
         for q in probes
     }
+    if method == "min-plus":  # every pair at once (min_plus.min_plus_matrix), same result
+        fn = _min_plus_all(w, probes, orbs, link_rate_bps, duration_s, owlt)
     pairs, events = [], 0
     for i in probes:
         for j in probes:

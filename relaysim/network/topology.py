@@ -123,18 +123,44 @@ def earliest_arrival(
     path : list of str
         The nodes from src to dst; [] if never.
     """
+    t, paths = earliest_arrivals(g, src, t0_s, via)
+    return t.get(dst, math.inf), paths(dst)
+
+
+def earliest_arrivals(g: nx.MultiDiGraph, src: str, t0_s: float = 0.0, via: str = "orbiter"):
+    """Earliest arrival from ``src`` at every node, one time-dependent Dijkstra.
+
+    A contact graph is FIFO (leaving later never arrives earlier), so Dijkstra's order
+    holds; one run serves every destination of a source, which is what the pair table
+    of many probes needs (P runs, not P^2).
+
+    Parameters
+    ----------
+    g : networkx.MultiDiGraph
+        The graph of :func:`network_graph`.
+    src : str
+        Source node.
+    t0_s : float, default 0.0
+        Time the data is present at src [s].
+    via : str, default "orbiter"
+        The ``kind`` every intermediate node must have.
+
+    Returns
+    -------
+    times : dict of str to float
+        Node -> earliest arrival [s] (nodes never reached are absent).
+    path : callable
+        ``path(dst)``: the nodes from src to dst; [] if never reached.
+    """
     best = {src: t0_s}
     prev: dict[str, str] = {}
     heap = [(t0_s, src)]
+    done: set[str] = set()
     while heap:
         t, u = heapq.heappop(heap)
-        if t > best.get(u, math.inf):
+        if t > best.get(u, math.inf) or u in done:
             continue
-        if u == dst:
-            path = [dst]
-            while path[-1] != src:
-                path.append(prev[path[-1]])
-            return t, path[::-1]
+        done.add(u)
         if u != src and g.nodes[u].get("kind") != via:
             continue
         for _, v, data in g.out_edges(u, data=True):
@@ -143,7 +169,16 @@ def earliest_arrival(
             if arr < best.get(v, math.inf):
                 best[v], prev[v] = arr, u
                 heapq.heappush(heap, (arr, v))
-    return math.inf, []
+
+    def path(dst: str) -> list[str]:
+        if dst not in best or math.isinf(best[dst]):
+            return []
+        out = [dst]
+        while out[-1] != src:
+            out.append(prev[out[-1]])
+        return out[::-1]
+
+    return {k: v for k, v in best.items() if math.isfinite(v)}, path
 
 
-__all__ = ["network_graph", "earliest_arrival", "first_up_s"]
+__all__ = ["network_graph", "earliest_arrival", "earliest_arrivals", "first_up_s"]

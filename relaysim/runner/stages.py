@@ -7,6 +7,8 @@ there; the runner freezes the state into a :class:`~relaysim.runner.result.RunRe
 
 from __future__ import annotations
 
+import math
+
 from ..output.visibility_plot import MAX_ROWS, plot_visibility_timeline
 from ..output.visibility_tables import contacts_frame, sites_frame, visibility_frame
 from ..physics.constants import C_M_S
@@ -173,7 +175,7 @@ def stage_network(result: RunState) -> None:
         return SKIPPED
     from ..network.contacts import clip_windows
     from ..network.simulate import NetworkConfig, simulate_network
-    from ..network.topology import earliest_arrival, network_graph
+    from ..network.topology import earliest_arrivals, network_graph
     from ..output.buffer_plot import plot_buffers
     from ..output.network_tables import (
         bit_balance_table,
@@ -214,7 +216,9 @@ def stage_network(result: RunState) -> None:
         net = network_table(res.relay)
         # the first bit of a transfer starting at t = 0: earliest arrival on the contact graph
         g = network_graph(windows, owlt, rl.link_rate_bps, duration_s=duration)
-        first = [earliest_arrival(g, a, b, 0.0) for a, b in zip(net.src, net.dst, strict=True)]
+        per_src = {a: earliest_arrivals(g, a, 0.0) for a in dict.fromkeys(net.src)}  # P runs
+        first = [(per_src[a][0].get(b, math.inf), per_src[a][1](b))
+                 for a, b in zip(net.src, net.dst, strict=True)]  # fmt: skip
         net["first_delivery_s"] = [t for t, _ in first]
         net["first_route"] = [" > ".join(path) or "-" for _, path in first]
         result.tables["network"] = net

@@ -3,7 +3,7 @@
 :func:`estimate_cost` turns a validated :class:`~relaysim.scenario.model.Scenario` into a
 :class:`CostEstimate` by arithmetic alone (well under a millisecond): integrator steps
 and the memory of the dense trajectories, statistics samples, the visibility grid,
-contact windows, network and relay-matrix events, ranging exchanges and site pairs.
+contact windows, network events and time, relay-matrix time, ranging exchanges and site pairs.
 :func:`cost_problems` compares it with the module's limits; the loader refuses a
 scenario beyond any of them with the estimate, the limit and the key to change.
 
@@ -26,10 +26,15 @@ Calibration (this repository's bundled scenarios, rtol 1e-11, Hairer DOP853):
   emptying, the downlink; gaspra's 30-pair relay matrix: 2e4 events for 811 windows);
   bundle runs about one event per generated bundle and hop
   (``reports/benchmarks.md``: 2.2e8 events for 2.6e8 bundles).
-- Network time: the fluid engine revisits every node at every event (issue 11 makes it
-  incremental), about 5 µs per (estimated event, node): 200 probes x 2 orbits at Gaspra,
-  1.1e4 estimated events x 201 nodes, took 11-14 s; 1,000 probes x 10 orbits about 500 s.
-  The level recorders keep only slope changes, so their memory follows the windows.
+- Network time: the engine touches only what an event changes, so its cost is per event,
+  not per (event, node): 26 µs per SimPy event at Gaspra with 96 probes x 4 orbiters
+  (2.8e5 events, 7.2 s), 27 µs with 24 x 4. The level recorders keep only slope changes,
+  so their memory follows the windows.
+- Relay matrix: with one orbiter, every pair at once (``network.min_plus``): about
+  20 ns per (source, window edge of any probe); with several, contact graph routing pair
+  by pair, about 2 µs per (pair, window of the two probes, orbiter): 552 pairs at Gaspra
+  with 4 orbiters took 7.5 s for about 3.6e6 of them. Each source's first deliveries are
+  one Dijkstra on the contact graph.
 - Time: a ``c20c22`` step costs about 20 µs (13 evaluations of ~1 µs plus overhead),
   an ``ellipsoid`` step about 1.3 ms (Carlson integrals, ~95 µs per evaluation); a
   ranging exchange with its fixes about 0.4 ms.
@@ -88,8 +93,14 @@ BYTES_PER_BUNDLE = 200.0
 
 MAX_INTEGRATOR_STEPS = 2e7
 MAX_PROPAGATION_S = 3600.0
-NETWORK_S_PER_NODE_EVENT = 8e-6
-"""Fluid-engine time per (event, node) [s], rounded up from the measurements above."""
+NETWORK_S_PER_EVENT = 4e-5
+"""Engine time per network event [s], rounded up from the measurements above."""
+RELAY_S_PER_EDGE = 2e-8
+"""One-orbiter relay matrix: time per (source, window edge of any probe) [s]."""
+RELAY_S_PER_PAIR_WINDOW = 3e-6
+"""Several orbiters (CGR pair by pair): time per (pair, window of its probes, orbiter) [s]."""
+MAX_RELAY_S = 600.0
+"""Estimated relay-matrix time beyond which a run is refused [s]."""
 MAX_NETWORK_S = 3600.0
 """Estimated network-simulation time beyond which a run is refused [s]."""
 BASE_MEMORY_BYTES = 4e8
@@ -99,7 +110,6 @@ MAX_MEMORY_BYTES = 4e9
 MAX_STATISTICS_SAMPLES = 2e7
 MAX_CONTACT_WINDOWS = 1e7
 MAX_NETWORK_EVENTS = 2e7
-MAX_RELAY_EVENTS = 2e7
 MAX_RANGING_EXCHANGES = 1e6
 MAX_SITE_PAIRS = 1e7
 """Site pairs N (N - 1) of the line-of-sight table (N about 3,000 probes)."""
@@ -133,8 +143,8 @@ class CostEstimate:
         Network simulation time [s].
     relay_pairs : int
         Ordered probe pairs of the relay matrix (0 without it).
-    relay_events : float
-        Relay-matrix events.
+    relay_s : float
+        Relay-matrix computation time [s].
     ranging_exchanges : float
         Ranging exchanges (0 without a [ranging] table).
     site_pairs : int
@@ -151,7 +161,7 @@ class CostEstimate:
     network_events: float
     network_s: float
     relay_pairs: int
-    relay_events: float
+    relay_s: float
     ranging_exchanges: float
     site_pairs: int
 
@@ -171,7 +181,7 @@ class CostEstimate:
             ("contact windows", self.contact_windows, MAX_CONTACT_WINDOWS),
             ("network events", self.network_events, MAX_NETWORK_EVENTS),
             ("network time [s]", self.network_s, MAX_NETWORK_S),
-            ("relay-matrix events", self.relay_events, MAX_RELAY_EVENTS),
+            ("relay-matrix time [s]", self.relay_s, MAX_RELAY_S),
             ("ranging exchanges", self.ranging_exchanges, MAX_RANGING_EXCHANGES),
             ("site pairs", float(self.site_pairs), MAX_SITE_PAIRS),
         ]
@@ -266,10 +276,11 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
         bundles = n_probes * tr.data_rate_bps * d / tr.bundle_bits
         events += BUNDLE_EVENTS_PER_BUNDLE * bundles
     pairs = n_probes * (n_probes - 1) if sc.relay.matrix else 0
-    if tr.fidelity == "bundle":
-        relay = pairs * sc.relay.link_rate_bps * d / tr.bundle_bits
-    else:
-        relay = pairs * FLUID_EVENTS_PER_WINDOW * 2.0 * windows / max(n_probes, 1)
+    n_orb = len(sc.orbiters)
+    if n_orb == 1:  # every pair at once: a pass over all edges per source
+        relay = pairs / max(n_probes - 1, 1) * 2.0 * windows * RELAY_S_PER_EDGE
+    else:  # CGR pair by pair, over the two probes' windows with every orbiter
+        relay = pairs * 2.0 * windows / max(n_probes, 1) * n_orb * RELAY_S_PER_PAIR_WINDOW
     rg = sc.ranging
     exchanges = 0.0
     if rg is not None:
@@ -287,9 +298,9 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
         visibility_grid_points=GRID_POINTS_PER_STEP * steps,
         contact_windows=windows,
         network_events=events,
-        network_s=events * (n_probes + len(sc.orbiters)) * NETWORK_S_PER_NODE_EVENT,
+        network_s=events * NETWORK_S_PER_EVENT,
         relay_pairs=pairs,
-        relay_events=relay,
+        relay_s=relay,
         ranging_exchanges=exchanges,
         site_pairs=n_probes * (n_probes - 1),
     )
@@ -365,10 +376,9 @@ def cost_problems(sc: Scenario, est: CostEstimate | None = None) -> list[tuple[s
          if bundle else f"shorten {dur}"),
         (est.network_s, MAX_NETWORK_S, "s of network simulation", dur,
          f"shorten {dur} or use fewer probes"),
-        (est.relay_events, MAX_RELAY_EVENTS,
-         f"relay-matrix events for {est.relay_pairs} probe pairs", "relay.matrix",
-         f"set relay.matrix = false, use fewer probes or shorten {dur}"
-         + (f", or {fluid}" if bundle else "")),
+        (est.relay_s, MAX_RELAY_S,
+         f"s of relay matrix for {est.relay_pairs} probe pairs", "relay.matrix",
+         f"set relay.matrix = false, use fewer probes or shorten {dur}"),
         (est.ranging_exchanges, MAX_RANGING_EXCHANGES, "ranging exchanges",
          "ranging.interval_s", f"raise ranging.interval_s or shorten {dur}"),
         (float(est.site_pairs), MAX_SITE_PAIRS, "site pairs", "probes", "use fewer probes"),
