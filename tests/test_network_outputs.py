@@ -100,7 +100,15 @@ def test_tables_and_plot(fidelity):
     assert set(bt["node"]) == {"p1", "p2", "p3", "relay", "earth"}
     assert ("latency_p95_s" in bt.columns) == (fidelity == "bundle")
     ts = buffer_timeseries_table(res)
-    assert list(ts.columns) == ["node", "t_s", "bits"] and len(ts) > 10
+    assert list(ts.columns) == ["t_s", "node", "bits", "rate_bps"] and len(ts) > 10
+    for node, g in ts.groupby("node", sort=False):  # the rates rebuild the level
+        t, bits, rate = g["t_s"].to_numpy(), g["bits"].to_numpy(), g["rate_bps"].to_numpy()
+        step = np.diff(t) > 0
+        rebuilt = bits[:-1][step] + rate[:-1][step] * np.diff(t)[step]
+        assert rebuilt == pytest.approx(bits[1:][step], abs=1e-6 * max(bits.max(), 1.0)), node
+        assert rate[-1] == 0.0 and np.all(rate[:-1][~step] == 0.0)
+        if fidelity == "bundle":  # a step function: flat between jumps
+            assert np.all(rate == 0.0)
     nt = network_table(res)
     assert len(nt) == 6 and "approx_min_p_rate_bps" in nt.columns
     assert network_matrix(res.relay).shape == (3, 3)

@@ -126,17 +126,21 @@ def cgr_delivered_bits(
     length = np.diff(t)
     m = len(length)
     empty = np.zeros((0, 2))
-    up = {o: _in_contact(up_windows.get(o, empty), t) for o in orbiters}
-    res = {
-        o: downlink_rate_bps * length * _in_contact(down_windows.get(o, empty), t) for o in orbiters
-    }
-    ptr = dict.fromkeys(orbiters, 0)
-    carried = dict.fromkeys(orbiters, 0.0)
+    up_arr = {o: _in_contact(up_windows.get(o, empty), t) for o in orbiters}
     any_up = np.zeros(m, bool)
     for o in orbiters:
-        any_up |= up[o]
-    for k in np.flatnonzero(any_up):
-        vol = uplink_rate_bps * length[k]
+        any_up |= up_arr[o]
+    # the greedy walk below is sequential: Python lists, not numpy scalars (5x faster)
+    up = {o: u.tolist() for o, u in up_arr.items()}
+    res = {
+        o: (downlink_rate_bps * length * _in_contact(down_windows.get(o, empty), t)).tolist()
+        for o in orbiters
+    }
+    volume = (uplink_rate_bps * length).tolist()
+    ptr = dict.fromkeys(orbiters, 0)
+    carried = dict.fromkeys(orbiters, 0.0)
+    for k in np.flatnonzero(any_up).tolist():
+        vol = volume[k]
         cands = [o for o in orbiters if up[o][k]]
         while vol > 0:
             best, best_m = None, m

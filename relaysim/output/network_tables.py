@@ -11,6 +11,7 @@ destination probe), and ``bit_balance.csv`` ``delivered_end_to_end_bits`` their 
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from relaysim.network.records import NetworkResult, RelayMatrix
@@ -126,8 +127,15 @@ def bit_balance_table(result: NetworkResult) -> pd.DataFrame:
     return pd.DataFrame([row], columns=BIT_BALANCE_COLUMNS)
 
 
+TIMESERIES_COLUMNS = ["t_s", "node", "bits", "rate_bps"]
+
+
 def buffer_timeseries_table(result: NetworkResult) -> pd.DataFrame:
-    """Long format (node, t_s, bits): the breakpoints of every node's buffer level.
+    """Long format (t_s, node, bits, rate_bps): the breakpoints of every node's level.
+
+    A fluid level is piecewise linear, so its breakpoints are exact; a bundle level is a
+    step function, two points at each jump. The size grows with each node's own changes
+    (not with nodes x events).
 
     Parameters
     ----------
@@ -137,15 +145,21 @@ def buffer_timeseries_table(result: NetworkResult) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        buffer_timeseries.csv: node, t_s [s], bits [bit], node by node.
+        buffer_timeseries.csv, node by node in time order: t_s [s], node, bits [bit] and
+        rate_bps [bit/s], the slope of the segment that starts at the point (0 where
+        none starts: the point before a jump, the last point).
     """
-    frames = [
-        pd.DataFrame({"node": node, "t_s": s[:, 0], "bits": s[:, 1]})
-        for node, s in result.timeseries.items()
-    ]
+    frames = []
+    for node, s in result.timeseries.items():
+        t, b = s[:, 0], s[:, 1]
+        dt, db = np.diff(t), np.diff(b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = np.where(dt > 0, db / np.where(dt > 0, dt, 1.0), 0.0)
+        rate = np.concatenate([slope, [0.0]]) if len(t) else np.zeros(0)
+        frames.append(pd.DataFrame({"t_s": t, "node": node, "bits": b, "rate_bps": rate}))
     if not frames:
-        return pd.DataFrame(columns=["node", "t_s", "bits"])
-    return pd.concat(frames, ignore_index=True)
+        return pd.DataFrame(columns=TIMESERIES_COLUMNS)
+    return pd.concat(frames, ignore_index=True)[TIMESERIES_COLUMNS]
 
 
 def network_table(relay: RelayMatrix | NetworkResult) -> pd.DataFrame:
