@@ -24,6 +24,7 @@ from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
 from .network import benchmark_network
 from .propagation import benchmark_propagation
+from .scale import engine_scaling, run_scaling, scaling_exponents
 from .trilateration import benchmark_trilateration
 from .windows import benchmark_windows
 
@@ -80,6 +81,7 @@ def run_benchmarks(
     windows, trajs = _windows(scen, progress)
     sections += windows
     sections += _network(trajs, progress)
+    sections += _scale(progress)
     sections += _trilateration(progress)
     if full_reproduce:
         sections += _reproduce(sdir, progress)
@@ -177,6 +179,37 @@ def _network(trajs: dict, progress) -> list[str]:
     out.append(
         f"Whole `relaysim run scenarios/gaspra.toml` (propagation, windows, buffers, "
         f"30-pair relay matrix, no plots): {time.perf_counter() - t0:.2f} s.\n"
+    )
+    return out
+
+
+def _scale(progress) -> list[str]:
+    progress("scale ...")
+    rows = engine_scaling()
+    exp = scaling_exponents(rows)
+    out = [
+        _section(
+            "Scale, the network engine alone: synthetic plans of P probes x M orbiters "
+            "(30 orbits of 20,000 s, fluid, 5 kbit/s per probe); the incremental engine beside "
+            "the full recompute it replaced (bench/full_recompute.py: every buffer and link at "
+            "every event), run while its estimated time is within 20 s",
+            pd.DataFrame(rows),
+        ),
+        f"Fitted exponents over the one-orbiter sizes: events/s against nodes "
+        f"{exp['events_per_s_vs_nodes']:+.3f} (0: the cost of an event does not grow with "
+        f"the nodes; the full recompute {exp['baseline_events_per_s_vs_nodes']:+.3f}), wall "
+        f"time against probes {exp['wall_vs_probes']:.3f}.\n",
+    ]
+    progress("scale: whole runs ...")
+    out.append(
+        _section(
+            "Scale, the whole `relaysim run` at Gaspra over 100 orbits (propagation, windows, "
+            "buffers, the relay matrix of P (P - 1) pairs with their first deliveries, every "
+            "output file; no plots), each in its own process: wall time, peak resident "
+            "memory, output size (the pair table has P^2 rows; the rest grows with P). With "
+            "several orbiters the matrix is contact graph routing pair by pair",
+            pd.DataFrame(run_scaling()),
+        )
     )
     return out
 
