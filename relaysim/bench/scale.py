@@ -14,7 +14,6 @@ Two measurements, numbers only (``relaysim bench`` formats them):
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 import tempfile
@@ -184,6 +183,17 @@ def gaspra_scenario(path: Path, n_probes: int, n_orbiters: int, orbits: float = 
     return path
 
 
+_CHILD = """
+import sys
+from relaysim.cli import main
+rc = main(sys.argv[1:])
+print(next(ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:")).strip())
+sys.exit(rc)
+"""
+"""The child: ``relaysim`` itself, then its own peak resident set (VmHWM, this process's
+high-water mark, which a fork's copy of the parent does not inflate as ru_maxrss does)."""
+
+
 def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) -> list[dict]:
     """The whole ``relaysim run`` (relay matrix included) at each size, in a subprocess.
 
@@ -203,16 +213,15 @@ def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) ->
         for p, m in sizes:
             src = gaspra_scenario(Path(tmp) / f"g{p}x{m}.toml", p, m)
             out = Path(tmp) / f"out{p}x{m}"
-            cmd = [sys.executable, "-m", "relaysim", "run", str(src), "--out", str(out),
-                   "--quiet"]  # fmt: skip
+            cmd = [sys.executable, "-c", _CHILD, "run", str(src), "--out", str(out), "--quiet"]
             t0 = time.perf_counter()
-            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            _, status, usage = os.wait4(proc.pid, 0)
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
             wall = time.perf_counter() - t0
-            proc.returncode = os.waitstatus_to_exitcode(status)
+            hwm = [ln for ln in proc.stdout.splitlines() if ln.startswith("VmHWM:")]
             size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
             rows.append({"probes": p, "orbiters": m, "status": proc.returncode,
-                         "wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024,  # kB on Linux
+                         "wall_s": wall,
+                         "peak_rss_mb": float(hwm[-1].split()[1]) / 1024 if hwm else math.nan,
                          "output_mb": size / 1e6})  # fmt: skip
     return rows
 
