@@ -58,6 +58,44 @@ def write_csv(df: pd.DataFrame, path: Path) -> Path:
     return path
 
 
+def write_parquet(df: pd.DataFrame, path: Path) -> Path:
+    """Write ``df`` as Parquet (columnar, typed, compressed; needs pyarrow).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table.
+    path : pathlib.Path
+        The Parquet file (replaced).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    df.to_parquet(path, index=False, engine="pyarrow")
+    return path
+
+
+def parquet_available() -> bool:
+    """True if pyarrow (the optional dependency of the "parquet" format) imports.
+
+    Returns
+    -------
+    bool
+        Whether ``write_parquet`` can run.
+    """
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+TABLE_FORMATS = {"csv": (".csv", write_csv), "parquet": (".parquet", write_parquet)}
+"""``output.format`` -> (file suffix, writer) of the run's tables."""
+
+
 def markdown(df: pd.DataFrame, floatfmt: str = ".6g") -> str:
     """GitHub-flavoured Markdown table of ``df`` (no index).
 

@@ -19,7 +19,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from ..output.summary import Summary
-from ..output.tables import markdown, orbit_frame, write_csv
+from ..output.tables import TABLE_FORMATS, markdown, orbit_frame
 from ..physics.gravity import gravity_model
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
@@ -269,8 +269,9 @@ def _protected(source: str) -> list[str]:
 
 
 def _write_files(result: RunResult, stage: Path, exports: list[str], prov: dict) -> None:
+    suffix, write = TABLE_FORMATS[result.scenario.table_format]
     for name, df in result.tables.items():
-        write_csv(df, stage / f"{name}.csv")
+        write(df, stage / f"{name}{suffix}")
     for name, fig in result.figures.items():
         fig.savefig(stage / f"{name}.png", dpi=110, bbox_inches="tight")
     result = result.replace(notes=result.notes + tuple(write_exports(result, stage, exports)))
@@ -332,10 +333,11 @@ def render_summary(result: RunResult, overrides=()) -> str:
         s.text("Overrides applied: none (the scenario file as written).")
     for n in result.notes:
         s.text(f"**Note:** {n}")
+    suffix = TABLE_FORMATS[sc.table_format][0]
     for name, df in result.tables.items():
         if name in SUMMARY_SKIP:
             continue
-        s.table(f"{name}.csv", df)
+        s.table(f"{name}{suffix}", df)
     for name in result.figures:
         s.image(name, f"{name}.png")
     timing = ", ".join(f"{k} {v:.3f} s" for k, v in result.timings_s.items())

@@ -13,6 +13,7 @@ from ..estimation.trilateration import FIX_METHODS
 from ..network.engine import FIDELITIES
 from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
 from ..network.ranging import SCHEDULES
+from ..output.tables import TABLE_FORMATS
 from ..physics.body import CATALOGUE
 from ..physics.gravity import GRAVITY_MODELS
 from ..physics.lighttime import TIME_TAGS
@@ -359,6 +360,12 @@ PROPAGATION = {
 
 OUTPUT = {
     "plots": Key("bool", True, "write PNG plots"),
+    "format": Key(
+        "str",
+        "csv",
+        "the tables' files: csv, or parquet (columnar, for large runs; needs pyarrow)",
+        choices=tuple(TABLE_FORMATS),
+    ),
 }
 
 TABLES: dict[str, dict[str, Key]] = {

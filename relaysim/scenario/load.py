@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import IO, Any
 
 from ..network.ranging import RangingConfig
+from ..output.tables import parquet_available
 from ..physics.propagate import osculating_period_s
 from .cost import cost_problems, estimate_cost
 from .keys import (
@@ -185,6 +186,12 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
             f"an orbiter fix needs {rg['min_anchors']} anchors but the scenario has "
             f"{len(probes)} probe(s); lower it or set ranging.orbiter_fixes = false",
         )
+    if tables["output"]["format"] == "parquet" and not parquet_available():
+        problems.add(
+            "output.format",
+            "parquet needs pyarrow, which is not installed (pip install 'relaysim[parquet]'); "
+            'or use format = "csv"',
+        )
     if problems:
         return None
     duration = (duration_key, float(duration_s), float(top[duration_key]), period_s)
@@ -295,6 +302,7 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
             prop["rtol"], prop["escape_radius_a"], prop["sample_step_s"], prop["method"]
         ),
         plots=tables["output"]["plots"],
+        table_format=tables["output"]["format"],
     )
 
 

@@ -204,6 +204,8 @@ class Scenario:
         Integrator settings.
     plots : bool
         Write PNG plots.
+    table_format : str, default "csv"
+        File format of the tables (a name of ``output.tables.TABLE_FORMATS``).
     cost : CostEstimate, optional
         What the run will cost, set by the loader.
     """
@@ -229,6 +231,7 @@ class Scenario:
     ranging: RangingConfig | None
     propagation: PropagationSpec
     plots: bool
+    table_format: str = "csv"
     cost: CostEstimate | None = None
     """What the run will cost (:func:`relaysim.scenario.cost.estimate_cost`), set by the loader."""
 
