@@ -294,7 +294,7 @@ def test_write_failure_after_the_work_keeps_the_old_output(err, tmp_path, monkey
     def full(df, path):
         raise OSError(err[0], err[1], str(path))
 
-    monkeypatch.setattr(run_mod, "write_csv", full)
+    monkeypatch.setitem(run_mod.TABLE_FORMATS, "csv", (".csv", full))
     rc = main(["run", str(GASPRA), "--out", str(out), "--quiet"])
     msg = capsys.readouterr().err
     assert rc != 0

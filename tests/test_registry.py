@@ -8,6 +8,7 @@ from relaysim.network.engine import FIDELITIES
 from relaysim.network.policies import DROP_POLICIES, SCHEDULING_POLICIES
 from relaysim.network.ranging import SCHEDULES, RangingConfig
 from relaysim.output.ccsds import FORMATS
+from relaysim.output.tables import TABLE_FORMATS
 from relaysim.physics.body import CATALOGUE, catalogue_body
 from relaysim.physics.gravity import GRAVITY_MODELS, gravity_model
 from relaysim.physics.lighttime import TIME_TAGS, time_tag_offset_s
@@ -26,6 +27,7 @@ REGISTRY_OF_KEY = {
     "ranging.time_tag": TIME_TAGS,
     "ranging.fix_method": FIX_METHODS,
     "propagation.method": INTEGRATORS,
+    "output.format": TABLE_FORMATS,
 }
 
 
