@@ -19,6 +19,7 @@ import numpy as np
 from ..network.engine import CountingEnvironment, EngineSpec
 from ..network.fluid import FluidBuffer
 from ..network.fluid_link import FluidLink
+from ..network.links import next_available_s
 from ..network.policies import SCHEDULING_POLICIES
 from ..network.records import EventRecord, LevelRecorder
 from ..network.routing import ROUTE_CHOICES
@@ -185,20 +186,14 @@ class FullRecomputeEngine:
             if link.dst in self.orbiters:
                 self.orb_buf[(link.dst, buf.dest)].receive(bits, t_s)
 
-    def _next_downlink_s(self, orbiter: str, dest: str, t_s: float) -> float:
-        link = self.downlinks[(orbiter, dest)]
-        if link.windows is None or link.up:
-            return t_s
-        w = link.windows
-        k = int(np.searchsorted(w[:, 1], t_s, side="right"))
-        return max(float(w[k, 0]), t_s) if k < len(w) else math.inf
-
     def _recompute(self, t_s: float, edge: str | None) -> None:
         requested = {}
         for p in self.probe_buf:
             cands = [o for o in self.orbiters if (p, o) in self.uplinks and self.uplinks[(p, o)].up]
             dest = self.probe_buf[p].dest
-            requested[p] = self._route(cands, lambda o, d=dest: self._next_downlink_s(o, d, t_s))
+            requested[p] = self._route(
+                cands, lambda o, d=dest: next_available_s(self.downlinks[(o, d)], t_s)
+            )
         if self._sched is not None:
             levels = {p: b.level_bits for p, b in self.probe_buf.items()}
             for o in self.orbiters:

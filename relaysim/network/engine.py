@@ -24,7 +24,7 @@ from functools import partial
 import numpy as np
 
 from relaysim.network.buffers import Buffer
-from relaysim.network.links import Link, Sink
+from relaysim.network.links import Link, Sink, next_available_s
 from relaysim.network.policies import SCHEDULING_POLICIES
 from relaysim.network.records import EventRecord, LevelRecorder
 from relaysim.network.routing import ROUTE_CHOICES
@@ -112,6 +112,7 @@ class NetworkEngine:
         self._probes_via: dict[tuple[str, str], list[str]] = {k: [] for k in self.downlinks}
         for p, o in self.uplinks:
             self._probes_via[(o, self.probe_buf[p].dest)].append(p)
+        self._source_of = {self.probe_buf[p]: src for p, src in self.sources.items()}
         self._inflow: dict[Buffer, list] = {q: [0.0, 0] for q in self.orb_buf.values()}
         self._applied: dict[Link, float] = {}  # arrival rate each link's far end takes in
         self._route_of: dict[str, str | None] = dict.fromkeys(self.probe_buf)
@@ -233,13 +234,7 @@ class NetworkEngine:
     # --- routing and receivers (at contact edges only) ---------------------------------
 
     def _next_onward_s(self, orbiter: str, dest: str, t_s: float) -> float:
-        """Earliest time >= t_s the orbiter -> dest link is available."""
-        link = self.downlinks[(orbiter, dest)]
-        if link.windows is None or link.up:
-            return t_s
-        w = link.windows
-        k = int(np.searchsorted(w[:, 1], t_s, side="right"))  # first window ending after t_s
-        return max(float(w[k, 0]), t_s) if k < len(w) else math.inf
+        return next_available_s(self.downlinks[(orbiter, dest)], t_s)
 
     def _decide(self, t_s: float, edge_orbiter: str, reroute) -> None:
         """Re-route the probes in ``reroute``; with a shared receiver, re-choose the
@@ -293,7 +288,7 @@ class NetworkEngine:
         """Bring buf to t_s, take its source's parcels, resolve what is due, set its
         rates; record its node's breakpoints."""
         node = buf.node
-        src = self.sources.get(node) if buf is self.probe_buf.get(node) else None
+        src = self._source_of.get(buf)
         if src is not None:
             for parcel in src.settle(t_s):  # bundles made since the last touch, each at
                 buf.advance_to(parcel.created_s)  # its own time (the level is constant
@@ -318,7 +313,7 @@ class NetworkEngine:
         the outflow goes onto the outgoing link; timers follow."""
         out = self._out[buf]
         service = out.rate_bps if out is not None and out.up else 0.0
-        src = self.sources.get(buf.node) if buf is self.probe_buf.get(buf.node) else None
+        src = self._source_of.get(buf)
         inflow = src.inflow_bps if src is not None else self._inflow[buf][0]
         buf.set_rates(inflow, service)
         if buf.needs_data():

@@ -213,3 +213,25 @@ class Sink:
         created = getattr(parcel, "created_s", None)
         if created is not None:
             self.latencies_s.setdefault(parcel.src, []).append(t_s - created)
+
+
+def next_available_s(link: Link, t_s: float) -> float:
+    """Earliest time >= t_s the link is available (its state and windows at t_s).
+
+    Parameters
+    ----------
+    link : Link
+        The link (``windows`` None: always available).
+    t_s : float
+        Now [s].
+
+    Returns
+    -------
+    float
+        t_s if it is up, else the start of its next window [s]; inf if none is left.
+    """
+    if link.windows is None or link.up:
+        return t_s
+    w = link.windows
+    k = int(np.searchsorted(w[:, 1], t_s, side="right"))  # first window ending after t_s
+    return max(float(w[k, 0]), t_s) if k < len(w) else math.inf

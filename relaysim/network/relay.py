@@ -104,26 +104,8 @@ def min_plus_delivered_bits(
     return float(np.min(arrived + served_end - served))
 
 
-def _pair_min_plus(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
-    if len(orbs) != 1:
-        raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
-    o = orbs[0]
-    empty = np.zeros((0, 2))
-    return (
-        min_plus_delivered_bits(
-            w.get((o, i), empty),
-            w.get((o, j), empty),
-            rate,
-            duration_s,
-            owlt.get((o, i), 0.0),
-            owlt.get((o, j), 0.0),
-        ),
-        0,
-    )
-
-
 def _min_plus_all(w, probes, orbs, rate, duration_s, owlt):
-    """The per-pair function of method "min-plus", read from the vectorised matrix."""
+    """Method "min-plus": every pair at once (min_plus.min_plus_matrix), read pair by pair."""
     if len(orbs) != 1:
         raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
     o = orbs[0]
@@ -168,12 +150,20 @@ def _pair_engine(fidelity):
     return run
 
 
+def _pair_by_pair(pair):
+    """A method computed pair by pair: its builder ignores the whole plan."""
+    return lambda *_plan: pair
+
+
 RELAY_METHODS = {
-    "min-plus": _pair_min_plus,
-    "cgr": _pair_cgr,
-    "fluid": _pair_engine("fluid"),
-    "bundle": _pair_engine("bundle"),
+    "min-plus": _min_plus_all,
+    "cgr": _pair_by_pair(_pair_cgr),
+    "fluid": _pair_by_pair(_pair_engine("fluid")),
+    "bundle": _pair_by_pair(_pair_engine("bundle")),
 }
+"""Method -> ``build(windows, probes, orbiters, rate_bps, duration_s, owlt)``, which returns
+the pair function ``(windows, i, j, orbiters, rate_bps, duration_s, owlt, bundle_bits) ->
+(delivered bits, SimPy events)``; "min-plus" builds the whole matrix first."""
 
 
 def relay_matrix(
@@ -225,15 +215,14 @@ def relay_matrix(
     orbs = orbiters_of(w)
     if method == "auto":
         method = "min-plus" if len(orbs) == 1 else "cgr"
-    fn = lookup(RELAY_METHODS, method, "relay method")
+    build = lookup(RELAY_METHODS, method, "relay method")
     probes = probes or probes_of(w)
     owlt = dict(owlt or {})
     p = {
         q: visible_fraction(union_windows([w[(o, q)] for o in orbs if (o, q) in w]), duration_s)
         for q in probes
     }
-    if method == "min-plus":  # every pair at once (min_plus.min_plus_matrix), same result
-        fn = _min_plus_all(w, probes, orbs, link_rate_bps, duration_s, owlt)
+    fn = build(w, probes, orbs, link_rate_bps, duration_s, owlt)
     pairs, events = [], 0
     for i in probes:
         for j in probes:
