@@ -120,19 +120,34 @@ def _many_probes(tmp_path: Path, n: int, matrix: bool, orbits: float = 10) -> Pa
     return path
 
 
-def test_the_relay_matrix_estimate_follows_its_method(tmp_path):
+def test_the_relay_matrix_estimate_follows_its_method(tmp_path, monkeypatch):
     # one orbiter: every pair at once, a pass over the edges per source (1,000 probes
-    # pass); several: CGR pair by pair, refused when its time passes the limit
+    # pass); several: CGR over each pair's windows with every orbiter, compiled (numba)
+    # or the numpy lock-step, refused when its time passes the limit
     sc = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=True)))
     assert sc.cost.relay_pairs == 999000 and sc.cost.relay_s < 60.0
     off = load_scenario_path(str(_many_probes(tmp_path, 1000, matrix=False)))
     assert off.cost.relay_pairs == 0 and off.cost.relay_s == 0.0
+    assert sc.cost.peak_memory_bytes - off.cost.peak_memory_bytes == pytest.approx(
+        999000 * cost.BYTES_PER_PAIR
+    )  # the pair table's memory
     path = _many_probes(tmp_path, 1000, matrix=True)
     text = path.read_text().replace(
         "[[probes]]", '[[orbiters]]\nname = "relay2"\n'
         "state_normalized = [1.6, 0.0, 0.0, 0.0, -3.2, 0.9]\n\n[[probes]]", 1,
     )  # fmt: skip
     path.write_text(text)
+    est = {}
+    for fast in (True, False):
+        monkeypatch.setattr(cost.cgr_kernel, "available", lambda fast=fast: fast)
+        est[fast] = load_scenario_path(str(path)).cost
+    units = (est[False].relay_s) / cost.RELAY_S_PER_PAIR_WINDOW_NUMPY
+    assert est[True].relay_s == pytest.approx(
+        units * cost.RELAY_S_PER_PAIR_WINDOW + cost.RELAY_COMPILE_S, rel=1e-12
+    )
+    windows = est[False].contact_windows
+    assert units == pytest.approx(999000 * 2.0 * windows / 1000 * 2, rel=1e-12)
+    monkeypatch.setattr(cost, "MAX_RELAY_S", est[True].relay_s * 0.99)
     with pytest.raises(ScenarioError) as exc:
         load_scenario_path(str(path))
     (msg,) = exc.value.problems

@@ -6,6 +6,7 @@ probe-to-probe rates), :func:`fluid_peak_closed_form` (independent reference). T
 benchmark (fluid vs bundle) lives in :mod:`relaysim.bench.network`.
 """
 
+from relaysim.network.cgr_matrix import cgr_matrix
 from relaysim.network.contacts import (
     synthetic_contact_plan,
     union_windows,
@@ -51,6 +52,7 @@ __all__ = [
     "ProbeRate",
     "RelayMatrix",
     "cgr_delivered_bits",
+    "cgr_matrix",
     "fluid_peak_closed_form",
     "min_plus_delivered_bits",
     "probe_rates",

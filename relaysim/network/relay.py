@@ -10,7 +10,8 @@ duration. Methods (``RELAY_METHODS``):
   capacity offered by s (rate x contact time of j), the bits delivered by T are
   D = min_{s <= T'} [A(s) + S(T') - S(s)], T' = T - downlink light time (Reich's formula
   for a work-conserving server; the minimum is attained at a window edge).
-- "cgr": contact graph routing over any number of orbiters (routing.cgr_delivered_bits).
+- "cgr": contact graph routing over any number of orbiters (routing.cgr_delivered_bits,
+  every pair at once by cgr_matrix.cgr_matrix).
 - "fluid", "bundle": the SimPy engine, one Environment per pair (for cross-checks and
   the benchmark).
 - "auto": "min-plus" with one orbiter, else "cgr".
@@ -30,11 +31,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from relaysim.network.cgr_matrix import cgr_matrix
 from relaysim.network.contacts import contact_time_s, union_windows, visible_fraction
 from relaysim.network.engine import EngineSpec, NetworkEngine, SourceSpec
 from relaysim.network.min_plus import min_plus_matrix
 from relaysim.network.records import PairRate, RelayMatrix
-from relaysim.network.routing import cgr_delivered_bits, orbiters_of, probes_of
+from relaysim.network.routing import orbiters_of, probes_of
 from relaysim.physics.registry import lookup
 
 
@@ -104,27 +106,26 @@ def min_plus_delivered_bits(
     return float(np.min(arrived + served_end - served))
 
 
-def _min_plus_all(w, probes, orbs, rate, duration_s, owlt):
-    """Method "min-plus": every pair at once (min_plus.min_plus_matrix), read pair by pair."""
-    if len(orbs) != 1:
-        raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
-    o = orbs[0]
-    empty = np.zeros((0, 2))
-    m = min_plus_matrix(
-        [w.get((o, q), empty) for q in probes],
-        rate,
-        duration_s,
-        [owlt.get((o, q), 0.0) for q in probes],
-        [owlt.get((o, q), 0.0) for q in probes],
-    )
+def _matrix_lookup(m, probes):
+    """The pair function of a method that builds the whole (P, P) matrix m first."""
     index = {q: k for k, q in enumerate(probes)}
     return lambda _w, i, j, *_: (float(m[index[i], index[j]]), 0)
 
 
-def _pair_cgr(w, i, j, orbs, rate, duration_s, owlt, bundle_bits):
-    up = {o: w[(o, i)] for o in orbs if (o, i) in w}
-    down = {o: w[(o, j)] for o in orbs if (o, j) in w}
-    return cgr_delivered_bits(up, down, rate, rate, duration_s)[0], 0
+def _min_plus_all(w, probes, orbs, rate, duration_s, owlt):
+    """Method "min-plus": every pair at once (min_plus.min_plus_matrix)."""
+    if len(orbs) != 1:
+        raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
+    o = orbs[0]
+    empty = np.zeros((0, 2))
+    lt = [owlt.get((o, q), 0.0) for q in probes]
+    m = min_plus_matrix([w.get((o, q), empty) for q in probes], rate, duration_s, lt, lt)
+    return _matrix_lookup(m, probes)
+
+
+def _cgr_all(w, probes, orbs, rate, duration_s, owlt):
+    """Method "cgr": every pair at once (cgr_matrix.cgr_matrix; light time not modelled)."""
+    return _matrix_lookup(cgr_matrix(w, probes, orbs, rate, rate, duration_s)[0], probes)
 
 
 def _pair_engine(fidelity):
@@ -157,13 +158,13 @@ def _pair_by_pair(pair):
 
 RELAY_METHODS = {
     "min-plus": _min_plus_all,
-    "cgr": _pair_by_pair(_pair_cgr),
+    "cgr": _cgr_all,
     "fluid": _pair_by_pair(_pair_engine("fluid")),
     "bundle": _pair_by_pair(_pair_engine("bundle")),
 }
 """Method -> ``build(windows, probes, orbiters, rate_bps, duration_s, owlt)``, which returns
 the pair function ``(windows, i, j, orbiters, rate_bps, duration_s, owlt, bundle_bits) ->
-(delivered bits, SimPy events)``; "min-plus" builds the whole matrix first."""
+(delivered bits, SimPy events)``; "min-plus" and "cgr" build the whole matrix first."""
 
 
 def relay_matrix(

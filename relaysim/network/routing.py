@@ -23,8 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from relaysim.network.contacts import contact_time_s
-
 
 @dataclass(frozen=True)
 class Route:
@@ -84,9 +82,30 @@ def elementary_intervals(plans: Sequence[np.ndarray], duration_s: float) -> np.n
     return t[(t >= 0) & (t <= duration_s)]
 
 
-def _in_contact(w: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """(M,) bool: whether each interval [t_k, t_k+1] lies in a window of w (K, 2)."""
-    return np.diff(contact_time_s(w, t)) > 0
+def covered(windows: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Which intervals [t_k, t_k+1] of a cut lie inside one of the windows.
+
+    Decided by index, not by arithmetic: interval k is covered when some window has
+    start <= t_k and t_k+1 <= end, so a window edge that is a cut point counts exactly
+    (no rounding of contact-time differences).
+
+    Parameters
+    ----------
+    windows : numpy.ndarray
+        (K, 2) [start_s, end_s] windows [s]; edges inside [t_0, t_M] must be cut points.
+    t : numpy.ndarray
+        (M+1,) sorted, unique cut points [s] (:func:`elementary_intervals`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (M,) bool.
+    """
+    w = np.asarray(windows, dtype=float).reshape(-1, 2)
+    n = len(t)
+    opened = np.bincount(np.searchsorted(t, w[:, 0]), minlength=n + 1)
+    closed = np.bincount(np.searchsorted(t, w[:, 1]), minlength=n + 1)
+    return np.cumsum(opened - closed)[: max(n - 1, 0)] > 0
 
 
 def cgr_delivered_bits(
@@ -126,14 +145,14 @@ def cgr_delivered_bits(
     length = np.diff(t)
     m = len(length)
     empty = np.zeros((0, 2))
-    up_arr = {o: _in_contact(up_windows.get(o, empty), t) for o in orbiters}
+    up_arr = {o: covered(up_windows.get(o, empty), t) for o in orbiters}
     any_up = np.zeros(m, bool)
     for o in orbiters:
         any_up |= up_arr[o]
     # the greedy walk below is sequential: Python lists, not numpy scalars (5x faster)
     up = {o: u.tolist() for o, u in up_arr.items()}
     res = {
-        o: (downlink_rate_bps * length * _in_contact(down_windows.get(o, empty), t)).tolist()
+        o: (downlink_rate_bps * length * covered(down_windows.get(o, empty), t)).tolist()
         for o in orbiters
     }
     volume = (uplink_rate_bps * length).tolist()
@@ -197,6 +216,7 @@ __all__ = [
     "ROUTE_CHOICES",
     "Route",
     "cgr_delivered_bits",
+    "covered",
     "elementary_intervals",
     "orbiters_of",
     "probes_of",

@@ -50,6 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..network import cgr_kernel
 from ..physics import windows as _windows
 from ..physics.trajectory import body_to_inertial
 from .model import Scenario
@@ -88,6 +89,9 @@ FLUID_EVENTS_PER_WINDOW = 8.0
 """Fluid network events per contact window (edges, buffer empty and full)."""
 BUNDLE_EVENTS_PER_BUNDLE = 3.0
 """Bundle network events per generated bundle (creation, a hop to the orbiter, to Earth)."""
+BYTES_PER_PAIR = 600.0
+"""Memory per ordered probe pair of the relay matrix [B]: its record (210 B measured at
+96 probes), its table row and the Markdown rendering."""
 BYTES_PER_BUNDLE = 200.0
 """Memory per queued bundle [B] (bundle fidelity, worst case: all queued at once)."""
 
@@ -97,8 +101,13 @@ NETWORK_S_PER_EVENT = 4e-5
 """Engine time per network event [s], rounded up from the measurements above."""
 RELAY_S_PER_EDGE = 2e-8
 """One-orbiter relay matrix: time per (source, window edge of any probe) [s]."""
-RELAY_S_PER_PAIR_WINDOW = 3e-6
-"""Several orbiters (CGR pair by pair): time per (pair, window of its probes, orbiter) [s]."""
+RELAY_S_PER_PAIR_WINDOW = 4e-8
+"""Several orbiters, CGR compiled (numba): time per (pair, window of its probes, orbiter)
+[s]; 96 probes x 4 orbiters x 100 Gaspra orbits measured 1.9e-8 (0.8 s)."""
+RELAY_COMPILE_S = 2.0
+"""Importing numba and compiling the CGR walk, once per run [s] (measured 1.5 s)."""
+RELAY_S_PER_PAIR_WINDOW_NUMPY = 5e-7
+"""The same without numba (the numpy lock-step walk) [s]; measured 2.8e-7."""
 MAX_RELAY_S = 600.0
 """Estimated relay-matrix time beyond which a run is refused [s]."""
 MAX_NETWORK_S = 3600.0
@@ -279,8 +288,12 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
     n_orb = len(sc.orbiters)
     if n_orb == 1:  # every pair at once: a pass over all edges per source
         relay = pairs / max(n_probes - 1, 1) * 2.0 * windows * RELAY_S_PER_EDGE
-    else:  # CGR pair by pair, over the two probes' windows with every orbiter
-        relay = pairs * 2.0 * windows / max(n_probes, 1) * n_orb * RELAY_S_PER_PAIR_WINDOW
+    elif pairs:  # CGR, each pair over its two probes' windows with every orbiter
+        per = RELAY_S_PER_PAIR_WINDOW if cgr_kernel.available() else RELAY_S_PER_PAIR_WINDOW_NUMPY
+        relay = pairs * 2.0 * windows / max(n_probes, 1) * n_orb * per
+        relay += RELAY_COMPILE_S if cgr_kernel.available() else 0.0
+    else:
+        relay = 0.0
     rg = sc.ranging
     exchanges = 0.0
     if rg is not None:
@@ -293,7 +306,8 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
         trajectory_bytes=traj_bytes,
         peak_memory_bytes=BASE_MEMORY_BYTES
         + traj_bytes
-        + max(transient, bundles * BYTES_PER_BUNDLE),
+        + max(transient, bundles * BYTES_PER_BUNDLE)
+        + pairs * BYTES_PER_PAIR,
         statistics_samples=len(sc.orbiters) * samples,
         visibility_grid_points=GRID_POINTS_PER_STEP * steps,
         contact_windows=windows,
@@ -321,6 +335,7 @@ def _memory_culprit(sc: Scenario, est: CostEstimate) -> tuple[str, str]:
         "bundles": est.network_events / BUNDLE_EVENTS_PER_BUNDLE * BYTES_PER_BUNDLE
         if sc.traffic.fidelity == "bundle"
         else 0.0,
+        "pairs": est.relay_pairs * BYTES_PER_PAIR,
     }
     part = max(parts, key=parts.get)
     if part == "samples" and sc.propagation.sample_step_s:
@@ -331,6 +346,7 @@ def _memory_culprit(sc: Scenario, est: CostEstimate) -> tuple[str, str]:
         "grid": (dur, f"shorten {dur} or use fewer probes"),
         "windows": (dur, f"shorten {dur} or use fewer probes"),
         "bundles": ("traffic.bundle_kbit", 'raise traffic.bundle_kbit or use fidelity "fluid"'),
+        "pairs": ("relay.matrix", "set relay.matrix = false or use fewer probes"),
     }[part]
 
 
