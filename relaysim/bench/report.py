@@ -24,7 +24,7 @@ from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
 from .network import benchmark_network
 from .propagation import benchmark_propagation
-from .scale import engine_scaling, run_scaling, scaling_exponents
+from .scale import engine_scaling, relay_scaling, run_scaling, scaling_exponents
 from .trilateration import benchmark_trilateration
 from .windows import benchmark_windows
 
@@ -200,6 +200,18 @@ def _scale(progress) -> list[str]:
         f"the nodes; the full recompute {exp['baseline_events_per_s_vs_nodes']:+.3f}), wall "
         f"time against probes {exp['wall_vs_probes']:.3f}.\n",
     ]
+    progress("scale: relay matrix ...")
+    out.append(
+        _section(
+            "Scale, the CGR relay matrix alone: synthetic plans (30 orbits) of P probes x M "
+            "orbiters, every ordered pair; the compiled walk (numba, the `fast` extra) and "
+            "the numpy lock-step beside the scalar walk pair by pair (routing."
+            "cgr_delivered_bits), run while its estimated time is within 30 s; "
+            "max_difference_bit 0: bit for bit; compile_s, once per process, is not in "
+            "compiled_s",
+            pd.DataFrame(relay_scaling()),
+        )
+    )
     progress("scale: whole runs ...")
     out.append(
         _section(
@@ -207,7 +219,8 @@ def _scale(progress) -> list[str]:
             "buffers, the relay matrix of P (P - 1) pairs with their first deliveries, every "
             "output file; no plots), each in its own process: wall time, peak resident "
             "memory, output size (the pair table has P^2 rows; the rest grows with P). With "
-            "several orbiters the matrix is contact graph routing pair by pair",
+            "several orbiters the matrix is contact graph routing, compiled when numba is "
+            "installed",
             pd.DataFrame(run_scaling()),
         )
     )

@@ -143,6 +143,78 @@ def scaling_exponents(rows: list[dict]) -> dict[str, float]:
     }
 
 
+def relay_scaling(
+    sizes=((24, 2), (24, 4), (96, 2), (96, 4), (96, 8)), baseline_budget_s: float = 30.0
+) -> list[dict]:
+    """The CGR relay matrix against the number of pairs and orbiters, three walks.
+
+    The compiled walk (numba, when installed) and the numpy lock-step, beside the scalar
+    walk pair by pair (routing.cgr_delivered_bits, the naive baseline) on the sizes whose
+    estimated time (the previous size's, scaled by pairs x orbiters x windows) is within
+    ``baseline_budget_s``; the largest difference from the baseline is reported (0: bit
+    for bit).
+
+    Parameters
+    ----------
+    sizes : sequence of tuple[int, int]
+        (probes, orbiters) of :func:`constellation_plan` (30 orbits).
+    baseline_budget_s : float, default 30.0
+        Budget of one baseline run [s].
+
+    Returns
+    -------
+    list of dict
+        Per size: probes, orbiters, pairs, windows, compiled_s (NaN without numba; the
+        compilation, about a second, excluded and given once as compile_s), lock_step_s,
+        baseline_s, baseline_over_compiled, baseline_over_lock_step, max_difference_bit.
+    """
+    from ..network.cgr_kernel import available
+    from ..network.cgr_matrix import cgr_matrix
+    from ..network.routing import cgr_delivered_bits
+
+    rate = 1e4
+    compile_s = math.nan
+    if available():
+        w, d = constellation_plan(2, 2, 1)
+        t0 = time.perf_counter()
+        cgr_matrix(w, ["p1", "p2"], ["o1", "o2"], rate, rate, d, use_numba=True)
+        compile_s = time.perf_counter() - t0
+    rows, last = [], None
+    for p, m in sizes:
+        w, d = constellation_plan(p, m)
+        probes, orbs = sorted({q for _, q in w}), sorted({o for o, _ in w})
+        n_win = sum(len(v) for v in w.values())
+        row = {"probes": p, "orbiters": m, "pairs": p * (p - 1), "windows": n_win}
+        got = {}
+        for name, fast in (("compiled", True), ("lock_step", False)):
+            if fast and not available():
+                row[f"{name}_s"] = math.nan
+                continue
+            t0 = time.perf_counter()
+            got[name] = cgr_matrix(w, probes, orbs, rate, rate, d, use_numba=fast)[0]
+            row[f"{name}_s"] = time.perf_counter() - t0
+        work = p * (p - 1) * m * n_win / p
+        row["baseline_s"], diff = math.nan, math.nan
+        if last is None or last[0] * work / last[1] <= baseline_budget_s:
+            ref = np.full((p, p), np.nan)
+            t0 = time.perf_counter()
+            for a, i in enumerate(probes):
+                up = {o: w[(o, i)] for o in orbs if (o, i) in w}
+                for b, j in enumerate(probes):
+                    if a != b:
+                        down = {o: w[(o, j)] for o in orbs if (o, j) in w}
+                        ref[a, b] = cgr_delivered_bits(up, down, rate, rate, d)[0]
+            row["baseline_s"] = time.perf_counter() - t0
+            last = (row["baseline_s"], work)
+            diff = max(float(np.nanmax(np.abs(g - ref))) for g in got.values())
+        row["baseline_over_compiled"] = row["baseline_s"] / row["compiled_s"]
+        row["baseline_over_lock_step"] = row["baseline_s"] / row["lock_step_s"]
+        row["max_difference_bit"] = diff
+        row["compile_s"] = compile_s
+        rows.append(row)
+    return rows
+
+
 def gaspra_scenario(path: Path, n_probes: int, n_orbiters: int, orbits: float = 100) -> Path:
     """Write Gaspra with n_probes probes (a Fibonacci sphere) and n_orbiters orbiters.
 
