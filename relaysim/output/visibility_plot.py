@@ -8,9 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import matplotlib as mpl
 import numpy as np
-from matplotlib.figure import Figure
 
 MAX_ROWS = 40
 """Default largest number of probe rows drawn as bars; above it the plot aggregates."""
@@ -76,6 +74,9 @@ def plot_visibility_timeline(
     matplotlib.axes.Axes
         ``ax``, or the new Axes.
     """
+    import matplotlib as mpl  # here, not at import: a run without plots never loads it
+    from matplotlib.figure import Figure
+
     orbiters = list(dict.fromkeys(o for o, _ in windows_by_pair))
     probes = list(dict.fromkeys(p for _, p in windows_by_pair))
     if ax is None:
