@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -151,18 +152,23 @@ class Trajectory:
         ValueError
             If a time is outside the trajectory.
         """
+        return self._evaluate(t_s, self.interpolant, 6)
+
+    def _evaluate(self, t_s, fn, width: int) -> np.ndarray:
+        """fn (times (N,) -> (N, width)) at t_s checked against the span, t_s.shape + (width,)."""
         t = np.asarray(t_s, dtype=float)
         if self.interpolant is None:  # a trajectory of one instant (e.g. started inside)
-            y = np.broadcast_to(self.y_nodes[0], t.shape + (6,)).copy()
-            return y
+            return np.broadcast_to(self.y_nodes[0, :width], t.shape + (width,)).copy()
         if np.any(t < self.t0_s - 1e-9) or np.any(t > self.t_end_s + 1e-9):
             raise ValueError(
                 f"time outside the trajectory [{self.t0_s}, {self.t_end_s}] s of {self.name!r}"
             )
-        return self.interpolant(t.ravel()).reshape(t.shape + (6,))
+        return fn(t.ravel()).reshape(t.shape + (width,))
 
     def position(self, t_s: np.ndarray | float) -> np.ndarray:
         """Rotating-frame position at t_s: scalar -> (3,), (N,) -> (N, 3) [m].
+
+        Bit for bit ``state(t_s)[..., :3]``, from the interpolant's ``position`` if it has one.
 
         Parameters
         ----------
@@ -179,7 +185,8 @@ class Trajectory:
         ValueError
             If a time is outside the trajectory.
         """
-        return self.state(t_s)[..., :3]
+        fn = getattr(self.interpolant, "position", lambda t: self.interpolant(t)[:, :3])
+        return self._evaluate(t_s, fn, 3)
 
     def state_inertial(self, t_s: np.ndarray | float) -> np.ndarray:
         """Inertial state at t_s (frame = body frame at t=0): (6,) or (N, 6) [m, m/s].
@@ -243,13 +250,32 @@ class Trajectory:
         return np.linspace(self.t0_s, self.t_end_s, n + 1)
 
 
-class QuinticHermite:
+class _Interpolant:
+    """``_eval(t (B,), n_cols) -> (n_cols, B)`` (component-major) in blocks of ``block``."""
+
+    block = 8192  # times evaluated at once (the temporaries stay in cache)
+
+    def __call__(self, t_s: np.ndarray, n_cols: int = 6) -> np.ndarray:
+        """States (N, 6) at times t_s (N,) [s] (their first n_cols columns)."""
+        t = np.asarray(t_s, dtype=float).ravel()
+        out = np.empty((t.size, n_cols))
+        for k in range(0, t.size, self.block):
+            out[k : k + self.block] = self._eval(t[k : k + self.block], n_cols).T
+        return out
+
+    def position(self, t_s: np.ndarray) -> np.ndarray:
+        """Positions (N, 3) [m] at times t_s (N,) [s], bit for bit the states' first 3 columns."""
+        return self(t_s, 3)
+
+
+class QuinticHermite(_Interpolant):
     """Quintic Hermite interpolation of states from r, v and a at the nodes, vectorised.
 
     Between two nodes the position is the unique quintic matching r, v and a at both ends
     (error O(h^6)); the velocity is its derivative (O(h^5)). Used with integrators that
-    give no dense output of their own. Calling it with times (M,) [s] gives states (M, 6);
-    times outside the nodes are extrapolated from the first or last interval.
+    give no dense output of their own. Calling it with times (M,) [s] gives states (M, 6)
+    (``position``: positions (M, 3)); times outside the nodes are extrapolated from the
+    first or last interval.
 
     Parameters
     ----------
@@ -264,38 +290,44 @@ class QuinticHermite:
     def __init__(self, t: np.ndarray, y: np.ndarray, acc: np.ndarray):
         self.t, self.y, self.acc = np.asarray(t), np.asarray(y), np.asarray(acc)
 
-    def __call__(self, t_s: np.ndarray) -> np.ndarray:
-        """States (N, 6) at times t_s (N,) [s]."""
-        t = np.asarray(t_s, dtype=float)
-        n = self.t.size
-        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, max(n - 2, 0))
+    @cached_property
+    def _rows(self) -> np.ndarray:
+        """p0 p1 v0 v1 a0 a1 of each node interval (of the one node): (18, max(N - 1, 1))."""
+        i = np.arange(max(self.t.size - 1, 1))
+        j = np.minimum(i + 1, self.t.size - 1)
+        q = (self.y[:, :3], self.y[:, 3:], self.acc)
+        return np.ascontiguousarray(np.vstack([x[k].T for x in q for k in (i, j)]))
+
+    def _eval(self, t: np.ndarray, n_cols: int) -> np.ndarray:
+        """The first n_cols (3 or 6) state columns at times t (B,) [s], (n_cols, B)."""
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, max(self.t.size - 2, 0))
         t0 = self.t[i]
-        h = (self.t[np.minimum(i + 1, n - 1)] - t0)[:, None]
+        h = self.t[np.minimum(i + 1, self.t.size - 1)] - t0
         hs = np.where(h > 0, h, 1.0)
-        s = (t - t0)[:, None] / hs
-        p0, v0, a0 = self.y[i, :3], self.y[i, 3:], self.acc[i]
-        j = np.minimum(i + 1, n - 1)
-        p1, v1, a1 = self.y[j, :3], self.y[j, 3:], self.acc[j]
+        s = (t - t0) / hs
+        p0, p1, v0, v1, a0, a1 = np.split(np.take(self._rows, i, axis=1), 6)
         s2, s3 = s * s, s * s * s
         s4, s5 = s3 * s, s3 * s2
         h00, h01 = 1 - 10 * s3 + 15 * s4 - 6 * s5, 10 * s3 - 15 * s4 + 6 * s5
         h10, h11 = s - 6 * s3 + 8 * s4 - 3 * s5, -4 * s3 + 7 * s4 - 3 * s5
         h20, h21 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5), 0.5 * (s3 - 2 * s4 + s5)
         pos = h00 * p0 + h01 * p1 + hs * (h10 * v0 + h11 * v1) + hs * hs * (h20 * a0 + h21 * a1)
+        if n_cols == 3:
+            return pos
         d00, d01 = -30 * s2 + 60 * s3 - 30 * s4, 30 * s2 - 60 * s3 + 30 * s4
         d10, d11 = 1 - 18 * s2 + 32 * s3 - 15 * s4, -12 * s2 + 28 * s3 - 15 * s4
         d20, d21 = 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4), 0.5 * (3 * s2 - 8 * s3 + 5 * s4)
         vel = (d00 * p0 + d01 * p1) / hs + d10 * v0 + d11 * v1 + hs * (d20 * a0 + d21 * a1)
-        return np.concatenate([pos, vel], axis=1)
+        return np.concatenate([pos, vel])
 
 
-class StackedDop853:
+class StackedDop853(_Interpolant):
     """All DOP853 dense-output polynomials stacked, evaluated in one vectorised call.
 
     scipy's OdeSolution loops in Python over the segments a call touches; stacking the
     coefficients once makes evaluation at 1e5-1e6 times a few numpy operations. The
     polynomial is scipy's own (``Dop853DenseOutput._call_impl``), evaluated identically.
-    Calling it with times (M,) [s] gives states (M, 6).
+    Calling it with times (M,) [s] gives states (M, 6) (``position``: positions (M, 3)).
 
     Parameters
     ----------
@@ -337,18 +369,23 @@ class StackedDop853:
         coef = np.array([p.F[::-1] for p in interps])[order]  # (n_seg, n_coef, 6), reversed
         return cls(t_old[order], h, y_old, np.ascontiguousarray(coef.transpose(1, 0, 2)))
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """States (N, 6) at times t (N,) [s]."""
+    @cached_property
+    def _columns(self) -> np.ndarray:
+        """coef, then y_old, component-major: (K + 1, 6, S)."""
+        return np.concatenate([self.coef, self.y_old[None]]).transpose(0, 2, 1).copy()
+
+    def _eval(self, t: np.ndarray, n_cols: int) -> np.ndarray:
+        """The first n_cols state columns at times t (B,) [s], (n_cols, B)."""
         seg = np.clip(np.searchsorted(self.t_old, t, side="right") - 1, 0, len(self.t_old) - 1)
-        x = ((t - np.take(self.t_old, seg)) / np.take(self.h, seg))[:, None]
+        x = (t - np.take(self.t_old, seg)) / np.take(self.h, seg)
         x1 = 1.0 - x
-        coef = self.coef
-        y = np.take(coef[0], seg, axis=0)
+        coef = self._columns
+        y = np.take(coef[0, :n_cols], seg, axis=1)
         y *= x
-        for i in range(1, coef.shape[0]):
-            y += np.take(coef[i], seg, axis=0)
+        for i in range(1, coef.shape[0] - 1):
+            y += np.take(coef[i, :n_cols], seg, axis=1)
             y *= x if i % 2 == 0 else x1
-        y += np.take(self.y_old, seg, axis=0)
+        y += np.take(coef[-1, :n_cols], seg, axis=1)
         return y
 
 

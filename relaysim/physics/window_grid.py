@@ -136,12 +136,24 @@ def _h_pairs(r_m, r_sites_m, normals, idx, sin_mask):
 
 
 def _h_grid(r_m, r_sites_m, normals, sin_mask):
-    """sin(elevation) - sin(mask), (M, N), for positions r_m (N, 3) and M sites."""
-    out = np.empty((len(r_sites_m), len(r_m)))
-    for m, (p, n) in enumerate(zip(r_sites_m, normals, strict=True)):
-        d = r_m - p
-        out[m] = d @ n
-        out[m] /= np.sqrt(np.einsum("ij,ij->i", d, d))
+    """sin(elevation) - sin(mask), (M, N), for positions r_m (N, 3) and M sites.
+
+    Component by component along the N positions (each operation a long loop); equal to
+    :func:`_h_pairs` to rounding (~1e-16).
+    """
+    x, y, z = np.ascontiguousarray(np.reshape(r_m, (-1, 3)).T)
+    out = np.empty((len(r_sites_m), x.size))
+    for o, p, n in zip(out, r_sites_m, normals, strict=True):
+        dx, dy, dz = x - p[0], y - p[1], z - p[2]
+        np.multiply(dx, n[0], out=o)
+        o += dy * n[1]
+        o += dz * n[2]
+        dx *= dx
+        dy *= dy
+        dx += dy
+        dz *= dz
+        dx += dz
+        o /= np.sqrt(dx, out=dx)
     out -= sin_mask
     return out
 

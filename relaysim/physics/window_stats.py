@@ -75,27 +75,60 @@ def _window_samples(windows: np.ndarray, n: int = 64):
     return t, w
 
 
-def _refine_extremum(f, t, values, group, n_groups: int, sign: float) -> np.ndarray:
+def _refine_extremum(f, windows, i_best, v_best, group, n_groups: int, sign: float, n=64):
     """Per group, the extremum (sign +1: max, -1: min) of f over its windows' sample grids.
 
-    t, values: (K, n+1) sample times [s] and values; group (K,) the group of each window;
-    f(t (G,), groups (G,)) -> (G,). The best sample of each group is refined by one
-    vectorised golden-section search between its neighbours (to 1 ms). Returns (n_groups,),
-    nan for a group without windows.
+    windows (K, 2) [s] with n + 1 samples each (:func:`_window_samples`); i_best, v_best
+    (K,) the best sample of each window and sign times its value; group (K,) the group of
+    each window; f(t (G,), groups (G,)) -> (G,). The best sample of each group is refined
+    by one vectorised golden-section search between its neighbours (to 1 ms). Returns
+    (n_groups,), nan for a group without windows.
     """
     out = np.full(n_groups, np.nan)
-    if not len(t):
+    if not len(windows):
         return out
-    i_best = np.argmax(sign * values, axis=1)  # best sample of each window
-    v_best = sign * values[np.arange(len(t)), i_best]
     order = np.lexsort((-v_best, group))  # by group, best window first
     first = order[np.concatenate([[True], np.diff(group[order]) != 0])]
     k, i, g = first, i_best[first], group[first]
-    a = t[k, np.maximum(i - 1, 0)]
-    b = t[k, np.minimum(i + 1, t.shape[1] - 1)]
+    u = np.linspace(0.0, 1.0, n + 1)
+    start, length = windows[k, 0], windows[k, 1] - windows[k, 0]
+    a = start + length * u[np.maximum(i - 1, 0)]  # the sample times, as _window_samples
+    b = start + length * u[np.minimum(i + 1, n)]
     _, best = _golden_max(lambda x: sign * f(x, g), a, b, 1e-3)
     out[g] = np.maximum(v_best[k], best) * sign
     return out
+
+
+STATS_BLOCK_WINDOWS = 256
+"""Windows sampled at once by :func:`window_stats_many` (temporaries that stay in cache)."""
+
+
+def _sample_windows(pos, windows, r_site_m, body):
+    """Per window (K, 2) [s] of a site at r_site_m (K, 3) [m]: the trapezoid integrals of
+    range, altitude and radius over the 65 samples [m s], the sampled altitude extremes
+    [m] and each window's nearest and farthest sample (index and range [m]; the farthest
+    as -range), evaluated STATS_BLOCK_WINDOWS windows at a time."""
+    k_all = len(windows)
+    sums, alt_ext, ranges = np.empty((3, k_all)), np.full((2, k_all), np.nan), np.empty((2, k_all))
+    best = np.empty((2, k_all), dtype=np.int64)
+    for k in range(0, k_all, STATS_BLOCK_WINDOWS):
+        sl = slice(k, k + STATS_BLOCK_WINDOWS)
+        tt, wt = _window_samples(windows[sl])
+        r = np.ascontiguousarray(pos(tt.ravel()).T).reshape(3, *tt.shape)  # (3, Kb, 65)
+        d = r - r_site_m[sl].T[:, :, None]
+        rng = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])  # as np.linalg.norm
+        rad = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+        sums[0, sl], sums[2, sl] = np.sum(rng * wt, axis=1), np.sum(rad * wt, axis=1)
+        if body is None:
+            sums[1, sl] = np.nan
+        else:  # (N, 3) in column order: the same values, faster
+            alt = body.altitude_approx_m(r.reshape(3, -1).T).reshape(tt.shape)
+            sums[1, sl] = np.sum(alt * wt, axis=1)
+            alt_ext[0, sl], alt_ext[1, sl] = np.min(alt, axis=1), np.max(alt, axis=1)
+        rows = np.arange(len(tt))
+        best[0, sl], best[1, sl] = np.argmax(-rng, axis=1), np.argmax(rng, axis=1)
+        ranges[0, sl], ranges[1, sl] = -rng[rows, best[0, sl]], rng[rows, best[1, sl]]
+    return sums, alt_ext, best, ranges
 
 
 def window_stats(
@@ -136,9 +169,10 @@ def window_stats_many(
 ) -> list[WindowStats]:
     """Statistics of each site's ``windows`` (K_m, 2) [s] over [t0_s, t0_s + duration_s].
 
-    One :class:`WindowStats` per site, vectorised over sites (one trajectory evaluation
-    for the samples and one golden-section search per extremum for every group of sites
-    holding about ``chunk_windows`` windows, which bounds the memory). max_gap_s
+    One :class:`WindowStats` per site, vectorised over sites (one golden-section search
+    per extremum for every group of sites holding about ``chunk_windows`` windows; the
+    samples are evaluated and reduced STATS_BLOCK_WINDOWS windows at a time, bit for bit
+    as all at once; both bound the memory). max_gap_s
     includes the time before the first and after the last window. Range, altitude and
     radius while visible are sampled at 65 points per window and time-weighted by the
     trapezoid rule (the means); the minimum and maximum range are refined by golden
@@ -194,26 +228,15 @@ def _stats_chunk(traj, sites, w_all, duration_s, body) -> list[WindowStats]:
         return [none] * m
     lengths = w[:, 1] - w[:, 0]
     total = np.bincount(group, lengths, minlength=m)
-    tt, wt = _window_samples(w)
     pos = position_evaluator(traj)
-    r = pos(tt.ravel())
-    rng = np.linalg.norm(r - np.repeat(r_sites[group], tt.shape[1], axis=0), axis=1)
-    rng = rng.reshape(tt.shape)
-    rad = np.linalg.norm(r, axis=1).reshape(tt.shape)
-    alt = (
-        body.altitude_approx_m(r).reshape(tt.shape) if body is not None else np.full(tt.shape, nan)
-    )
+    sums, alt_ext, best, ranges = _sample_windows(pos, w, r_sites[group], body)
 
     def range_at(x, g):
         return np.linalg.norm(pos(x) - r_sites[g], axis=1)
 
-    r_min = _refine_extremum(range_at, tt, rng, group, m, -1.0)
-    r_max = _refine_extremum(range_at, tt, rng, group, m, +1.0)
-
-    def per_site(values):  # time-weighted mean over each site's windows
-        return np.bincount(group, np.sum(values * wt, axis=1), minlength=m)
-
-    s_rng, s_alt, s_rad = per_site(rng), per_site(alt), per_site(rad)
+    r_min = _refine_extremum(range_at, w, best[0], ranges[0], group, m, -1.0)
+    r_max = _refine_extremum(range_at, w, best[1], ranges[1], group, m, +1.0)
+    s_rng, s_alt, s_rad = (np.bincount(group, x, minlength=m) for x in sums)  # per site
     ends = np.cumsum(counts)
     out = []
     for k in range(m):
@@ -233,8 +256,8 @@ def _stats_chunk(traj, sites, w_all, duration_s, body) -> list[WindowStats]:
                 min_range_visible_m=float(r_min[k]),
                 max_range_visible_m=float(r_max[k]),
                 mean_altitude_visible_m=float(s_alt[k] / total[k]),
-                min_altitude_visible_m=float(np.min(alt[sl])),
-                max_altitude_visible_m=float(np.max(alt[sl])),
+                min_altitude_visible_m=float(np.min(alt_ext[0, sl])),
+                max_altitude_visible_m=float(np.max(alt_ext[1, sl])),
                 mean_radius_visible_m=float(s_rad[k] / total[k]),
             )
         )
