@@ -5,15 +5,19 @@ Both fast walks, the compiled one and the numpy lock-step, must equal the scalar
 all of them equal the exact tandem queue (min-plus), an independent reference.
 """
 
+import importlib
+
 import numpy as np
 import pytest
 
-import relaysim.network.cgr_matrix as cm
 from relaysim.network.cgr_kernel import available, walk_pairs
 from relaysim.network.contacts import contact_time_s, union_windows
 from relaysim.network.min_plus import min_plus_matrix
 from relaysim.network.relay import relay_matrix
 from relaysim.network.routing import cgr_delivered_bits
+
+# the module, not the function relaysim.network exports under the same name
+cm = importlib.import_module("relaysim.network.cgr_matrix")
 
 R = 1e4
 
@@ -158,3 +162,16 @@ def test_chunks_cover_every_pair_once_and_hold_at_least_one():
     assert [(s.start, s.stop) for s in cm._chunks(sizes, 3)] == [
         (k, k + 1) for k in range(6)
     ]  # a pair larger than the budget still gets its own chunk
+
+
+def test_the_compiled_walk_is_cached_only_in_the_package_or_where_the_user_says(monkeypatch):
+    import relaysim.network.cgr_kernel as kernel
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(kernel.os, "access", lambda path, mode: False)
+    assert not kernel._may_cache()  # numba would fall back to the user's home: no cache
+    monkeypatch.setattr(kernel.os, "access", lambda path, mode: True)
+    assert kernel._may_cache()  # the package's own __pycache__
+    monkeypatch.setattr(kernel.os, "access", lambda path, mode: False)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", "/somewhere/the/user/chose")
+    assert kernel._may_cache()

@@ -115,27 +115,39 @@ class FifoAges:
         span = p1_bits - p0_bits
         if not span > 0:
             return math.nan, math.nan
+        # _pop_consumed and _tau inlined (the same operations, in the same order): this
+        # runs at every event that moves a queue's head
+        segs, dt = self._segs, t1_s - t0_s
         integral, largest = 0.0, -math.inf
         u, p = 0.0, p0_bits
         while True:
-            self._pop_consumed(p, keep_one=True)
-            if not self._segs:  # head past the last arrival (rounding): the last bit
-                age_a = t0_s + u * (t1_s - t0_s) - self._last_tau_s
+            cut = p + INDEX_RTOL * max(abs(p), 1.0)
+            while len(segs) > 1 and segs[0][3] <= cut:
+                self._last_tau_s = segs.popleft()[1]
+            if not segs:  # head past the last arrival (rounding): the last bit
+                age_a = t0_s + u * dt - self._last_tau_s
                 age_b = t1_s - self._last_tau_s
                 integral += 0.5 * (age_a + age_b) * (1.0 - u)
                 largest = max(largest, age_a, age_b)
                 break
-            seg = self._segs[0]
-            p_end = min(p1_bits, seg[3]) if len(self._segs) > 1 else p1_bits
+            tau0, tau1, a0, a1, _ = segs[0]
+            p_end = min(p1_bits, a1) if len(segs) > 1 else p1_bits
             u_end = (p_end - p0_bits) / span
-            age_a = t0_s + u * (t1_s - t0_s) - self._tau(seg, p)
-            age_b = t0_s + u_end * (t1_s - t0_s) - self._tau(seg, p_end)
+            if a1 <= a0:
+                tau_a = tau_b = tau1
+            else:
+                tau_a = tau0 + min(max((p - a0) / (a1 - a0), 0.0), 1.0) * (tau1 - tau0)
+                tau_b = tau0 + min(max((p_end - a0) / (a1 - a0), 0.0), 1.0) * (tau1 - tau0)
+            age_a = t0_s + u * dt - tau_a
+            age_b = t0_s + u_end * dt - tau_b
             integral += 0.5 * (age_a + age_b) * (u_end - u)
             largest = max(largest, age_a, age_b)
             u, p = u_end, p_end
             if p >= p1_bits:
                 break
-        self._pop_consumed(p1_bits, keep_one=False)
+        cut = p1_bits + INDEX_RTOL * max(abs(p1_bits), 1.0)  # _pop_consumed(p1, False)
+        while segs and segs[0][3] <= cut:
+            self._last_tau_s = segs.popleft()[1]
         return integral, largest
 
     def clear(self) -> None:

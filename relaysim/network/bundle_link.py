@@ -43,6 +43,9 @@ class BundleSource:
     inflow_bps = 0.0
     """No continuous inflow: the data comes as bundles."""
 
+    makes_parcels = True
+    """It makes bundles (the engine settles it and keeps a timer for the next one)."""
+
     def __init__(self, src: str, dst: str, data_rate_bps: float, bundle_bits: float):
         if not bundle_bits > 0:
             raise ValueError(f"bundle_bits must be > 0 (got {bundle_bits})")

@@ -31,6 +31,8 @@ from relaysim.network.routing import ROUTE_CHOICES
 from relaysim.network.spec import FIDELITIES, CountingEnvironment, EngineSpec, SourceSpec
 from relaysim.physics.registry import lookup
 
+_INF = math.inf
+
 __all__ = ["FIDELITIES", "CountingEnvironment", "EngineSpec", "NetworkEngine", "SourceSpec"]
 
 
@@ -113,12 +115,18 @@ class NetworkEngine:
         for p, o in self.uplinks:
             self._probes_via[(o, self.probe_buf[p].dest)].append(p)
         self._source_of = {self.probe_buf[p]: src for p, src in self.sources.items()}
+        self._parcel_source = {b: s for b, s in self._source_of.items() if s.makes_parcels}
         self._inflow: dict[Buffer, list] = {q: [0.0, 0] for q in self.orb_buf.values()}
         self._applied: dict[Link, float] = {}  # arrival rate each link's far end takes in
         self._route_of: dict[str, str | None] = dict.fromkeys(self.probe_buf)
         self._routed: dict[str, set[str]] = {o: set() for o in orbiters}  # orbiter -> probes
         self.receiver: dict[str, str | None] = dict.fromkeys(orbiters)
         self.recorders = {n: LevelRecorder() for n in [*self.probe_buf, *orbiters]}
+        self._recorder_of: dict[Buffer, tuple[LevelRecorder, list[Buffer] | None]] = {
+            b: (self.recorders[p], None) for p, b in self.probe_buf.items()
+        }  # each buffer's node: its recorder and, at an orbiter, the queues summed
+        for (o, _d), q in self.orb_buf.items():
+            self._recorder_of[q] = (self.recorders[o], self.queues_of[o])
         self.events: list[EventRecord] = []
         self._timer_t: dict[object, float] = {}
         self._timer_gen: dict[object, int] = {}
@@ -223,12 +231,12 @@ class NetworkEngine:
 
     def _reschedule(self, obj, t_next: float, handler, t_s: float) -> None:
         """Keep one live timer for obj at t_next (inf: none)."""
-        if self._timer_t.get(obj, math.inf) == t_next:
+        if self._timer_t.get(obj, _INF) == t_next:
             return
         gen = self._timer_gen[obj] = self._timer_gen.get(obj, 0) + 1
         self._timer_t[obj] = t_next
-        if math.isfinite(t_next):
-            ev = self.env.timeout(max(t_next - t_s, 0.0))
+        if t_next < _INF:  # finite (a time is never NaN or -inf)
+            ev = self.env.timeout(t_next - t_s if t_next > t_s else 0.0)
             ev.callbacks.append(partial(self._fire, obj, handler, gen))
 
     # --- routing and receivers (at contact edges only) ---------------------------------
@@ -287,17 +295,16 @@ class NetworkEngine:
     def _touch(self, buf: Buffer, t_s: float) -> None:
         """Bring buf to t_s, take its source's parcels, resolve what is due, set its
         rates; record its node's breakpoints."""
-        node = buf.node
-        src = self._source_of.get(buf)
+        src = self._parcel_source.get(buf)
         if src is not None:
             for parcel in src.settle(t_s):  # bundles made since the last touch, each at
                 buf.advance_to(parcel.created_s)  # its own time (the level is constant
-                self._record(node, parcel.created_s)  # in between when not served)
+                self._record_buffer(buf, parcel.created_s)  # in between when not served)
                 buf.receive(parcel, parcel.created_s)
-                self._record(node, parcel.created_s)
+                self._record_buffer(buf, parcel.created_s)
         buf.advance_to(t_s)
         if buf.step_levels:
-            self._record(node, t_s)
+            self._record_buffer(buf, t_s)
         kinds, parcels = buf.settle(t_s)
         if kinds and self.spec.event_log:
             self.events.extend(EventRecord(t_s, k, buf.name) for k in kinds)
@@ -316,13 +323,15 @@ class NetworkEngine:
         src = self._source_of.get(buf)
         inflow = src.inflow_bps if src is not None else self._inflow[buf][0]
         buf.set_rates(inflow, service)
-        if buf.needs_data():
+        parcels = src is not None and src.makes_parcels
+        if parcels and buf.needs_data():
             buf.receive(src.make(t_s), t_s)
-        self._record(buf.node, t_s)
-        if out is not None:
-            self._depart(out, buf.out_bps, t_s)
+        self._record_buffer(buf, t_s)
+        if out is not None and buf.out_bps != out.dep_bps:
+            out.set_departure(buf.out_bps, t_s)
+            self._link_changed(out, t_s)
         self._reschedule(buf, buf.next_event_s(), self._touch, t_s)
-        if src is not None:
+        if parcels:
             t_src = src.next_creation_s() if buf.service_bps > 0 else math.inf
             self._reschedule(src, t_src, self._on_source, t_s)
 
@@ -335,10 +344,11 @@ class NetworkEngine:
             self._link_changed(link, t_s)
 
     def _link_changed(self, link: Link, t_s: float) -> None:
-        if link.next_event_s() <= t_s or link.arr_bps != self._applied.get(link, 0.0):
+        t_next = link.next_event_s()
+        if t_next <= t_s or link.arr_bps != self._applied.get(link, 0.0):
             self._arrive(link, t_s)
         else:
-            self._reschedule(link, link.next_event_s(), self._arrive, t_s)
+            self._reschedule(link, t_next, self._arrive, t_s)
 
     def _arrive(self, link: Link, t_s: float) -> None:
         """What reaches the far end of link by t_s: parcels, and a new arrival rate."""
@@ -352,7 +362,7 @@ class NetworkEngine:
         elif parcels or link.arr_bps != before:
             target.advance_to(t_s)
             if target.step_levels:
-                self._record(target.node, t_s)
+                self._record_buffer(target, t_s)
             for parcel in parcels:
                 target.receive(parcel, t_s)
             self._add_inflow(target, before, link.arr_bps)
@@ -380,6 +390,18 @@ class NetworkEngine:
 
     def _record(self, node: str, t_s: float) -> None:
         self.recorders[node].record(t_s, self._node_level(node, t_s))
+
+    def _record_buffer(self, buf: Buffer, t_s: float) -> None:
+        """:meth:`_record` of buf's node (the same level, summed in the same order)."""
+        recorder, queues = self._recorder_of[buf]
+        if queues is None:
+            recorder.record(t_s, buf.level_bits)
+            return
+        total = 0.0
+        for q in queues:
+            q.advance_to(t_s)
+            total += q.level_bits
+        recorder.record(t_s, total)
 
     def _finish(self, t_s: float) -> None:
         """At the end: resolve what is due at t_s everywhere, bring every link to t_s."""

@@ -94,6 +94,12 @@ class FluidBuffer(Buffer):
     def _track_ages(self, t0_s: float, t1_s: float, before: tuple[float, float]) -> None:
         """Feed the index motion since ``before`` to the age tracker."""
         (a0, p0), (a1, p1) = before, self._indices()
+        self._track(t0_s, t1_s, a0, p0, a1, p1)
+
+    def _track(self, t0_s: float, t1_s: float, a0, p0, a1, p1) -> None:
+        """The arrival index moved a0 -> a1 and the head p0 -> p1 over [t0_s, t1_s]."""
+        if a1 == a0 and not p1 > p0:  # nothing arrived or left: nothing to track
+            return
         if a1 < a0:
             self.ages.truncate(a1)
         else:
@@ -131,13 +137,18 @@ class FluidBuffer(Buffer):
         return self.in_bps - self.out_bps - self.drop_bps
 
     def _advance_impl(self, dt_s: float) -> None:
-        before, self._sent_before = self._indices(), self.sent_bits
+        acc0, sent0, drop0 = self.accepted_bits, self.sent_bits, self.dropped_bits
+        self._sent_before = sent0
         a, s, d = self.in_bps * dt_s, self.out_bps * dt_s, self.drop_bps * dt_s
-        self.accepted_bits += a
-        self.sent_bits += s
-        self.dropped_bits += d
+        self.accepted_bits = acc1 = acc0 + a
+        self.sent_bits = sent1 = sent0 + s
+        self.dropped_bits = drop1 = drop0 + d
         self.level_bits += a - s - d
-        self._track_ages(self.t_ref_s, self.t_ref_s + dt_s, before)
+        t0 = self.t_ref_s  # the indices as _indices gives them, without the calls
+        if self._head_drops:
+            self._track(t0, t0 + dt_s, acc0, sent0 + drop0, acc1, sent1 + drop1)
+        else:
+            self._track(t0, t0 + dt_s, acc0 - drop0, sent0, acc1 - drop1, sent1)
 
     def time_to_next_s(self) -> float:
         """Time [s] from t_ref_s until the level, linear in time, reaches 0 or capacity.
@@ -148,7 +159,7 @@ class FluidBuffer(Buffer):
             level / -net while emptying, (capacity - level) / net while filling [s]; inf
             if the level is constant or already at the bound it moves towards.
         """
-        net = self.net_bps
+        net = self.in_bps - self.out_bps - self.drop_bps  # net_bps
         if net < 0 and self.level_bits > 0:
             return self.level_bits / -net
         if net > 0 and self.level_bits < self.capacity_bits:
@@ -165,10 +176,18 @@ class FluidBuffer(Buffer):
         bit, so the age tracker forgets every arrival (the indices agree only to
         rounding, and a leftover sliver would otherwise count as one very old bit).
         """
+        net = self.in_bps - self.out_bps - self.drop_bps  # net_bps
+        tol = _SNAP_S * max(abs(net), 1.0)
+        level, cap = self.level_bits, self.capacity_bits
+        if not (
+            level < 0
+            or (net < 0 and level <= tol)
+            or level > cap
+            or (net > 0 and level >= cap - tol)
+        ):
+            return [], []  # no bound reached (the checks below, on the same level)
         kinds, parcels = [], []
         before, self._sent_before = self._indices(), self.sent_bits
-        net = self.net_bps
-        tol = _SNAP_S * max(abs(net), 1.0)
         snapped = False
         if self.level_bits < 0 or (net < 0 and self.level_bits <= tol):
             self.sent_bits += self.level_bits  # the remainder left with the outflow

@@ -152,6 +152,9 @@ class FluidSource:
         data_rate_bps, the inflow of the probe's store [bit/s].
     """
 
+    makes_parcels = False
+    """It makes no parcels (the engine neither settles it nor keeps a timer for it)."""
+
     def __init__(self, src: str, dst: str, data_rate_bps: float, bundle_bits: float = 0.0):
         self.src, self.dst = src, dst
         self.inflow_bps = float(data_rate_bps)

@@ -162,18 +162,16 @@ def export_problems(sc: Scenario, exports: list[str]) -> list[str]:
 
 def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]:
     """Write the requested exports into directory ``out``; returns notes on what was skipped."""
-    from ..network.simulate import NetworkConfig
-    from ..output.ccsds_oem import write_oem
-    from ..output.ccsds_tdm import write_tdm
-    from ..output.contact_plan import (
-        ion_node_numbers,
-        write_ion_contact_plan,
-        write_ion_earth_links,
-    )
-
     notes = []
     sc = result.scenario
     if "ion" in exports:
+        from ..network.simulate import NetworkConfig
+        from ..output.contact_plan import (
+            ion_node_numbers,
+            write_ion_contact_plan,
+            write_ion_earth_links,
+        )
+
         contacts = [
             (o, p, float(a), float(b)) for (o, p), w in result.windows.items() for a, b in w
         ]
@@ -189,6 +187,8 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
                 fh, spans, sc.earth.link_rate_bps, NetworkConfig.earth_owlt_s, nodes
             )
     if "oem" in exports:
+        from ..output.ccsds_oem import write_oem  # ccsds-ndm: imported when asked (~0.9 s)
+
         trajs = [t for t in result.trajectories.values() if t.duration_s > 0]
         if trajs:
             step = (sc.period_s or sc.duration_s) / 100.0
@@ -196,6 +196,8 @@ def write_exports(result: RunResult, out: Path, exports: list[str]) -> list[str]
         else:
             notes.append("oem export skipped: no trajectory of positive duration")
     if "tdm" in exports:
+        from ..output.ccsds_tdm import write_tdm
+
         if result.ranging is not None and result.ranging.ranges:
             write_tdm(out / "ranges.tdm", result.ranging.ranges)
         else:
