@@ -61,6 +61,7 @@ WALKS = {
     "lock-step, tiny chunks": dict(use_numba=False, max_entries=7),
     "kernel, interpreted": "interpreted",
     "kernel, compiled": pytest.param(dict(use_numba=True), marks=needs_numba),
+    "kernel, compiled, 3 threads": pytest.param("threads", marks=needs_numba),
 }
 
 
@@ -68,6 +69,9 @@ def _run(walk, monkeypatch, *args):
     if walk == "interpreted":  # the kernel's own Python, not compiled: what numba compiles
         monkeypatch.setattr(cm, "compiled", lambda: walk_pairs)
         return cm.cgr_matrix(*args)
+    if walk == "threads":  # the pairs split over threads, as on a big matrix
+        monkeypatch.setattr(cm, "_walk_threads", lambda n_pairs: 3)
+        return cm.cgr_matrix(*args, use_numba=True)
     return cm.cgr_matrix(*args, **walk)
 
 
@@ -175,3 +179,9 @@ def test_the_compiled_walk_is_cached_only_in_the_package_or_where_the_user_says(
     monkeypatch.setattr(kernel.os, "access", lambda path, mode: False)
     monkeypatch.setenv("NUMBA_CACHE_DIR", "/somewhere/the/user/chose")
     assert kernel._may_cache()
+
+
+def test_the_walk_threads_follow_the_pairs_and_the_cores(monkeypatch):
+    monkeypatch.setattr(cm.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    assert cm._walk_threads(10) == 1
+    assert cm._walk_threads(3 * cm.WALK_PAIRS_PER_THREAD) == 2  # capped by the cores

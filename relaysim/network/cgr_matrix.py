@@ -22,7 +22,9 @@ in chunks of at most ``max_entries`` pair-intervals, about 64 bytes each.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -171,8 +173,21 @@ def cgr_matrix(
     return delivered, carried
 
 
+WALK_PAIRS_PER_THREAD = 2000
+"""The compiled walk (which releases the GIL) runs in one thread per this many pairs, up
+to the cores this process may use; each pair's walk is independent, so the bits do not
+depend on the split."""
+
+
+def _walk_threads(n_pairs: int) -> int:
+    """Threads for the compiled walk of n_pairs pairs (at least 1)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(cores or 1, n_pairs // WALK_PAIRS_PER_THREAD))
+
+
 def _compiled(walk, cuts, flags, n_orb, up_bps, down_bps):
-    """carried (O, P, P) by the compiled walk (cgr_kernel)."""
+    """carried (O, P, P) by the compiled walk (cgr_kernel), in :func:`_walk_threads`
+    threads over contiguous runs of pairs."""
     n_p = len(cuts)
     off = np.concatenate([[0], np.cumsum([len(c) for c in cuts])]).astype(np.int64)
     flat = np.zeros((n_orb, int(off[-1])), bool)
@@ -181,7 +196,12 @@ def _compiled(walk, cuts, flags, n_orb, up_bps, down_bps):
     src, dst = (a.ravel() for a in np.indices((n_p, n_p)))
     keep = src != dst
     src, dst = src[keep].astype(np.int64), dst[keep].astype(np.int64)
-    got = walk(np.concatenate(cuts), off, flat, src, dst, float(up_bps), float(down_bps))
+    args = (np.concatenate(cuts), off, flat)
+    parts = np.array_split(np.arange(len(src)), _walk_threads(len(src)))
+    with ThreadPoolExecutor(len(parts), thread_name_prefix="cgr-walk") as pool:
+        runs = [pool.submit(walk, *args, src[k], dst[k], float(up_bps), float(down_bps))
+                for k in parts]  # fmt: skip
+        got = np.concatenate([r.result() for r in runs])
     carried = np.zeros((n_orb, n_p, n_p))
     carried[:, src, dst] = got.T
     return carried
