@@ -185,3 +185,40 @@ def test_the_walk_threads_follow_the_pairs_and_the_cores(monkeypatch):
     monkeypatch.setattr(cm.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
     assert cm._walk_threads(10) == 1
     assert cm._walk_threads(3 * cm.WALK_PAIRS_PER_THREAD) == 2  # capped by the cores
+
+
+def _wide_plan(n_probes=34, n_orb=2, seed=5):
+    rng = np.random.default_rng(seed)
+    return _plan(rng, n_probes, n_orb, 2000.0, k=3)
+
+
+def test_a_background_matrix_equals_the_one_computed_here():
+    from relaysim.network import relay
+
+    w = _wide_plan()
+    assert relay._background_possible()  # Linux, 2 cores: the worker is really used
+    got = relay.start_relay_matrix(w, R, 2000.0, "cgr", background=True)()
+    ref = relay.relay_matrix(w, R, 2000.0, "cgr")
+    assert len(ref.pairs) >= relay.BACKGROUND_MIN_PAIRS
+    assert got == ref  # every pair's bits, rates and approximation, exactly
+    assert sum(p.delivered_bits for p in got.pairs) > 0
+
+
+def test_a_cancelled_background_matrix_gives_nothing_and_an_error_comes_back():
+    from relaysim.network import relay
+
+    w = _wide_plan()
+    assert relay.start_relay_matrix(w, R, 2000.0, "cgr")(cancel=True) is None
+    finish = relay.start_relay_matrix(w, R, 2000.0, "min-plus")  # 2 orbiters: an error
+    with pytest.raises(ValueError, match="exactly one orbiter"):
+        finish()
+
+
+def test_no_worker_where_fork_is_unsafe(monkeypatch):
+    from relaysim.network import relay
+
+    monkeypatch.setattr(relay.sys, "platform", "darwin")
+    assert not relay._background_possible()
+    monkeypatch.setattr(relay.sys, "platform", "linux")
+    monkeypatch.setattr(relay.os, "sched_getaffinity", lambda pid: {0})
+    assert not relay._background_possible()  # one core: nothing to overlap

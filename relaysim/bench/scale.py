@@ -256,14 +256,48 @@ def gaspra_scenario(path: Path, n_probes: int, n_orbiters: int, orbits: float = 
 
 
 _CHILD = """
-import sys
+import resource, sys
 from relaysim.cli import main
 rc = main(sys.argv[1:])
 print(next(ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:")).strip())
+print("ChildrenMaxRSS:", resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, "kB")
 sys.exit(rc)
 """
 """The child: ``relaysim`` itself, then its own peak resident set (VmHWM, this process's
-high-water mark, which a fork's copy of the parent does not inflate as ru_maxrss does)."""
+high-water mark, which a fork's copy of the parent does not inflate as ru_maxrss does)
+and the largest peak of its own workers (the relay matrix's)."""
+
+PSS_SAMPLE_S = 0.1
+"""Interval of the sampled memory of the run's process tree."""
+
+
+def _tree_pss_kb(pid: int) -> float:
+    """Proportional set size [kB] of pid and its children (shared pages counted once,
+    split between the processes sharing them); 0 for a process that has gone."""
+    total = 0.0
+    try:
+        kids = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+            if line.startswith("Pss:"):
+                total += float(line.split()[1])
+    except OSError:
+        return total
+    return total + sum(_tree_pss_kb(int(k)) for k in kids)
+
+
+def _run_sampled(cmd: list[str]) -> tuple[subprocess.CompletedProcess, float, float]:
+    """Run cmd; returns (the completed process, wall [s], the largest sampled PSS of its
+    process tree [kB], NaN where /proc has no smaps_rollup)."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    peak = 0.0 if Path(f"/proc/{proc.pid}/smaps_rollup").exists() else math.nan
+    while proc.poll() is None:
+        if peak == peak:
+            peak = max(peak, _tree_pss_kb(proc.pid))
+        time.sleep(PSS_SAMPLE_S)
+    out, err = proc.communicate()
+    wall = time.perf_counter() - t0
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err), wall, peak
 
 
 def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) -> list[dict]:
@@ -277,8 +311,12 @@ def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) ->
     Returns
     -------
     list of dict
-        Per size: probes, orbiters, exit status, wall_s, peak_rss_mb (the child's maximum
-        resident set), output_mb (its output directory).
+        Per size: probes, orbiters, exit status, wall_s, peak_rss_mb (the run's process:
+        its maximum resident set), worker_peak_rss_mb (its largest worker process, the
+        relay matrix's, shared pages included; 0 without one), tree_pss_mb (the largest
+        proportional set size of the run's processes together, sampled every
+        PSS_SAMPLE_S: the memory they hold, shared pages once), output_mb (its output
+        directory).
     """
     rows = []
     with tempfile.TemporaryDirectory(prefix="relaysim-scale-") as tmp:
@@ -286,14 +324,15 @@ def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) ->
             src = gaspra_scenario(Path(tmp) / f"g{p}x{m}.toml", p, m)
             out = Path(tmp) / f"out{p}x{m}"
             cmd = [sys.executable, "-c", _CHILD, "run", str(src), "--out", str(out), "--quiet"]
-            t0 = time.perf_counter()
-            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            wall = time.perf_counter() - t0
-            hwm = [ln for ln in proc.stdout.splitlines() if ln.startswith("VmHWM:")]
+            proc, wall, pss = _run_sampled(cmd)
+            kb = {ln.split(":")[0]: float(ln.split()[1]) for ln in proc.stdout.splitlines()
+                  if ln.startswith(("VmHWM:", "ChildrenMaxRSS:"))}  # fmt: skip
             size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
             rows.append({"probes": p, "orbiters": m, "status": proc.returncode,
                          "wall_s": wall,
-                         "peak_rss_mb": float(hwm[-1].split()[1]) / 1024 if hwm else math.nan,
+                         "peak_rss_mb": kb.get("VmHWM", math.nan) / 1024,
+                         "worker_peak_rss_mb": kb.get("ChildrenMaxRSS", math.nan) / 1024,
+                         "tree_pss_mb": pss / 1024,
                          "output_mb": size / 1e6})  # fmt: skip
     return rows
 

@@ -26,8 +26,13 @@ swaps which probe's early and late windows are wasted, so the two directions dif
 
 from __future__ import annotations
 
+import gc
 import math
-from collections.abc import Mapping
+import multiprocessing as mp
+import os
+import sys
+from collections.abc import Callable, Mapping
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -112,20 +117,33 @@ def _matrix_lookup(m, probes):
     return lambda _w, i, j, *_: (float(m[index[i], index[j]]), 0)
 
 
-def _min_plus_all(w, probes, orbs, rate, duration_s, owlt):
-    """Method "min-plus": every pair at once (min_plus.min_plus_matrix)."""
+def _min_plus_whole(w, probes, orbs, rate, duration_s, owlt):
+    """Method "min-plus": the (P, P) bits of every pair at once (min_plus.min_plus_matrix)."""
     if len(orbs) != 1:
         raise ValueError(f"relay method 'min-plus' needs exactly one orbiter (got {orbs})")
     o = orbs[0]
     empty = np.zeros((0, 2))
     lt = [owlt.get((o, q), 0.0) for q in probes]
-    m = min_plus_matrix([w.get((o, q), empty) for q in probes], rate, duration_s, lt, lt)
-    return _matrix_lookup(m, probes)
+    return min_plus_matrix([w.get((o, q), empty) for q in probes], rate, duration_s, lt, lt)
 
 
-def _cgr_all(w, probes, orbs, rate, duration_s, owlt):
-    """Method "cgr": every pair at once (cgr_matrix.cgr_matrix; light time not modelled)."""
-    return _matrix_lookup(cgr_matrix(w, probes, orbs, rate, rate, duration_s)[0], probes)
+def _cgr_whole(w, probes, orbs, rate, duration_s, owlt):
+    """Method "cgr": the (P, P) bits of every pair at once (cgr_matrix.cgr_matrix; light
+    time not modelled)."""
+    return cgr_matrix(w, probes, orbs, rate, rate, duration_s)[0]
+
+
+WHOLE_MATRIX_METHODS = {"min-plus": _min_plus_whole, "cgr": _cgr_whole}
+"""The methods that compute the whole (P, P) matrix at once, ``(windows, probes,
+orbiters, rate_bps, duration_s, owlt) -> (P, P) bits``; they may run in a background
+process (:func:`start_relay_matrix`)."""
+
+
+def _whole(method):
+    """The builder of a whole-matrix method: its matrix, looked up pair by pair."""
+    return lambda w, probes, *rest: _matrix_lookup(
+        WHOLE_MATRIX_METHODS[method](w, probes, *rest), probes
+    )
 
 
 def _pair_engine(fidelity):
@@ -157,8 +175,8 @@ def _pair_by_pair(pair):
 
 
 RELAY_METHODS = {
-    "min-plus": _min_plus_all,
-    "cgr": _cgr_all,
+    "min-plus": _whole("min-plus"),
+    "cgr": _whole("cgr"),
     "fluid": _pair_by_pair(_pair_engine("fluid")),
     "bundle": _pair_by_pair(_pair_engine("bundle")),
 }
@@ -210,6 +228,71 @@ def relay_matrix(
     UnknownNameError
         For an unknown ``method``.
     """
+    args = (windows, link_rate_bps, duration_s, method, owlt, bundle_bits, probes)
+    return start_relay_matrix(*args, background=False)()
+
+
+BACKGROUND_MIN_PAIRS = 1000
+"""A whole-matrix method runs in a background process from this many ordered pairs on
+(about 32 probes), where it costs more than starting the process."""
+
+
+def _background_possible() -> bool:
+    """A forked worker is possible and useful: Linux (fork is safe there) and 2+ cores."""
+    if not sys.platform.startswith("linux") or "fork" not in mp.get_all_start_methods():
+        return False
+    return len(os.sched_getaffinity(0)) >= 2
+
+
+def start_relay_matrix(
+    windows: Mapping,
+    link_rate_bps: float,
+    duration_s: float,
+    method: str = "auto",
+    owlt: Mapping[tuple[str, str], float] | None = None,
+    bundle_bits: float = 1000.0,
+    probes: list[str] | None = None,
+    background: bool = True,
+) -> Callable[[], RelayMatrix]:
+    """:func:`relay_matrix`, started: returns ``finish()``, which gives the RelayMatrix.
+
+    With ``background`` (and a whole-matrix method, at least BACKGROUND_MIN_PAIRS pairs,
+    Linux and two cores), the matrix is computed in a forked worker process while the
+    caller goes on (the network engine runs meanwhile; the matrix needs only the
+    windows). The worker computes exactly what the caller would (the same function on
+    the same arrays), and its garbage collector is off so that it copies no page of the
+    parent it does not write. Otherwise the work is done here, before this returns.
+    ``finish(cancel=True)`` abandons a background matrix (after an error elsewhere).
+
+    Parameters
+    ----------
+    windows : mapping
+        As :func:`relay_matrix`.
+    link_rate_bps : float
+        Rate of both hops [bit/s], > 0.
+    duration_s : float
+        Run length [s], > 0.
+    method : str, default "auto"
+        As :func:`relay_matrix`.
+    owlt : mapping of tuple[str, str] to float, optional
+        One-way light times [s].
+    bundle_bits : float, default 1000.0
+        Bundle size of the "bundle" method [bit].
+    probes : list of str, optional
+        As :func:`relay_matrix`.
+    background : bool, default True
+        Whether a worker process may be used.
+
+    Returns
+    -------
+    callable
+        ``finish(cancel=False) -> RelayMatrix`` (None when cancelled).
+
+    Raises
+    ------
+    ValueError, UnknownNameError
+        As :func:`relay_matrix` (from ``finish`` for an error in the worker).
+    """
     if not link_rate_bps > 0 or not duration_s > 0:
         raise ValueError("link_rate_bps and duration_s must be > 0")
     w = as_pair_windows(windows)
@@ -219,21 +302,40 @@ def relay_matrix(
     build = lookup(RELAY_METHODS, method, "relay method")
     probes = probes or probes_of(w)
     owlt = dict(owlt or {})
+    plan = (w, probes, orbs, link_rate_bps, duration_s, owlt)
+    n_pairs = len(probes) * (len(probes) - 1)
+    whole = WHOLE_MATRIX_METHODS.get(method)
+    if background and whole and n_pairs >= BACKGROUND_MIN_PAIRS and _background_possible():
+        pool = ProcessPoolExecutor(1, mp_context=mp.get_context("fork"), initializer=gc.disable)
+        job = pool.submit(whole, *plan)
+
+        def finish(cancel: bool = False) -> RelayMatrix | None:
+            if cancel:
+                pool.shutdown(wait=False, cancel_futures=True)
+                return None
+            try:
+                m = job.result()
+            finally:
+                pool.shutdown()
+            return _assemble(_matrix_lookup(m, probes), method, bundle_bits, *plan)
+
+        return finish
+    done = _assemble(build(*plan), method, bundle_bits, *plan)
+    return lambda cancel=False: None if cancel else done
+
+
+def _assemble(fn, method, bundle_bits, w, probes, orbs, rate, duration_s, owlt) -> RelayMatrix:
+    """The RelayMatrix of the pair function fn (see :data:`RELAY_METHODS`)."""
     p = {
         q: visible_fraction(union_windows([w[(o, q)] for o in orbs if (o, q) in w]), duration_s)
         for q in probes
     }
-    fn = build(w, probes, orbs, link_rate_bps, duration_s, owlt)
     pairs, events = [], 0
     for i in probes:
         for j in probes:
             if i == j:
                 continue
-            bits, n = fn(w, i, j, orbs, link_rate_bps, duration_s, owlt, bundle_bits)
+            bits, n = fn(w, i, j, orbs, rate, duration_s, owlt, bundle_bits)
             events += n
-            pairs.append(
-                PairRate(
-                    i, j, link_rate_bps, bits, bits / duration_s, link_rate_bps * min(p[i], p[j])
-                )
-            )
-    return RelayMatrix("ok", "", method, duration_s, link_rate_bps, tuple(pairs), events)
+            pairs.append(PairRate(i, j, rate, bits, bits / duration_s, rate * min(p[i], p[j])))
+    return RelayMatrix("ok", "", method, duration_s, rate, tuple(pairs), events)

@@ -30,7 +30,7 @@ from relaysim.network.records import (
     latency_stats,
     series_peak_mean,
 )
-from relaysim.network.relay import RELAY_METHODS, relay_matrix
+from relaysim.network.relay import RELAY_METHODS, start_relay_matrix
 from relaysim.network.routing import ROUTE_CHOICES, orbiters_of, probes_of
 from relaysim.physics.registry import lookup
 
@@ -251,12 +251,18 @@ def simulate_network(
         orbiters=tuple(orbiters),
     )
     eng = engine(spec)
-    eng.run(duration_s)
     relay = None
-    if config.relay_pairs and len(probes) > 1:
-        relay = relay_matrix(
-            w, config.relay_link_rate_bps, duration_s, config.relay_method, owlt, config.bundle_bits
-        )
+    if config.relay_pairs and len(probes) > 1:  # in a worker process while the engine runs
+        args = (w, config.relay_link_rate_bps, duration_s, config.relay_method, owlt)
+        finish = start_relay_matrix(*args, config.bundle_bits)
+        try:
+            eng.run(duration_s)
+        except BaseException:
+            finish(cancel=True)
+            raise
+        relay = finish()
+    else:
+        eng.run(duration_s)
     return _result(eng, config, rates, relay, duration_s, "; ".join(messages))
 
 
