@@ -196,7 +196,7 @@ def test_a_background_matrix_equals_the_one_computed_here():
     from relaysim.network import relay
 
     w = _wide_plan()
-    assert relay._background_possible()  # Linux, 2 cores: the worker is really used
+    assert relay.usable_workers(2)  # Linux, 2 cores: the worker is really used
     got = relay.start_relay_matrix(w, R, 2000.0, "cgr", background=True)()
     ref = relay.relay_matrix(w, R, 2000.0, "cgr")
     assert len(ref.pairs) >= relay.BACKGROUND_MIN_PAIRS
@@ -215,10 +215,31 @@ def test_a_cancelled_background_matrix_gives_nothing_and_an_error_comes_back():
 
 
 def test_no_worker_where_fork_is_unsafe(monkeypatch):
-    from relaysim.network import relay
+    from relaysim.physics import workers
 
-    monkeypatch.setattr(relay.sys, "platform", "darwin")
-    assert not relay._background_possible()
-    monkeypatch.setattr(relay.sys, "platform", "linux")
-    monkeypatch.setattr(relay.os, "sched_getaffinity", lambda pid: {0})
-    assert not relay._background_possible()  # one core: nothing to overlap
+    monkeypatch.setattr(workers.sys, "platform", "darwin")
+    assert workers.usable_workers(4) == 0
+    monkeypatch.setattr(workers.sys, "platform", "linux")
+    monkeypatch.setattr(workers.os, "sched_getaffinity", lambda pid: {0})
+    assert workers.usable_workers(4) == 0  # one core: nothing to overlap
+    monkeypatch.setattr(workers.os, "sched_getaffinity", lambda pid: {0, 1, 2})
+    assert workers.usable_workers(4) == 3
+    assert workers.usable_workers(2) == 2
+
+
+def _square_pid(x):
+    import os
+
+    return x * x, os.getpid()
+
+
+def test_map_tasks_keeps_the_order_and_uses_workers():
+    import os
+
+    from relaysim.physics import workers
+
+    got = workers.map_tasks(_square_pid, [(k,) for k in range(5)])
+    assert [v for v, _ in got] == [0, 1, 4, 9, 16]
+    assert all(pid != os.getpid() for _, pid in got)  # computed in the workers
+    here = workers.map_tasks(_square_pid, [(3,)], parallel=False)
+    assert here == [(9, os.getpid())]

@@ -26,13 +26,8 @@ swaps which probe's early and late windows are wasted, so the two directions dif
 
 from __future__ import annotations
 
-import gc
 import math
-import multiprocessing as mp
-import os
-import sys
 from collections.abc import Callable, Mapping
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -43,6 +38,7 @@ from relaysim.network.min_plus import min_plus_matrix
 from relaysim.network.records import PairRate, RelayMatrix
 from relaysim.network.routing import orbiters_of, probes_of
 from relaysim.physics.registry import lookup
+from relaysim.physics.workers import fork_pool, usable_workers
 
 
 def as_pair_windows(windows: Mapping, orbiter: str = "relay") -> dict[tuple[str, str], np.ndarray]:
@@ -237,13 +233,6 @@ BACKGROUND_MIN_PAIRS = 1000
 (about 32 probes), where it costs more than starting the process."""
 
 
-def _background_possible() -> bool:
-    """A forked worker is possible and useful: Linux (fork is safe there) and 2+ cores."""
-    if not sys.platform.startswith("linux") or "fork" not in mp.get_all_start_methods():
-        return False
-    return len(os.sched_getaffinity(0)) >= 2
-
-
 def start_relay_matrix(
     windows: Mapping,
     link_rate_bps: float,
@@ -257,11 +246,11 @@ def start_relay_matrix(
     """:func:`relay_matrix`, started: returns ``finish()``, which gives the RelayMatrix.
 
     With ``background`` (and a whole-matrix method, at least BACKGROUND_MIN_PAIRS pairs,
-    Linux and two cores), the matrix is computed in a forked worker process while the
-    caller goes on (the network engine runs meanwhile; the matrix needs only the
-    windows). The worker computes exactly what the caller would (the same function on
-    the same arrays), and its garbage collector is off so that it copies no page of the
-    parent it does not write. Otherwise the work is done here, before this returns.
+    and a worker available: Linux and two cores), the matrix is computed in a forked
+    worker process while the caller goes on (the network engine runs meanwhile; the
+    matrix needs only the windows; :mod:`relaysim.physics.workers`). The worker computes
+    exactly what the caller would (the same function on the same arrays). Otherwise the
+    work is done here, before this returns.
     ``finish(cancel=True)`` abandons a background matrix (after an error elsewhere).
 
     Parameters
@@ -305,8 +294,8 @@ def start_relay_matrix(
     plan = (w, probes, orbs, link_rate_bps, duration_s, owlt)
     n_pairs = len(probes) * (len(probes) - 1)
     whole = WHOLE_MATRIX_METHODS.get(method)
-    if background and whole and n_pairs >= BACKGROUND_MIN_PAIRS and _background_possible():
-        pool = ProcessPoolExecutor(1, mp_context=mp.get_context("fork"), initializer=gc.disable)
+    if background and whole and n_pairs >= BACKGROUND_MIN_PAIRS and usable_workers(2):
+        pool = fork_pool(1)  # one worker beside this process (physics.workers)
         job = pool.submit(whole, *plan)
 
         def finish(cancel: bool = False) -> RelayMatrix | None:

@@ -24,11 +24,22 @@ from ..physics.gravity import gravity_model
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
+from ..physics.workers import map_tasks
 from ..scenario.model import Scenario
 from .outdir import OutputWriteError, check_output_dir
 from .result import RunResult, RunState
-from .stages import SKIPPED, STAGES
+from .stages import SKIPPED, STAGES, per_orbiter_in_workers
 from .staging import clean_stale, install, new_staging
+
+
+def _propagate_one(scenario: Scenario, orbiter) -> tuple[Trajectory, OrbitStats]:
+    """One orbiter's trajectory and its statistics (a task of :func:`propagate_all`)."""
+    body = scenario.body
+    grav = gravity_model(scenario.gravity, body)
+    settings = scenario.propagation.settings()
+    tr = propagate(orbiter.name, body, grav, orbiter.state0_array, scenario.duration_s, settings)
+    period = scenario.period_s or scenario.duration_s
+    return tr, orbit_statistics(tr, body, grav, period, scenario.propagation.sample_step_s)
 
 
 def propagate_all(
@@ -36,12 +47,16 @@ def propagate_all(
 ) -> tuple[dict[str, Trajectory], list[OrbitStats]]:
     """Propagate every orbiter for the scenario's duration; statistics of each.
 
+    The orbiters are independent: with :func:`per_orbiter_in_workers` they are
+    propagated in worker processes, with the same results.
+
     Parameters
     ----------
     scenario : Scenario
         The validated scenario (body, gravity model, orbiters, propagation settings).
     on_orbiter : callable, optional
-        ``on_orbiter(name)`` is called before each orbiter is propagated (progress).
+        ``on_orbiter(name)`` is called before each orbiter is propagated (progress; with
+        workers, for all of them as they start).
 
     Returns
     -------
@@ -50,18 +65,20 @@ def propagate_all(
     stats : list of OrbitStats
         Per orbiter, in scenario order, over the scenario's period (else its duration).
     """
-    body = scenario.body
-    grav = gravity_model(scenario.gravity, body)
-    settings = scenario.propagation.settings()
-    trajs, stats = {}, []
-    for orb in scenario.orbiters:
-        if on_orbiter is not None:
+    parallel = per_orbiter_in_workers(scenario)
+    if parallel and on_orbiter is not None:
+        for orb in scenario.orbiters:
             on_orbiter(orb.name)
-        tr = propagate(orb.name, body, grav, orb.state0_array, scenario.duration_s, settings)
-        trajs[orb.name] = tr
-        period = scenario.period_s or scenario.duration_s
-        stats.append(orbit_statistics(tr, body, grav, period, scenario.propagation.sample_step_s))
-    return trajs, stats
+    if parallel:
+        done = map_tasks(_propagate_one, [(scenario, orb) for orb in scenario.orbiters])
+    else:
+        done = []
+        for orb in scenario.orbiters:
+            if on_orbiter is not None:
+                on_orbiter(orb.name)
+            done.append(_propagate_one(scenario, orb))
+    trajs = {orb.name: tr for orb, (tr, _) in zip(scenario.orbiters, done, strict=True)}
+    return trajs, [st for _, st in done]
 
 
 def run_scenario(

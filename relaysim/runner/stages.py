@@ -16,6 +16,7 @@ from ..physics.surface import site_arrays, site_from_latlon
 from ..physics.visibility import visible_site_pairs
 from ..physics.window_stats import window_stats_many
 from ..physics.windows import find_windows_many
+from ..physics.workers import map_tasks
 from .result import RunState
 
 SKIPPED = object()
@@ -27,6 +28,36 @@ def _figure(height_in: float = 4.0):
 
     fig = Figure(figsize=(10, height_in))
     return fig, fig.add_subplot(1, 1, 1)
+
+
+PARALLEL_MIN_ORBITS = 100.0
+"""Orbiters are propagated, and their windows found, in worker processes
+(:mod:`relaysim.physics.workers`) when there are two or more and the run covers at least
+this many orbit periods summed over them (below, starting the workers costs more)."""
+
+
+def per_orbiter_in_workers(scenario) -> bool:
+    """Whether the per-orbiter work of ``scenario`` goes to worker processes (if any).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+
+    Returns
+    -------
+    bool
+        Two or more orbiters and at least PARALLEL_MIN_ORBITS periods in all.
+    """
+    period = scenario.period_s or scenario.duration_s
+    n = len(scenario.orbiters)
+    return n >= 2 and n * scenario.duration_s / period >= PARALLEL_MIN_ORBITS
+
+
+def _windows_of(traj, sites, mask_rad, body):
+    """One orbiter's windows of every site and their statistics (a visibility task)."""
+    found = find_windows_many(traj, sites, mask_rad)
+    return found, window_stats_many(traj, sites, found, traj.duration_s, body)
 
 
 def stage_visibility(result: RunState) -> None:
@@ -45,13 +76,16 @@ def stage_visibility(result: RunState) -> None:
     sites = [site_from_latlon(sc.body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
     result.sites = sites
     windows, rows = {}, []
-    for name, traj in result.trajectories.items():
-        if traj.duration_s <= 0.0:
+    flying = {n: t for n, t in result.trajectories.items() if t.duration_s > 0.0}
+    tasks = [(t, sites, sc.elevation_mask_rad, sc.body) for t in flying.values()]
+    found_all = map_tasks(_windows_of, tasks, per_orbiter_in_workers(sc))  # maybe in workers
+    per_orbiter = dict(zip(flying, found_all, strict=True))
+    for name in result.trajectories:
+        if name not in flying:
             for s in sites:
                 windows[(name, s.name)] = _empty()
             continue
-        found = find_windows_many(traj, sites, sc.elevation_mask_rad)
-        stats = window_stats_many(traj, sites, found, traj.duration_s, sc.body)
+        found, stats = per_orbiter[name]
         for s, w, st in zip(sites, found, stats, strict=True):
             windows[(name, s.name)] = w
             rows.append((name, s, st))
@@ -235,4 +269,5 @@ def stage_network(result: RunState) -> None:
 
 STAGES = [stage_visibility, stage_network, stage_ranging]
 
-__all__ = ["SKIPPED", "STAGES", "stage_visibility", "stage_network", "stage_ranging"]
+__all__ = ["SKIPPED", "STAGES", "per_orbiter_in_workers", "stage_visibility", "stage_network",
+           "stage_ranging"]  # fmt: skip
