@@ -24,7 +24,14 @@ from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
 from .network import benchmark_network
 from .propagation import benchmark_propagation
-from .scale import engine_scaling, relay_scaling, run_scaling, scaling_exponents
+from .scale import (
+    engine_scaling,
+    growth_exponent,
+    reference_loop_s,
+    relay_scaling,
+    run_scaling,
+    scaling_exponents,
+)
 from .trilateration import benchmark_trilateration
 from .windows import benchmark_windows
 
@@ -73,6 +80,7 @@ def run_benchmarks(
         ``out_dir/benchmarks.md``.
     """
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
+    speed_start = reference_loop_s()
     scen = {n: load_scenario_path(str(sdir / f"{n}.toml")) for n in SEED_003_SCENARIOS}
     sections: list[str] = []
     t_all = time.perf_counter()
@@ -95,6 +103,11 @@ def run_benchmarks(
             "naive baseline in the same run; compare the ratios, not the seconds, across machines.",
             "",
             f"Machine: {_machine()}.",
+            "",
+            f"Its speed: a fixed pure-Python loop (bench.scale.reference_loop_s) took "
+            f"{speed_start:.3f} s at the start and {reference_loop_s():.3f} s at the end "
+            "(a shared machine's speed varies: seconds measured at different moments compare "
+            "only through it).",
             "",
             f"Total benchmark wall time {time.perf_counter() - t_all:.1f} s.",
             "",
@@ -217,12 +230,22 @@ def _scale(progress) -> list[str]:
         _section(
             "Scale, the whole `relaysim run` at Gaspra over 100 orbits (propagation, windows, "
             "buffers, the relay matrix of P (P - 1) pairs with their first deliveries, every "
-            "output file; no plots), each in its own process: wall time, peak resident "
-            "memory, output size (the pair table has P^2 rows; the rest grows with P). With "
-            "several orbiters the matrix is contact graph routing, compiled when numba is "
-            "installed",
-            pd.DataFrame(run_scaling()),
+            "output file; no plots), each in its own process: wall time; peak memory as the "
+            "run's own peak resident set, its relay-matrix worker's (a fork: shared pages "
+            "included) and the sampled proportional set size of the run's processes together "
+            "(shared pages once); output size (the pair table has P^2 rows; the rest grows "
+            "with P). From 2 orbiters and 100 orbit periods the orbiters are propagated in "
+            "worker processes, from 1000 pairs the matrix is computed in a worker while the "
+            "engine runs; with several orbiters it is contact graph routing, compiled when "
+            "numba is installed",
+            df := pd.DataFrame(run_scaling()),
         )
+    )
+    one = df[df.orbiters == 1]
+    slope = growth_exponent(list(one.probes), list(one.output_without_pairs_mb))
+    out.append(
+        f"Fitted exponent of the output without the pair table against probes (one "
+        f"orbiter): {slope:.3f} (1: linear).\n"
     )
     return out
 

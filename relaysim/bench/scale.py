@@ -65,8 +65,19 @@ def constellation_plan(n_probes: int, n_orbiters: int, n_orbits: int = 30, seed:
     return out, duration
 
 
-def _exponent(x, y) -> float:
-    """Slope of log y against log x (least squares); NaN with fewer than two points."""
+def growth_exponent(x, y) -> float:
+    """Slope of log y against log x (least squares); NaN with fewer than two points.
+
+    Parameters
+    ----------
+    x, y : sequence of float
+        Positive values, paired.
+
+    Returns
+    -------
+    float
+        The fitted exponent of y ~ x^k.
+    """
     if len(x) < 2:
         return math.nan
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
@@ -135,9 +146,9 @@ def scaling_exponents(rows: list[dict]) -> dict[str, float]:
     nodes = [r["nodes"] for r in one]
     base = [r for r in one if not math.isnan(r["baseline_wall_s"])]
     return {
-        "events_per_s_vs_nodes": _exponent(nodes, [r["events_per_s"] for r in one]),
-        "wall_vs_probes": _exponent([r["probes"] for r in one], [r["wall_s"] for r in one]),
-        "baseline_events_per_s_vs_nodes": _exponent(
+        "events_per_s_vs_nodes": growth_exponent(nodes, [r["events_per_s"] for r in one]),
+        "wall_vs_probes": growth_exponent([r["probes"] for r in one], [r["wall_s"] for r in one]),
+        "baseline_events_per_s_vs_nodes": growth_exponent(
             [r["nodes"] for r in base], [r["baseline_events_per_s"] for r in base]
         ),
     }
@@ -300,12 +311,40 @@ def _run_sampled(cmd: list[str]) -> tuple[subprocess.CompletedProcess, float, fl
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err), wall, peak
 
 
-def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) -> list[dict]:
+def reference_loop_s(n: int = 5_000_000, repeat: int = 3) -> float:
+    """Seconds of a fixed pure-Python loop (the best of ``repeat``): this machine's speed
+    at this moment, beside the seconds measured with it (a shared machine's speed varies).
+
+    Parameters
+    ----------
+    n : int, default 5,000,000
+        Iterations.
+    repeat : int, default 3
+        Runs; the fastest counts.
+
+    Returns
+    -------
+    float
+        Wall time [s].
+    """
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        x = 0
+        for i in range(n):
+            x += i
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def run_scaling(
+    sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 2), (24, 4), (24, 8), (96, 4)),
+) -> list[dict]:
     """The whole ``relaysim run`` (relay matrix included) at each size, in a subprocess.
 
     Parameters
     ----------
-    sizes : sequence of tuple[int, int], default 6-384 probes x 1, 24 and 96 x 4
+    sizes : sequence of tuple[int, int], default 6-384 probes x 1, 24 x 2, 4, 8, 96 x 4
         (probes, orbiters).
 
     Returns
@@ -316,7 +355,7 @@ def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) ->
         relay matrix's, shared pages included; 0 without one), tree_pss_mb (the largest
         proportional set size of the run's processes together, sampled every
         PSS_SAMPLE_S: the memory they hold, shared pages once), output_mb (its output
-        directory).
+        directory) and output_without_pairs_mb (without the pair table, network.*).
     """
     rows = []
     with tempfile.TemporaryDirectory(prefix="relaysim-scale-") as tmp:
@@ -327,15 +366,18 @@ def run_scaling(sizes=((6, 1), (24, 1), (96, 1), (384, 1), (24, 4), (96, 4))) ->
             proc, wall, pss = _run_sampled(cmd)
             kb = {ln.split(":")[0]: float(ln.split()[1]) for ln in proc.stdout.splitlines()
                   if ln.startswith(("VmHWM:", "ChildrenMaxRSS:"))}  # fmt: skip
-            size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+            files = [f for f in out.rglob("*") if f.is_file()]
+            size = sum(f.stat().st_size for f in files)
+            pairs = sum(f.stat().st_size for f in files if f.stem == "network")
             rows.append({"probes": p, "orbiters": m, "status": proc.returncode,
                          "wall_s": wall,
                          "peak_rss_mb": kb.get("VmHWM", math.nan) / 1024,
                          "worker_peak_rss_mb": kb.get("ChildrenMaxRSS", math.nan) / 1024,
                          "tree_pss_mb": pss / 1024,
-                         "output_mb": size / 1e6})  # fmt: skip
+                         "output_mb": size / 1e6,
+                         "output_without_pairs_mb": (size - pairs) / 1e6})  # fmt: skip
     return rows
 
 
-__all__ = ["constellation_plan", "engine_scaling", "gaspra_scenario", "run_scaling",
-           "scaling_exponents"]  # fmt: skip
+__all__ = ["constellation_plan", "engine_scaling", "gaspra_scenario", "growth_exponent",
+           "reference_loop_s", "run_scaling", "scaling_exponents"]  # fmt: skip
