@@ -243,9 +243,14 @@ def _scale(progress) -> list[str]:
     )
     one = df[df.orbiters == 1]
     slope = growth_exponent(list(one.probes), list(one.output_without_pairs_mb))
+    top = one.sort_values("probes").tail(2)
+    slope_top = growth_exponent(list(top.probes), list(top.output_without_pairs_mb))
     out.append(
         f"Fitted exponent of the output without the pair table against probes (one "
-        f"orbiter): {slope:.3f} (1: linear).\n"
+        f"orbiter): {slope:.3f} over every size, {slope_top:.3f} between the two largest "
+        "(1: linear). Above it where the orbiter's queue starts to hold data (its level "
+        "then changes slope at every probe's contact edge, and each change is a breakpoint "
+        "of buffer_timeseries): more information, not more samples.\n"
     )
     return out
 
