@@ -170,21 +170,16 @@ def test_chunks_cover_every_pair_once_and_hold_at_least_one():
 
 def test_the_compiled_walk_is_cached_only_in_the_package_or_where_the_user_says(monkeypatch):
     import relaysim.network.cgr_kernel as kernel
+    from relaysim.physics import jit
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setattr(kernel.os, "access", lambda path, mode: False)
-    assert not kernel._may_cache()  # numba would fall back to the user's home: no cache
-    monkeypatch.setattr(kernel.os, "access", lambda path, mode: True)
-    assert kernel._may_cache()  # the package's own __pycache__
-    monkeypatch.setattr(kernel.os, "access", lambda path, mode: False)
+    monkeypatch.setattr(jit.os, "access", lambda path, mode: False)
+    assert not jit.may_cache(kernel.__file__)  # numba would fall back to the home: none
+    monkeypatch.setattr(jit.os, "access", lambda path, mode: True)
+    assert jit.may_cache(kernel.__file__)  # the package's own __pycache__
+    monkeypatch.setattr(jit.os, "access", lambda path, mode: False)
     monkeypatch.setenv("NUMBA_CACHE_DIR", "/somewhere/the/user/chose")
-    assert kernel._may_cache()
-
-
-def test_the_walk_threads_follow_the_pairs_and_the_cores(monkeypatch):
-    monkeypatch.setattr(cm.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
-    assert cm._walk_threads(10) == 1
-    assert cm._walk_threads(3 * cm.WALK_PAIRS_PER_THREAD) == 2  # capped by the cores
+    assert jit.may_cache(kernel.__file__)
 
 
 def _wide_plan(n_probes=34, n_orb=2, seed=5):

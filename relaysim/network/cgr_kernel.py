@@ -5,22 +5,17 @@ it; :func:`compiled` is that compiled function, or None without numba (then
 :mod:`relaysim.network.cgr_matrix` walks the pairs in numpy lock-step instead). The walk
 is ``routing.cgr_delivered_bits`` operation for operation: the same cut (the merge of the
 two probes' cuts), the same flags, the same greedy, in the same floating-point order, so
-the bits are equal to it bit for bit. Compiling costs one to two seconds; the compiled
-code is cached in this package's own ``__pycache__`` (numba's in-tree cache, beside
-where Python keeps the module's bytecode) when the package directory is writable, or in
-``NUMBA_CACHE_DIR`` if the user set it; never in the user's home (numba's fallback) or
-beside a scenario. A later process loads it in milliseconds. A run's own files still go
-only into its output directory.
+the bits are equal to it bit for bit. Compiling costs one to two seconds; where the
+compiled code is cached: :mod:`relaysim.physics.jit`.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib.util
-import os
-from pathlib import Path
 
 import numpy as np
+
+from relaysim.physics.jit import compile_or_none, numba_available
 
 
 def walk_pairs(cuts, cut_off, flags, src, dst, up_bps, down_bps):
@@ -111,34 +106,19 @@ def walk_pairs(cuts, cut_off, flags, src, dst, up_bps, down_bps):
     return carried
 
 
-def _may_cache() -> bool:
-    """Whether numba may cache the compiled walk: NUMBA_CACHE_DIR is set, or this
-    package's ``__pycache__`` (or, before it exists, the package directory) is writable,
-    so that numba's in-tree cache is taken, not its fallback in the user's home."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return True
-    here = Path(__file__).resolve().parent
-    target = here / "__pycache__"
-    return os.access(target if target.is_dir() else here, os.W_OK | os.X_OK)
-
-
 @functools.cache
 def compiled():
     """:func:`walk_pairs` compiled by numba (nogil), or None without numba.
 
-    numba is imported, and the walk compiled or loaded from the cache (see the module
-    docstring and :func:`_may_cache`), at the first call.
+    numba is imported, and the walk compiled or loaded from the cache
+    (:mod:`relaysim.physics.jit`), at the first call.
 
     Returns
     -------
     callable or None
         The compiled walk; None when numba cannot be imported.
     """
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba.njit(nogil=True, cache=_may_cache())(walk_pairs)
+    return compile_or_none(walk_pairs, __file__)
 
 
 def available() -> bool:
@@ -149,7 +129,7 @@ def available() -> bool:
     bool
         True if :func:`compiled` will compile.
     """
-    return importlib.util.find_spec("numba") is not None
+    return numba_available()
 
 
 __all__ = ["available", "compiled", "walk_pairs"]

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from . import harmonics_kernel
 from .gravity import GravityModel
 
 BLOCK_POINTS = 2048
@@ -242,6 +243,28 @@ class SphericalHarmonics(GravityModel):
         g6 = scale * self._evaluate(r, self._rows("g"))
         xx, xy, xz, yy, yz, zz = g6
         return np.stack([xx, xy, xz, xy, yy, yz, xz, yz, zz], axis=1).reshape(-1, 3, 3)
+
+    def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """dU/dr at one position given as floats [m] -> (ax, ay, az) [m/s^2].
+
+        The integrator's right-hand side: the compiled one-point kernel
+        (:mod:`relaysim.physics.harmonics_kernel`) when numba is installed, else the
+        numpy path with one point; equal to :meth:`acceleration` to rounding.
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame.
+
+        Returns
+        -------
+        tuple of float
+            (ax, ay, az) [m/s^2].
+        """
+        kernel = harmonics_kernel.compiled()
+        if kernel is None:
+            return super().acceleration_xyz(x, y, z)
+        return kernel(float(x), float(y), float(z), self.radius_m, self.mu_m3_s2, self._c, self._s)
 
     def acceleration_and_gradient(self, r_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Acceleration (N, 3) [m/s^2] and gradient (N, 3, 3) [1/s^2] from one recursion.
