@@ -22,6 +22,7 @@ from ..physics.surface import site_from_latlon
 from ..physics.windows import find_windows_many
 from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
+from .forces import eros_orbit, harmonics_rates, polyhedron_rates
 from .network import benchmark_network
 from .propagation import benchmark_propagation
 from .scale import (
@@ -90,6 +91,7 @@ def run_benchmarks(
     sections += windows
     sections += _network(trajs, progress)
     sections += _scale(progress)
+    sections += _forces(progress)
     sections += _trilateration(progress)
     if full_reproduce:
         sections += _reproduce(sdir, progress)
@@ -253,6 +255,32 @@ def _scale(progress) -> list[str]:
         "of buffer_timeseries): more information, not more samples.\n"
     )
     return out
+
+
+def _forces(progress) -> list[str]:
+    progress("forces ...")
+    orbit = eros_orbit()
+    return [
+        _section(
+            "Spherical harmonics: accelerations per second at N = 20,000 points in one call "
+            "(with and without the gradient), beside the same field one point per call "
+            "(the numpy path: the naive baseline), the compiled one-point kernel the "
+            "integrator calls, and pyshtools' MakeGravGridPoint per point (Fortran; NaN if "
+            "not installed); max_relative_difference: one-point kernel vs batched",
+            pd.DataFrame(harmonics_rates()),
+        ),
+        _section(
+            "Polyhedron (Werner-Scheeres) accelerations per second, the two Eros meshes, "
+            "256 points at 35 km per call",
+            pd.DataFrame(polyhedron_rates()),
+        ),
+        _section(
+            "Eros, 10 orbits at 35 km (equatorial, rotating frame) in the degree-16 field "
+            "derived from the 7,790-facet mesh: deriving the field (exact integration over "
+            "the facet tetrahedra) and propagating it",
+            pd.DataFrame([orbit]),
+        ),
+    ]
 
 
 def _trilateration(progress) -> list[str]:
