@@ -10,7 +10,8 @@ from relaysim.network.ranging import SCHEDULES, RangingConfig
 from relaysim.output.ccsds import FORMATS
 from relaysim.output.tables import TABLE_FORMATS
 from relaysim.physics.body import CATALOGUE, catalogue_body
-from relaysim.physics.gravity import GRAVITY_MODELS, gravity_model
+from relaysim.physics.fields import GRAVITY_CHOICES
+from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import TIME_TAGS, time_tag_offset_s
 from relaysim.physics.propagate import INTEGRATORS, PropagationSettings, propagate
 from relaysim.physics.registry import UnknownNameError, lookup
@@ -19,7 +20,7 @@ from relaysim.scenario.keys import ARRAYS, TABLES, TOP
 # every scenario key with choices -> the registry the run looks its value up in
 REGISTRY_OF_KEY = {
     "body.catalogue": CATALOGUE,
-    "body.gravity": GRAVITY_MODELS,
+    "body.gravity": GRAVITY_CHOICES,
     "traffic.drop_policy": DROP_POLICIES,
     "traffic.fidelity": FIDELITIES,
     "relay.scheduling": SCHEDULING_POLICIES,

@@ -17,7 +17,6 @@ import pandas as pd
 from ..experiments.bundled import default_scenarios_dir
 from ..experiments.reproduce import SEED_003_SCENARIOS
 from ..output.tables import markdown
-from ..physics.gravity import gravity_model
 from ..physics.surface import site_from_latlon
 from ..physics.windows import find_windows_many
 from ..runner.run import propagate_all, run_scenario
@@ -126,7 +125,7 @@ def _propagation(scen: dict, progress) -> list[str]:
     rows = []
     progress("propagation ...")
     for name, sc in scen.items():
-        grav = gravity_model(sc.gravity, sc.body)
+        grav = sc.gravity_field()
         b = benchmark_propagation(
             sc.body,
             grav,

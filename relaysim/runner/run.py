@@ -20,7 +20,6 @@ from pathlib import Path
 
 from ..output.summary import Summary
 from ..output.tables import TABLE_FORMATS, markdown, orbit_frame
-from ..physics.gravity import gravity_model
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
@@ -28,14 +27,14 @@ from ..physics.workers import map_tasks
 from ..scenario.model import Scenario
 from .outdir import OutputWriteError, check_output_dir
 from .result import RunResult, RunState
-from .stages import SKIPPED, STAGES, per_orbiter_in_workers
+from .stages import SKIPPED, STAGES, field_notes, per_orbiter_in_workers
 from .staging import clean_stale, install, new_staging
 
 
 def _propagate_one(scenario: Scenario, orbiter) -> tuple[Trajectory, OrbitStats]:
     """One orbiter's trajectory and its statistics (a task of :func:`propagate_all`)."""
     body = scenario.body
-    grav = gravity_model(scenario.gravity, body)
+    grav = scenario.gravity_field()
     settings = scenario.propagation.settings()
     tr = propagate(orbiter.name, body, grav, orbiter.state0_array, scenario.duration_s, settings)
     period = scenario.period_s or scenario.duration_s
@@ -66,6 +65,9 @@ def propagate_all(
         Per orbiter, in scenario order, over the scenario's period (else its duration).
     """
     parallel = per_orbiter_in_workers(scenario)
+    if scenario.field is not None:  # a real field is built once here (forked workers
+        field = scenario.gravity_field()  # inherit it) and its kernel compiled
+        field.acceleration_xyz(*scenario.orbiters[0].state0_array[:3])
     if parallel and on_orbiter is not None:
         for orb in scenario.orbiters:
             on_orbiter(orb.name)
@@ -117,6 +119,7 @@ def run_scenario(
         t0 = time.perf_counter()
         trajs, stats = propagate_all(scenario, on_orbiter=lambda n: start(f"propagate {n}"))
         state = RunState(scenario, trajs, stats, scenario.plots if plots is None else plots)
+        state.notes.extend(field_notes(scenario, trajs))
         state.timings_s["propagation"] = time.perf_counter() - t0
         result = run_stages(state, on_stage=start)
         bar.update(bar.total - bar.n)

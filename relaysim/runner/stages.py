@@ -54,6 +54,43 @@ def per_orbiter_in_workers(scenario) -> bool:
     return n >= 2 and n * scenario.duration_s / period >= PARALLEL_MIN_ORBITS
 
 
+def field_notes(scenario, trajectories) -> list[str]:
+    """Summary notes on a real gravity field: what it is and, for harmonics, every orbiter
+    that dips inside the Brillouin sphere (the mesh's farthest vertex, else the
+    ellipsoid's a), where the expansion may diverge.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    trajectories : dict of str to Trajectory
+        The propagated orbiters.
+
+    Returns
+    -------
+    list of str
+        Notes (none for the ellipsoid models).
+    """
+    import numpy as np
+
+    f = scenario.field
+    if f is None:
+        return []
+    notes = [f"gravity: {f.describe()}"]
+    if f.model != "harmonics":
+        return notes
+    r_b = f.brillouin_m or scenario.body.a_m
+    for name, tr in trajectories.items():
+        r_min = float(np.min(np.linalg.norm(tr.y_nodes[:, :3], axis=1)))
+        if r_min < r_b:
+            notes.append(
+                f"warning: orbiter {name!r} comes within {r_min / 1e3:.3f} km of the centre, "
+                f"inside the Brillouin sphere ({r_b / 1e3:.3f} km): the harmonic expansion may "
+                'not converge there (gravity = "polyhedron" is valid down to the surface)'
+            )
+    return notes
+
+
 def _windows_of(traj, sites, mask_rad, body):
     """One orbiter's windows of every site and their statistics (a visibility task)."""
     found = find_windows_many(traj, sites, mask_rad)
@@ -269,5 +306,5 @@ def stage_network(result: RunState) -> None:
 
 STAGES = [stage_visibility, stage_network, stage_ranging]
 
-__all__ = ["SKIPPED", "STAGES", "per_orbiter_in_workers", "stage_visibility", "stage_network",
-           "stage_ranging"]  # fmt: skip
+__all__ = ["SKIPPED", "STAGES", "field_notes", "per_orbiter_in_workers", "stage_visibility",
+           "stage_network", "stage_ranging"]  # fmt: skip

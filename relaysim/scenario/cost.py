@@ -52,6 +52,7 @@ import numpy as np
 
 from ..network import cgr_kernel
 from ..physics import windows as _windows
+from ..physics.jit import numba_available
 from ..physics.trajectory import body_to_inertial
 from .model import Scenario
 
@@ -69,6 +70,13 @@ STEP_OVERHEAD_S = {"dop853": 10e-6, "dop853-dense": 90e-6}
 """Integrator bookkeeping per step [s], by integrator."""
 FEV_COST_S = {"point": 0.5e-6, "c20c22": 1.2e-6, "ellipsoid": 120e-6}
 """One gravity evaluation [s], by gravity model (unknown models: the slowest)."""
+HARMONICS_FEV_S_PER_TERM = (2e-8, 3e-6)
+"""One harmonics evaluation per (degree + 2)^2 [s]: the compiled kernel, the numpy path."""
+POLYHEDRON_FEV_S_PER_FACET = 5e-7
+"""One polyhedron evaluation per facet [s] (vectorised over edges and faces)."""
+HARMONICS_DERIVATION_S_PER_NODE = 1.5e-6
+"""Deriving harmonics from a mesh, per node of the tetrahedron rule [s] (degree 16:
+(16 // 2 + 1)^3 = 729 nodes per facet; measured 0.9 us per node)."""
 BYTES_PER_STEP = {"dop853": 400.0, "dop853-dense": 1800.0}
 """Peak memory per integrator step of a stored trajectory [B], by integrator."""
 BYTES_PER_SAMPLE = 500.0
@@ -247,6 +255,49 @@ def statistics_samples(sc: Scenario) -> float:
     return math.ceil(d / step) + 2.0  # both ends, and one for the rounding of ceil
 
 
+def fev_cost_s(sc) -> float:
+    """Seconds of one gravity evaluation of the scenario's field (an upper estimate).
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    float
+        By model: the ellipsoid models' constants, harmonics by (degree + 2)^2 (compiled
+        with numba, else numpy), the polyhedron by its facets.
+    """
+    f = sc.field
+    if f is None:
+        return FEV_COST_S.get(sc.gravity, max(FEV_COST_S.values()))
+    if f.model == "polyhedron":
+        return POLYHEDRON_FEV_S_PER_FACET * f.facets
+    compiled, numpy = HARMONICS_FEV_S_PER_TERM
+    return (compiled if numba_available() else numpy) * (f.field_degree + 2) ** 2
+
+
+def field_setup_s(sc) -> float:
+    """Seconds to build the scenario's field before propagating (harmonics from a mesh).
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    float
+        0 unless harmonics are derived from a mesh.
+    """
+    f = sc.field
+    if f is None or f.model != "harmonics" or f.harmonics_file or not f.shape_file:
+        return 0.0
+    nodes = f.facets * (f.field_degree // 2 + 1) ** 3
+    return HARMONICS_DERIVATION_S_PER_NODE * nodes
+
+
 def estimate_cost(sc: Scenario) -> CostEstimate:
     """The cost of running ``sc`` (see the module docstring for the model).
 
@@ -263,9 +314,7 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
     d, spin = sc.duration_s, sc.body.spin_period_s
     method, n_probes = sc.propagation.method, len(sc.probes)
     step_cost = STEP_OVERHEAD_S.get(method, max(STEP_OVERHEAD_S.values()))
-    step_cost += FEV_PER_STEP.get(method, 20.0) * FEV_COST_S.get(
-        sc.gravity, max(FEV_COST_S.values())
-    )
+    step_cost += FEV_PER_STEP.get(method, 20.0) * fev_cost_s(sc)
     samples = statistics_samples(sc)
     steps = windows = 0.0
     transient = 0.0  # the largest memory used by one orbiter's sampling or windows
@@ -302,7 +351,7 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
     traj_bytes = steps * BYTES_PER_STEP.get(method, max(BYTES_PER_STEP.values()))
     return CostEstimate(
         integrator_steps=steps,
-        propagation_s=steps * step_cost,
+        propagation_s=steps * step_cost + field_setup_s(sc),
         trajectory_bytes=traj_bytes,
         peak_memory_bytes=BASE_MEMORY_BYTES
         + traj_bytes

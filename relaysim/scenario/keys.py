@@ -15,7 +15,7 @@ from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
 from ..network.ranging import SCHEDULES
 from ..output.tables import TABLE_FORMATS
 from ..physics.body import CATALOGUE
-from ..physics.gravity import GRAVITY_MODELS
+from ..physics.fields import GRAVITY_CHOICES
 from ..physics.lighttime import TIME_TAGS
 from ..physics.propagate import INTEGRATORS
 from .names import NAME_RULES
@@ -159,9 +159,17 @@ BODY = {
     ),
     "density_g_cm3": Key(
         "float",
-        REQUIRED,
-        "bulk density [g/cm^3]; comets are ~0.5, the densest metal 22.6",
+        None,
+        "bulk density [g/cm^3]; comets are ~0.5, the densest metal 22.6 (required unless "
+        "gm_m3_s2 is given, a catalogue body or a harmonics file gives it)",
         (0.01, 30.0),
+    ),
+    "gm_m3_s2": Key(
+        "float",
+        None,
+        "GM [m^3/s^2] instead of density_g_cm3 (real fields come with theirs); from a 1 m "
+        "boulder to Ceres (6.3e10)",
+        (1e-9, 1e13),
     ),
     "spin_period_h": Key(
         "float",
@@ -170,7 +178,32 @@ BODY = {
         "spin in under a minute, the slowest in months",
         (0.005, 1e5),
     ),
-    "gravity": Key("str", "c20c22", "gravity model", choices=tuple(GRAVITY_MODELS)),
+    "gravity": Key(
+        "str",
+        "c20c22",
+        "gravity model: point, c20c22, ellipsoid (exact), harmonics (from harmonics_file, "
+        "else derived from shape_file, else from the ellipsoid) or polyhedron (shape_file)",
+        choices=tuple(GRAVITY_CHOICES),
+    ),
+    "shape_file": Key(
+        "str",
+        None,
+        "a mesh of the body [km] (PDS 'v x y z' / 'f i j k', or an 'n_vertices n_facets' "
+        "header; the index base is detected), relative to the scenario file",
+    ),
+    "harmonics_file": Key(
+        "str",
+        None,
+        "fully normalised spherical-harmonic coefficients with their reference radius and "
+        "GM (VESTA20H format), relative to the scenario file",
+    ),
+    "harmonics_degree": Key(
+        "int",
+        None,
+        "degree of the harmonics field (default: the file's; 8 when derived)",
+        (0, 60),
+        why="the recursion is exact to about degree 150; 60 is beyond any small-body field",
+    ),
 }
 
 ORBITER = {

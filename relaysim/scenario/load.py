@@ -13,6 +13,7 @@ import dataclasses
 import math
 import tomllib
 from collections.abc import Mapping
+from pathlib import Path
 from typing import IO, Any
 
 from ..network.ranging import RangingConfig
@@ -168,7 +169,8 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
         if name == "body":
             continue
         tables[name] = table(raw.get(name, {}), spec, name, problems, required=name in raw)
-    body, gravity = body_from_table(raw.get("body"), problems)
+    base_dir = str(Path(source).parent) if source and Path(source).exists() else None
+    body, gravity, field = body_from_table(raw.get("body"), problems, base_dir)
     prop = tables["propagation"]
     nodes: list[tuple[str, str]] = []  # (key path, name) of every node named in the file
     orbiters = orbiters_from_tables(
@@ -196,6 +198,7 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
         return None
     duration = (duration_key, float(duration_s), float(top[duration_key]), period_s)
     sc = _assemble(raw, top, tables, (source, name), duration, body, gravity, orbiters, probes)
+    sc = dataclasses.replace(sc, field=field)
     est = estimate_cost(sc)
     for key, message in cost_problems(sc, est):
         problems.add(key, message)

@@ -13,6 +13,8 @@ import numpy as np
 
 from ..network.ranging import RangingConfig
 from ..physics.body import Ellipsoid
+from ..physics.fields import FieldSource, real_field
+from ..physics.gravity import GravityModel, gravity_model
 from ..physics.propagate import PropagationSettings
 
 if TYPE_CHECKING:
@@ -208,6 +210,9 @@ class Scenario:
         File format of the tables (a name of ``output.tables.TABLE_FORMATS``).
     cost : CostEstimate, optional
         What the run will cost, set by the loader.
+    field : FieldSource, optional
+        Where a "harmonics" or "polyhedron" field comes from (its files, read and checked
+        by the loader); None for the ellipsoid models.
     """
 
     name: str
@@ -234,6 +239,20 @@ class Scenario:
     table_format: str = "csv"
     cost: CostEstimate | None = None
     """What the run will cost (:func:`relaysim.scenario.cost.estimate_cost`), set by the loader."""
+    field: FieldSource | None = None
+    """Where a "harmonics" or "polyhedron" field comes from (None for the ellipsoid models)."""
+
+    def gravity_field(self) -> GravityModel:
+        """The scenario's gravity field for its body (a real field is built once, cached).
+
+        Returns
+        -------
+        GravityModel
+            The model named by ``gravity``.
+        """
+        if self.field is not None:
+            return real_field(self.field, self.body)
+        return gravity_model(self.gravity, self.body)
 
 
 __all__ = [

@@ -4,11 +4,15 @@ each checked key by key (problems collected, never raised) and built into its sp
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..physics.body import CATALOGUE, Ellipsoid
+from ..physics.constants import G_M3_KG_S2
+from ..physics.fields import REAL_FIELD_MODELS, FieldSource, inspect_source
+from ..physics.polyhedron import MeshError
 from ..physics.propagate import normalized_to_si
 from .keys import ARRAYS, TABLES
 from .model import OrbiterSpec, ProbeSpec
@@ -19,8 +23,10 @@ FLATTEST_C_OVER_A = 0.01
 """Smallest c/a of a body (a thinner ellipsoid is a plate, not a small body)."""
 
 
-def body_from_table(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str]:
-    """The body (None if invalid) and the gravity model name.
+def body_from_table(
+    raw: Any, problems: Problems, base_dir: str | None = None
+) -> tuple[Ellipsoid | None, str, FieldSource | None]:
+    """The body (None if invalid), the gravity model name and, for a real field, its source.
 
     Parameters
     ----------
@@ -28,31 +34,47 @@ def body_from_table(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str
         The raw [body] table (None: missing).
     problems : Problems
         Gets one message per problem (missing table, bad key, unordered or too flat
-        semi-axes).
+        semi-axes, density and GM both or neither, a field file that cannot be used).
+    base_dir : str, optional
+        The scenario file's directory (field files are relative to it; None: the
+        current directory).
 
     Returns
     -------
     body : Ellipsoid or None
-        SI units; a catalogue body with the given keys overriding it.
+        SI units; a catalogue body with the given keys overriding it. With gm_m3_s2 (or a
+        harmonics file's GM) the density is the one that gives that GM.
     gravity : str
         The gravity model name (default "c20c22").
+    field : FieldSource or None
+        The inspected source of a "harmonics" or "polyhedron" field.
     """
     if raw is None:
         problems.add("body", "missing required table [body]")
-        return None, "c20c22"
+        return None, "c20c22", None
     if not isinstance(raw, dict):
         problems.add("body", f"expected a table, got {show(raw)}")
-        return None, "c20c22"
+        return None, "c20c22", None
     spec = TABLES["body"]
     vals = table(raw, spec, "body", problems, required="catalogue" not in raw)
     gravity = vals["gravity"] or "c20c22"
     if any(vals[k] is None and k in raw for k in spec):
-        return None, gravity
+        return None, gravity, None
+    field = _field_source(vals, gravity, raw, problems, base_dir)
+    if field is False:
+        return None, gravity, None
     base = CATALOGUE.get(vals["catalogue"]) if vals["catalogue"] else None
-    if base is None and any(
-        vals[k] is None for k in ("semi_axes_km", "density_g_cm3", "spin_period_h")
-    ):
-        return None, gravity
+    file_gm = field.file_gm_m3_s2 if field is not None else None
+    if "density_g_cm3" in raw and "gm_m3_s2" in raw:
+        problems.add("body.gm_m3_s2", "give density_g_cm3 or gm_m3_s2, not both")
+        return None, gravity, None
+    has_mass = "density_g_cm3" in raw or "gm_m3_s2" in raw or file_gm is not None
+    if base is None and not has_mass:
+        problems.add("body.density_g_cm3", "missing required key (or give body.gm_m3_s2)")
+    if base is None and any(vals[k] is None for k in ("semi_axes_km", "spin_period_h")):
+        return None, gravity, None
+    if base is None and not has_mass:
+        return None, gravity, None
     axes = vals["semi_axes_km"]
     a, b, c = (np.array(axes) * 1e3) if axes else (base.a_m, base.b_m, base.c_m)
     if not a >= b >= c:
@@ -60,18 +82,69 @@ def body_from_table(raw: Any, problems: Problems) -> tuple[Ellipsoid | None, str
             "body.semi_axes_km",
             f"semi-axes must be ordered a >= b >= c (spin about the shortest), got {axes}",
         )
-        return None, gravity
+        return None, gravity, None
     if c < FLATTEST_C_OVER_A * a:
         problems.add(
             "body.semi_axes_km",
             f"c/a = {c / a:.3g} is flatter than {FLATTEST_C_OVER_A:g} (a plate, not a body)",
         )
-        return None, gravity
-    rho = vals["density_g_cm3"] * 1e3 if vals["density_g_cm3"] else base.density_kg_m3
+        return None, gravity, None
+    gm = vals["gm_m3_s2"]
+    if gm is not None and file_gm is not None and abs(gm - file_gm) > 1e-9 * file_gm:
+        problems.add(
+            "body.gm_m3_s2",
+            f"{gm:g} differs from the GM {file_gm:g} of {vals['harmonics_file']}; omit it "
+            "(the file's is used)",
+        )
+        return None, gravity, None
+    gm = gm if gm is not None else (file_gm if "density_g_cm3" not in raw else None)
+    volume = 4.0 / 3.0 * math.pi * a * b * c
+    if gm is not None:
+        rho = gm / (G_M3_KG_S2 * volume)
+    else:
+        rho = vals["density_g_cm3"] * 1e3 if vals["density_g_cm3"] else base.density_kg_m3
     per = vals["spin_period_h"] * 3600.0 if vals["spin_period_h"] else base.spin_period_s
-    return Ellipsoid(
+    body = Ellipsoid(
         vals["catalogue"] or "body", float(a), float(b), float(c), float(rho), float(per)
-    ), gravity
+    )
+    return body, gravity, field
+
+
+def _field_source(vals, gravity, raw, problems, base_dir) -> FieldSource | None | bool:
+    """The inspected FieldSource of a real field; None for the ellipsoid models; False if
+    a problem was reported."""
+    files = {k: vals[k] for k in ("shape_file", "harmonics_file") if vals[k] is not None}
+    if gravity not in REAL_FIELD_MODELS:
+        for k in (*files, *(["harmonics_degree"] if "harmonics_degree" in raw else [])):
+            problems.add(
+                f"body.{k}", f'only with gravity = "harmonics" or "polyhedron" (got "{gravity}")'
+            )
+        return False if files or "harmonics_degree" in raw else None
+    if gravity == "polyhedron" and "shape_file" not in files:
+        problems.add("body.shape_file", 'missing: gravity = "polyhedron" needs a mesh')
+        return False
+    if gravity == "polyhedron" and "harmonics_file" in files:
+        problems.add("body.harmonics_file", 'not with gravity = "polyhedron"')
+        return False
+    root = Path(base_dir) if base_dir else Path.cwd()
+    paths = {}
+    for k, name in files.items():
+        p = (root / name).resolve()
+        if not p.is_file():
+            problems.add(f"body.{k}", f"no such file: {name!r} (looked for {p})")
+            return False
+        paths[k] = str(p)
+    source = FieldSource(
+        gravity, paths.get("shape_file"), paths.get("harmonics_file"), vals["harmonics_degree"]
+    )
+    try:
+        return inspect_source(source)
+    except ValueError as exc:  # HarmonicsFileError, MeshError: they name the file
+        key = "shape_file" if isinstance(exc, MeshError) else "harmonics_file"
+        if "degree" in str(exc) and "above" in str(exc):
+            key = "harmonics_degree"
+        problems.add(f"body.{key}", str(exc))
+        return False
 
 
 def orbiters_from_tables(

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from relaysim.physics.body import Ellipsoid
-from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import two_way_light_time
 from relaysim.physics.propagate import osculating_period_s, propagate
 from relaysim.physics.surface import site_from_latlon
@@ -104,7 +103,7 @@ def pass_geometry(
     sc = bundled_scenario(PASS_SCENARIO, scenarios_dir)
     body, y0 = sc.body, sc.orbiters[0].state0_array
     period = osculating_period_s(y0, body)
-    traj = propagate("orbiter", body, gravity_model(sc.gravity, body), y0, 1.2 * period)
+    traj = propagate("orbiter", body, sc.gravity_field(), y0, 1.2 * period)
     t = np.arange(0.0, period, step_s)
     r = traj.position(t)
     lat = np.arctan2(r[:, 2], np.hypot(r[:, 0], r[:, 1]))

@@ -21,7 +21,6 @@ import numpy as np
 import pandas as pd
 
 from relaysim.network.relay import relay_matrix
-from relaysim.physics.gravity import gravity_model
 from relaysim.physics.propagate import propagate
 from relaysim.physics.surface import site_from_latlon
 from relaysim.physics.windows import find_windows_many
@@ -99,7 +98,7 @@ def ensemble_member(
     s_n = np.asarray(orb.state0_array, dtype=float) / scale
     y0 = (s_n + rel * np.linalg.norm(s_n) * np.asarray(direction)) * scale
     settings = sc.propagation.settings()
-    traj = propagate(orb.name, body, gravity_model(sc.gravity, body), y0, sc.duration_s, settings)
+    traj = propagate(orb.name, body, sc.gravity_field(), y0, sc.duration_s, settings)
     sites = [site_from_latlon(body, p.name, p.lat_rad, p.lon_rad) for p in sc.probes]
     found = find_windows_many(traj, sites, sc.elevation_mask_rad)
     windows = {(orb.name, s.name): w for s, w in zip(sites, found, strict=True)}
