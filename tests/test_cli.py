@@ -77,7 +77,10 @@ def test_every_bundled_scenario_runs_to_completion(path, tmp_path):
         assert not missing, f"{name} lacks {missing}"
     orbit = pd.read_csv(out / "orbit.csv")
     assert (orbit.status == "ok").all()
-    assert (orbit.jacobi_rel_drift < 1e-6).all()
+    if "[sun]" in text:  # not conserved with the Sun's forces: no value to check
+        assert orbit.jacobi_rel_drift.isna().all()
+    else:
+        assert (orbit.jacobi_rel_drift < 1e-6).all()
     vis = pd.read_csv(out / "visibility.csv")
     assert vis.visible_fraction.between(0, 1).all()
     # every bit accounted for at every probe: generated = delivered + held + dropped

@@ -205,23 +205,29 @@ class _SunForce:
             return self.ephemeris.position_m(t_s)
         return self.ephemeris.in_rotating_frame(t_s, self.omega_rad_s)
 
-    def acceleration_xyz(self, t_s: float, x: float, y: float, z: float) -> tuple:
-        """(ax, ay, az) [m/s^2] of one point given as floats [m].
+    def sun_xyz(self, t_s: float) -> tuple[float, float, float]:
+        """:meth:`sun_m` as floats (the integrator's one-point path).
 
         Parameters
         ----------
         t_s : float
             Time [s].
-        x, y, z : float
-            Position [m], frame of integration.
 
         Returns
         -------
         tuple of float
-            The acceleration.
+            (sx, sy, sz) [m].
         """
-        a = self.acceleration(t_s, np.array([[x, y, z]]))[0]
-        return float(a[0]), float(a[1]), float(a[2])
+        eph = self.ephemeris
+        if eph.fixed_m is not None:
+            sx, sy, sz = eph.fixed_m
+        else:
+            sx, sy, sz = (float(v) for v in eph.position_m(t_s))
+        if self.omega_rad_s == 0.0:
+            return sx, sy, sz
+        th = -self.omega_rad_s * t_s
+        c, sn = math.cos(th), math.sin(th)
+        return c * sx - sn * sy, sn * sx + c * sy, sz
 
     def _check(self, names):
         unknown = sorted(set(names) - set(self.parameters))
@@ -245,6 +251,28 @@ class SunThirdBody(_SunForce):
 
     name = "sun"
     parameters = ("sun_scale",)
+
+    def acceleration_xyz(self, t_s: float, x: float, y: float, z: float) -> tuple:
+        """:meth:`acceleration` of one point given as floats [m] (the integrator's path).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        x, y, z : float
+            Position [m], frame of integration.
+
+        Returns
+        -------
+        tuple of float
+            (ax, ay, az) [m/s^2].
+        """
+        sx, sy, sz = self.sun_xyz(t_s)
+        dx, dy, dz = x - sx, y - sy, z - sz
+        d3 = math.sqrt(dx * dx + dy * dy + dz * dz) ** 3
+        s3 = math.sqrt(sx * sx + sy * sy + sz * sz) ** 3
+        mu = self.ephemeris.mu_sun_m3_s2
+        return -mu * (dx / d3 + sx / s3), -mu * (dy / d3 + sy / s3), -mu * (dz / d3 + sz / s3)
 
     def acceleration(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
         """Tidal acceleration (N, 3) [m/s^2] of points r_m (N, 3) [m] at t_s [s].
@@ -337,6 +365,33 @@ class SolarRadiationPressure(_SunForce):
 
     name = "srp"
     parameters = ("srp_scale",)
+
+    def acceleration_xyz(self, t_s: float, x: float, y: float, z: float) -> tuple:
+        """:meth:`acceleration` of one point given as floats [m] (the integrator's path).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        x, y, z : float
+            Position [m], frame of integration.
+
+        Returns
+        -------
+        tuple of float
+            (ax, ay, az) [m/s^2] (0 in the shadow).
+        """
+        sx, sy, sz = self.sun_xyz(t_s)
+        if self.shadow_radius_m is not None:
+            sn = math.sqrt(sx * sx + sy * sy + sz * sz)
+            along = (x * sx + y * sy + z * sz) / sn
+            px, py, pz = x - along * sx / sn, y - along * sy / sn, z - along * sz / sn
+            if along < 0.0 and math.sqrt(px * px + py * py + pz * pz) < self.shadow_radius_m:
+                return 0.0, 0.0, 0.0
+        dx, dy, dz = x - sx, y - sy, z - sz
+        d3 = math.sqrt(dx * dx + dy * dy + dz * dz) ** 3
+        k = self.cr * self.area_m2 / self.mass_kg * P1_N_M2 * AU_M**2 / d3
+        return k * dx, k * dy, k * dz
 
     def __init__(self, ephemeris, area_m2, mass_kg, cr=1.0, shadow_radius_m=None, omega_rad_s=0.0):
         super().__init__(ephemeris, omega_rad_s)

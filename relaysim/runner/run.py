@@ -8,6 +8,7 @@ renamed into place at the end (:mod:`relaysim.runner.staging`), so a directory w
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -20,6 +21,7 @@ from pathlib import Path
 
 from ..output.summary import Summary
 from ..output.tables import TABLE_FORMATS, markdown, orbit_frame
+from ..physics.dynamics import Dynamics
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
@@ -27,7 +29,7 @@ from ..physics.workers import map_tasks
 from ..scenario.model import Scenario
 from .outdir import OutputWriteError, check_output_dir
 from .result import RunResult, RunState
-from .stages import SKIPPED, STAGES, field_notes, per_orbiter_in_workers
+from .stages import SKIPPED, STAGES, field_notes, force_notes, per_orbiter_in_workers
 from .staging import clean_stale, install, new_staging
 
 
@@ -36,9 +38,13 @@ def _propagate_one(scenario: Scenario, orbiter) -> tuple[Trajectory, OrbitStats]
     body = scenario.body
     grav = scenario.gravity_field()
     settings = scenario.propagation.settings()
-    tr = propagate(orbiter.name, body, grav, orbiter.state0_array, scenario.duration_s, settings)
+    dyn = scenario.dynamics()  # the field, or the field and the Sun's forces
+    tr = propagate(orbiter.name, body, dyn, orbiter.state0_array, scenario.duration_s, settings)
     period = scenario.period_s or scenario.duration_s
-    return tr, orbit_statistics(tr, body, grav, period, scenario.propagation.sample_step_s)
+    stats = orbit_statistics(tr, body, grav, period, scenario.propagation.sample_step_s)
+    if isinstance(dyn, Dynamics):  # the Sun's forces: no Jacobi integral (NaN, see notes)
+        stats = dataclasses.replace(stats, jacobi_rel_drift=math.nan)
+    return tr, stats
 
 
 def propagate_all(
@@ -120,6 +126,7 @@ def run_scenario(
         trajs, stats = propagate_all(scenario, on_orbiter=lambda n: start(f"propagate {n}"))
         state = RunState(scenario, trajs, stats, scenario.plots if plots is None else plots)
         state.notes.extend(field_notes(scenario, trajs))
+        state.notes.extend(force_notes(scenario, trajs))
         state.timings_s["propagation"] = time.perf_counter() - t0
         result = run_stages(state, on_stage=start)
         bar.update(bar.total - bar.n)

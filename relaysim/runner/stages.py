@@ -91,6 +91,57 @@ def field_notes(scenario, trajectories) -> list[str]:
     return notes
 
 
+FORCE_SAMPLES = 400
+"""Trajectory nodes (at most) at which each force's peak magnitude is sampled."""
+
+
+def force_notes(scenario, trajectories) -> list[str]:
+    """Summary notes on the Sun's forces: per orbiter, each force's peak magnitude along
+    the orbit (sampled at up to FORCE_SAMPLES of the integrator's steps) beside the
+    body's field, so that a user sees when the Sun dominates; and that orbit.csv has no
+    Jacobi drift then (the Sun's forces do not conserve the integral).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    trajectories : dict of str to Trajectory
+        The propagated orbiters.
+
+    Returns
+    -------
+    list of str
+        Notes (none without [sun]).
+    """
+    import numpy as np
+
+    from ..physics.forces import GravityForce
+
+    if scenario.sun is None:
+        return []
+    forces = [GravityForce(scenario.gravity_field()), *scenario.sun.forces(scenario.body)]
+    notes = []
+    for name, tr in trajectories.items():
+        k = np.unique(np.linspace(0, len(tr.t_nodes_s) - 1, FORCE_SAMPLES).astype(int))
+        t, r = tr.t_nodes_s[k], tr.y_nodes[k, :3]
+        peaks = []
+        for f in forces:
+            mags = [
+                np.linalg.norm(f.acceleration(float(ti), ri[None])[0])
+                for ti, ri in zip(t, r, strict=True)
+            ]
+            peaks.append((f.name, float(np.max(mags))))
+        field = peaks[0][1]
+        parts = [f"{n} {p:.3g} m/s^2" + ("" if i == 0 else f" ({p / field:.2g} of the field)")
+                 for i, (n, p) in enumerate(peaks)]  # fmt: skip
+        notes.append(f"forces on {name!r} (peak along the orbit): " + ", ".join(parts))
+    notes.append(
+        "with the Sun's forces the Jacobi integral is not conserved: orbit.csv's "
+        "jacobi_rel_drift is empty (NaN)"
+    )
+    return notes
+
+
 def _windows_of(traj, sites, mask_rad, body):
     """One orbiter's windows of every site and their statistics (a visibility task)."""
     found = find_windows_many(traj, sites, mask_rad)
@@ -306,5 +357,5 @@ def stage_network(result: RunState) -> None:
 
 STAGES = [stage_visibility, stage_network, stage_ranging]
 
-__all__ = ["SKIPPED", "STAGES", "field_notes", "per_orbiter_in_workers", "stage_visibility",
-           "stage_network", "stage_ranging"]  # fmt: skip
+__all__ = ["SKIPPED", "STAGES", "field_notes", "force_notes", "per_orbiter_in_workers",
+           "stage_visibility", "stage_network", "stage_ranging"]  # fmt: skip

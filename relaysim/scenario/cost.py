@@ -72,6 +72,9 @@ FEV_COST_S = {"point": 0.5e-6, "c20c22": 1.2e-6, "ellipsoid": 120e-6}
 """One gravity evaluation [s], by gravity model (unknown models: the slowest)."""
 HARMONICS_FEV_S_PER_TERM = (2e-8, 3e-6)
 """One harmonics evaluation per (degree + 2)^2 [s]: the compiled kernel, the numpy path."""
+SUN_FORCE_FEV_S = 8e-6
+"""One evaluation of one of the Sun's forces with the sum of forces around it [s]
+(measured ~6 us: the scalar path and the per-force call)."""
 POLYHEDRON_FEV_S_PER_FACET = 5e-7
 """One polyhedron evaluation per facet [s] (vectorised over edges and faces)."""
 HARMONICS_DERIVATION_S_PER_NODE = 1.5e-6
@@ -267,15 +270,17 @@ def fev_cost_s(sc) -> float:
     -------
     float
         By model: the ellipsoid models' constants, harmonics by (degree + 2)^2 (compiled
-        with numba, else numpy), the polyhedron by its facets.
+        with numba, else numpy), the polyhedron by its facets; plus each of the Sun's
+        forces.
     """
+    sun = SUN_FORCE_FEV_S * len(sc.sun.forces(sc.body)) if sc.sun is not None else 0.0
     f = sc.field
     if f is None:
-        return FEV_COST_S.get(sc.gravity, max(FEV_COST_S.values()))
+        return FEV_COST_S.get(sc.gravity, max(FEV_COST_S.values())) + sun
     if f.model == "polyhedron":
-        return POLYHEDRON_FEV_S_PER_FACET * f.facets
+        return POLYHEDRON_FEV_S_PER_FACET * f.facets + sun
     compiled, numpy = HARMONICS_FEV_S_PER_TERM
-    return (compiled if numba_available() else numpy) * (f.field_degree + 2) ** 2
+    return (compiled if numba_available() else numpy) * (f.field_degree + 2) ** 2 + sun
 
 
 def field_setup_s(sc) -> float:

@@ -401,6 +401,31 @@ OUTPUT = {
     ),
 }
 
+SUN = {
+    "distance_km": Key(
+        "float",
+        None,
+        "a fixed Sun distance from the body [km] (seed 002: 218.155e6), along +x of the "
+        "inertial frame (the body frame at t = 0); or give a_au",
+        (1e6, 1e11),
+        why="from inside Mercury's orbit to far beyond the Kuiper belt",
+    ),
+    "a_au": Key("float", None, "the body's heliocentric semi-major axis [AU]", (0.05, 500.0)),
+    "e": Key("float", 0.0, "its eccentricity", (0.0, 0.99)),
+    "i_deg": Key("float", 0.0, "its inclination to the frame's xy plane [deg]", (0.0, 180.0)),
+    "raan_deg": Key("float", 0.0, "its ascending node [deg]", (-360.0, 360.0)),
+    "argp_deg": Key("float", 0.0, "its argument of perihelion [deg]", (-360.0, 360.0)),
+    "m0_deg": Key("float", 0.0, "its mean anomaly at t = 0 [deg]", (-360.0, 360.0)),
+    "third_body": Key("bool", True, "the Sun's tidal pull acts on the orbiters"),
+}
+
+SRP = {
+    "area_m2": Key("float", REQUIRED, "spacecraft cross-section [m^2]", (1e-4, 1e4)),
+    "mass_kg": Key("float", REQUIRED, "spacecraft mass [kg]", (1e-3, 1e6)),
+    "cr": Key("float", 1.0, "reflectivity coefficient Cr (1: absorbing, 2: a mirror)", (0.0, 2.0)),
+    "shadow": Key("bool", True, "the body's cylindrical shadow (radius a) switches SRP off"),
+}
+
 TABLES: dict[str, dict[str, Key]] = {
     "body": BODY,
     "probe_layout": PROBE_LAYOUT,
@@ -410,6 +435,8 @@ TABLES: dict[str, dict[str, Key]] = {
     "earth": EARTH,
     "ranging": RANGING,
     "propagation": PROPAGATION,
+    "sun": SUN,
+    "srp": SRP,
     "output": OUTPUT,
 }
 """Plain tables of the scenario file, by name."""

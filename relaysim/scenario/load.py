@@ -19,6 +19,7 @@ from typing import IO, Any
 from ..network.ranging import RangingConfig
 from ..output.tables import parquet_available
 from ..physics.propagate import osculating_period_s
+from ..physics.sun import AU_M, SunEphemeris
 from .cost import cost_problems, estimate_cost
 from .keys import (
     DURATION_KEYS,
@@ -31,6 +32,7 @@ from .model import (
     PropagationSpec,
     RelaySpec,
     Scenario,
+    SunSpec,
     TrafficSpec,
 )
 from .names import scenario_name_problem
@@ -188,6 +190,7 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
             f"an orbiter fix needs {rg['min_anchors']} anchors but the scenario has "
             f"{len(probes)} probe(s); lower it or set ranging.orbiter_fixes = false",
         )
+    sun = _sun(raw, tables, problems)
     if tables["output"]["format"] == "parquet" and not parquet_available():
         problems.add(
             "output.format",
@@ -198,11 +201,53 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
         return None
     duration = (duration_key, float(duration_s), float(top[duration_key]), period_s)
     sc = _assemble(raw, top, tables, (source, name), duration, body, gravity, orbiters, probes)
-    sc = dataclasses.replace(sc, field=field)
+    sc = dataclasses.replace(sc, field=field, sun=sun)
     est = estimate_cost(sc)
     for key, message in cost_problems(sc, est):
         problems.add(key, message)
     return None if problems else dataclasses.replace(sc, cost=est)
+
+
+def _sun(raw, tables, problems: Problems) -> SunSpec | None:
+    """The Sun from [sun] and [srp] (None without them); problems for what does not fit:
+    both or neither of distance_km and a_au, [srp] without [sun]."""
+    if "srp" in raw and "sun" not in raw:
+        problems.add("srp", "radiation pressure needs the Sun: add a [sun] table")
+        return None
+    if "sun" not in raw or not isinstance(raw["sun"], dict):
+        return None  # (not a table: already a problem)
+    if "srp" in raw and not isinstance(raw["srp"], dict):
+        return None
+    sn = tables["sun"]
+    given = [k for k in ("distance_km", "a_au") if k in raw["sun"]]
+    if len(given) != 1:
+        problems.add(
+            "sun.distance_km", "give the Sun's distance_km or the body's a_au (one of them)"
+        )
+        return None
+    if sn[given[0]] is None:
+        return None
+    if given == ["distance_km"]:
+        extra = [k for k in ("e", "i_deg", "raan_deg", "argp_deg", "m0_deg") if k in raw["sun"]]
+        if extra:
+            problems.add(f"sun.{extra[0]}", "orbital elements only with a_au (not distance_km)")
+            return None
+        eph = SunEphemeris.fixed(sn["distance_km"] * 1e3)
+    else:
+        rad = math.radians
+        eph = SunEphemeris(sn["a_au"] * AU_M, sn["e"], rad(sn["i_deg"]), rad(sn["raan_deg"]),
+                           rad(sn["argp_deg"]), rad(sn["m0_deg"]))  # fmt: skip
+    sr = tables["srp"] if "srp" in raw else None
+    if sr is not None and (sr["area_m2"] is None or sr["mass_kg"] is None):
+        return None
+    return SunSpec(
+        eph,
+        third_body=bool(sn["third_body"]),
+        srp_area_m2=sr["area_m2"] if sr else None,
+        srp_mass_kg=sr["mass_kg"] if sr else None,
+        srp_cr=sr["cr"] if sr else 1.0,
+        srp_shadow=bool(sr["shadow"]) if sr else True,
+    )
 
 
 def _scenario_name(given: str | None, in_file: bool, source: str, problems: Problems) -> str:

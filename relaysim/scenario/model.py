@@ -13,9 +13,12 @@ import numpy as np
 
 from ..network.ranging import RangingConfig
 from ..physics.body import Ellipsoid
+from ..physics.dynamics import Dynamics
 from ..physics.fields import FieldSource, real_field
+from ..physics.forces import GravityForce
 from ..physics.gravity import GravityModel, gravity_model
 from ..physics.propagate import PropagationSettings
+from ..physics.sun import SolarRadiationPressure, SunEphemeris, SunThirdBody
 
 if TYPE_CHECKING:
     from .cost import CostEstimate
@@ -108,6 +111,52 @@ class RelaySpec:
     link_rate_bps: float
     matrix: bool
     scheduling: str
+
+
+@dataclass(frozen=True)
+class SunSpec:
+    """The Sun ([sun] and [srp] tables): where it is and which of its forces act.
+
+    Parameters
+    ----------
+    ephemeris : SunEphemeris
+        The Sun relative to the body (inertial frame).
+    third_body : bool
+        Its tidal pull acts.
+    srp_area_m2, srp_mass_kg, srp_cr : float or None
+        Cannonball radiation pressure (None: no [srp] table).
+    srp_shadow : bool
+        The body's cylindrical shadow (radius a) switches it off.
+    """
+
+    ephemeris: SunEphemeris
+    third_body: bool = True
+    srp_area_m2: float | None = None
+    srp_mass_kg: float | None = None
+    srp_cr: float = 1.0
+    srp_shadow: bool = True
+
+    def forces(self, body: Ellipsoid) -> list:
+        """The force models in the body's rotating frame.
+
+        Parameters
+        ----------
+        body : Ellipsoid
+            The body (spin rate; a for the shadow).
+
+        Returns
+        -------
+        list
+            SunThirdBody and/or SolarRadiationPressure.
+        """
+        w = body.omega_rad_s
+        out = [SunThirdBody(self.ephemeris, w)] if self.third_body else []
+        if self.srp_area_m2 is not None:
+            shadow = body.a_m if self.srp_shadow else None
+            out.append(SolarRadiationPressure(
+                self.ephemeris, self.srp_area_m2, self.srp_mass_kg, self.srp_cr, shadow, w
+            ))  # fmt: skip
+        return out
 
 
 @dataclass(frozen=True)
@@ -213,6 +262,8 @@ class Scenario:
     field : FieldSource, optional
         Where a "harmonics" or "polyhedron" field comes from (its files, read and checked
         by the loader); None for the ellipsoid models.
+    sun : SunSpec, optional
+        The Sun's tidal pull and radiation pressure ([sun], [srp]); None: none.
     """
 
     name: str
@@ -241,6 +292,22 @@ class Scenario:
     """What the run will cost (:func:`relaysim.scenario.cost.estimate_cost`), set by the loader."""
     field: FieldSource | None = None
     """Where a "harmonics" or "polyhedron" field comes from (None for the ellipsoid models)."""
+    sun: SunSpec | None = None
+    """The Sun's forces (None: the body's field alone)."""
+
+    def dynamics(self):
+        """The orbiters' equations of motion: the field alone, or with the Sun's forces.
+
+        Returns
+        -------
+        GravityModel or Dynamics
+            What :func:`relaysim.physics.propagate.propagate` takes.
+        """
+        field = self.gravity_field()
+        if self.sun is None or not self.sun.forces(self.body):
+            return field
+        forces = [GravityForce(field), *self.sun.forces(self.body)]
+        return Dynamics(forces, self.body.omega_rad_s)
 
     def gravity_field(self) -> GravityModel:
         """The scenario's gravity field for its body (a real field is built once, cached).
@@ -257,6 +324,7 @@ class Scenario:
 
 __all__ = [
     "Scenario",
+    "SunSpec",
     "OrbiterSpec",
     "ProbeSpec",
     "TrafficSpec",
