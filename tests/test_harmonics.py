@@ -228,3 +228,28 @@ def test_a_degree_above_the_coefficients_is_refused():
         SphericalHarmonics(f.mu_m3_s2, f.radius_m, f.cbar, f.sbar, degree=21)
     with pytest.raises(ValueError, match="must be > 0"):
         SphericalHarmonics(-1.0, f.radius_m, f.cbar, f.sbar)
+
+
+def test_mascon_harmonics_converge_to_the_sum_of_point_masses():
+    from relaysim.physics.constants import G_M3_KG_S2
+    from relaysim.physics.harmonics_sources import mascon_coefficients
+
+    rng = np.random.default_rng(8)
+    pos = rng.normal(size=(12, 3)) * np.array([6e3, 3e3, 2e3])
+    mass = rng.uniform(1e14, 5e14, 12)
+    radius = float(np.max(np.linalg.norm(pos, axis=1)))  # the Brillouin radius
+    c, s = mascon_coefficients(pos, mass, 20, radius)
+    mu = G_M3_KG_S2 * mass.sum()
+    r = _directions(50, seed=9) * 2.5 * radius
+    d = r[:, None, :] - pos[None, :, :]
+    direct = -G_M3_KG_S2 * np.sum(
+        mass[None, :, None] * d / np.linalg.norm(d, axis=2)[..., None] ** 3, 1
+    )
+    errs = []
+    for degree in (4, 10, 20):
+        h = SphericalHarmonics(mu, radius, c, s, degree=degree)
+        e = np.linalg.norm(h.acceleration(r) - direct, axis=1) / np.linalg.norm(direct, axis=1)
+        errs.append(float(e.max()))
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-7  # ~(1/2.5)^(n+2)
+    with pytest.raises(ValueError, match="masses"):
+        mascon_coefficients(pos, -mass, 4, radius)

@@ -4,6 +4,7 @@
   sigma GM, max degree, max order, normalisation flag, ref. lon, ref. lat``, then lines
   ``n, m, C̄, S̄, sigma C, sigma S``) or a plain CSV with the header ``n,m,C,S`` (fully
   normalised; the reference radius and GM given by the caller).
+- :func:`mascon_coefficients`: a set of point masses, exactly.
 - :func:`ellipsoid_coefficients`: a homogeneous triaxial ellipsoid, to any degree. The
   mass coefficients are volume means of the regular solid harmonics r^n P_nm(sin phi)
   e^(i m lambda), polynomials of degree n in x, y, z; the mean over the ellipsoid is the
@@ -248,6 +249,44 @@ def coefficients_from_points(
     return cbar, sbar
 
 
+def mascon_coefficients(
+    positions_m: np.ndarray, masses_kg: np.ndarray, n_max: int, radius_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fully normalised C̄, S̄ of a set of point masses (mascons), exactly.
+
+    The mass-weighted mean of the regular solid harmonics over the points (the same
+    expression as :func:`coefficients_from_points`, with the masses as the weights).
+
+    Parameters
+    ----------
+    positions_m : ndarray (K, 3)
+        Mascon positions [m], body frame (about the origin of the expansion).
+    masses_kg : ndarray (K,)
+        Their masses [kg], > 0.
+    n_max : int
+        The largest degree.
+    radius_m : float
+        Reference radius R [m].
+
+    Returns
+    -------
+    tuple of ndarray (n_max + 1, n_max + 1)
+        (C̄, S̄); GM is G times the total mass.
+
+    Raises
+    ------
+    ValueError
+        If a mass is not > 0 or the shapes disagree.
+    """
+    m = np.asarray(masses_kg, dtype=float)
+    p = np.asarray(positions_m, dtype=float)
+    if p.shape != (len(m), 3) or not np.all(m > 0):
+        raise ValueError(
+            f"mascons need positions (K, 3) and masses (K,) > 0 (got {p.shape}, {m.shape})"
+        )
+    return coefficients_from_points(p, m, n_max, radius_m)
+
+
 def unit_ball_rule(n_max: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes (K, 3) and weights (K,) on the unit ball, exact for polynomials of degree <= n_max.
 
@@ -311,6 +350,7 @@ __all__ = [
     "HarmonicsFileError",
     "coefficients_from_points",
     "ellipsoid_coefficients",
+    "mascon_coefficients",
     "read_harmonics_file",
     "regular_solid_harmonics",
     "unit_ball_rule",
