@@ -120,3 +120,26 @@ def test_sphere_of_influence():
     # there, along the Sun line, the tidal pull is 2 mu_sun r / d^3 (to ~ r / d)
     tidal = sun.acceleration(0.0, np.array([[r, 0.0, 0.0]]))[0, 0]
     assert tidal == pytest.approx(2 * MU_SUN_M3_S2 * r / D_EROS**3, rel=1e-5)
+
+
+def test_earths_ephemeris_from_erfa_in_the_ecliptic_frame():
+    from relaysim.physics.sun import JD_J2000, earth_from_body_m, earth_heliocentric_ecliptic_m
+
+    # perihelion early January (0.9833 AU in 2000), aphelion early July (1.0167 AU); in the
+    # ecliptic frame Earth stays within ~1e-5 AU of the plane (the frame turn is right)
+    days = np.arange(0.0, 366.0, 0.5)
+    e = earth_heliocentric_ecliptic_m(JD_J2000 + days)
+    d = np.linalg.norm(e, axis=1) / AU_M
+    assert d[:300].min() == pytest.approx(0.98333, abs=1e-4) and days[np.argmin(d[:300])] < 10
+    assert d.max() == pytest.approx(1.01671, abs=1e-4) and 170 < days[np.argmax(d)] < 195
+    assert np.max(np.abs(e[:, 2])) < 1e-5 * AU_M
+    v = np.linalg.norm(np.diff(e, axis=0), axis=1) / (0.5 * 86400.0)
+    assert np.mean(v) == pytest.approx(29_780.0, rel=2e-3)  # m/s, the mean orbital speed
+    # relative to a body on a heliocentric orbit: Earth - body, between the radii' gap and sum
+    eph = SunEphemeris(1.49 * AU_M, 0.36, math.radians(1.4), 0.5, 1.1, 0.0)
+    t = days[:200] * 86400.0
+    rel = earth_from_body_m(t, eph, JD_J2000)
+    body = -eph.position_m(t)
+    np.testing.assert_allclose(rel, e[:200] - body, rtol=1e-12, atol=1e-3)
+    with pytest.raises(ValueError, match="heliocentric orbit"):
+        earth_from_body_m(0.0, FIXED, JD_J2000)

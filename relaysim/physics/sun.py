@@ -179,6 +179,71 @@ class SunEphemeris:
         return out
 
 
+OBLIQUITY_J2000_RAD = math.radians(84381.406 / 3600.0)
+"""Obliquity of the ecliptic at J2000 (IAU 2006) [rad]: ICRS equator -> J2000 ecliptic."""
+
+JD_J2000 = 2451545.0
+"""Julian date of J2000.0 (TDB)."""
+
+
+def earth_heliocentric_ecliptic_m(jd_tdb) -> np.ndarray:
+    """Earth's heliocentric position in the J2000 ecliptic frame [m], from erfa.epv00.
+
+    Parameters
+    ----------
+    jd_tdb : float or ndarray (T,)
+        Julian dates (TDB).
+
+    Returns
+    -------
+    ndarray (3,) or (T, 3)
+        Position [m] (epv00's ICRS-aligned vector turned by the J2000 obliquity).
+    """
+    import erfa
+
+    jd = np.asarray(jd_tdb, dtype=float)
+    pvh, _ = erfa.epv00(np.full(jd.shape, JD_J2000), jd - JD_J2000)
+    p = np.asarray(pvh["p"]) * AU_M  # epv00's pv-vector: fields p [AU], v [AU/d]
+    c, s = math.cos(OBLIQUITY_J2000_RAD), math.sin(OBLIQUITY_J2000_RAD)
+    out = np.empty_like(p)
+    out[..., 0] = p[..., 0]
+    out[..., 1] = c * p[..., 1] + s * p[..., 2]
+    out[..., 2] = -s * p[..., 1] + c * p[..., 2]
+    return out
+
+
+def earth_from_body_m(t_s, ephemeris: SunEphemeris, epoch_jd_tdb: float) -> np.ndarray:
+    """Earth relative to the body at t_s [s] after epoch_jd_tdb, the run's inertial frame.
+
+    The body's Keplerian heliocentric elements (``ephemeris``) are taken in the J2000
+    ecliptic frame; Earth's position comes from erfa.epv00 (for DSN geometry). Earth -
+    body = Earth's heliocentric position + the Sun's position relative to the body.
+
+    Parameters
+    ----------
+    t_s : float or ndarray (T,)
+        Times [s] from the epoch.
+    ephemeris : SunEphemeris
+        The body's heliocentric orbit (not a fixed Sun: Earth needs the orbit).
+    epoch_jd_tdb : float
+        Julian date (TDB) of t = 0.
+
+    Returns
+    -------
+    ndarray (3,) or (T, 3)
+        Position [m].
+
+    Raises
+    ------
+    ValueError
+        For a fixed-Sun ephemeris.
+    """
+    if ephemeris.fixed_m is not None:
+        raise ValueError("Earth's position needs the body's heliocentric orbit, not a fixed Sun")
+    t = np.asarray(t_s, dtype=float)
+    return earth_heliocentric_ecliptic_m(epoch_jd_tdb + t / 86400.0) + ephemeris.position_m(t)
+
+
 class _SunForce:
     """Common part: the Sun's position in the frame of integration at t."""
 
@@ -487,6 +552,10 @@ class SolarRadiationPressure(_SunForce):
 
 __all__ = [
     "AU_M",
+    "JD_J2000",
+    "OBLIQUITY_J2000_RAD",
+    "earth_from_body_m",
+    "earth_heliocentric_ecliptic_m",
     "MU_SUN_M3_S2",
     "P1_N_M2",
     "SOLAR_FLUX_1AU_W_M2",
