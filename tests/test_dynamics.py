@@ -196,8 +196,9 @@ def test_propagate_accepts_a_dynamics_and_checks_its_frame():
     b = propagate("o", body, Dynamics([GravityForce(field)], body.omega_rad_s), y0, 3.0e4)
     t = np.linspace(0.0, 3.0e4, 7)
     np.testing.assert_array_equal(a.state(t), b.state(t))
-    with pytest.raises(ValueError, match="spins at 0.0 rad/s"):
-        propagate("o", body, Dynamics([GravityForce(field)], 0.0), y0, 3.0e4)
+    w2 = 2.0 * body.omega_rad_s  # neither the body's rate nor 0 (inertial, test_inertial)
+    with pytest.raises(ValueError, match=f"spins at {w2} rad/s"):
+        propagate("o", body, Dynamics([GravityForce(field)], w2), y0, 3.0e4)
 
 
 class _LinearInTime:

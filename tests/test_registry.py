@@ -13,7 +13,7 @@ from relaysim.physics.body import CATALOGUE, catalogue_body
 from relaysim.physics.fields import GRAVITY_CHOICES
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import TIME_TAGS, time_tag_offset_s
-from relaysim.physics.propagate import INTEGRATORS, PropagationSettings, propagate
+from relaysim.physics.propagate import FRAMES, INTEGRATORS, PropagationSettings, propagate
 from relaysim.physics.registry import UnknownNameError, lookup
 from relaysim.scenario.keys import ARRAYS, TABLES, TOP
 
@@ -28,6 +28,7 @@ REGISTRY_OF_KEY = {
     "ranging.time_tag": TIME_TAGS,
     "ranging.fix_method": FIX_METHODS,
     "propagation.method": INTEGRATORS,
+    "propagation.frame": FRAMES,
     "output.format": TABLE_FORMATS,
 }
 

@@ -14,6 +14,7 @@ every method takes the time.
 
 from __future__ import annotations
 
+import math
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -213,4 +214,112 @@ class GravityForce:
         return self.field.acceleration_xyz(x, y, z)
 
 
-__all__ = ["ForceModel", "GravityForce"]
+class BodyFixedForce:
+    """A body-fixed force model (a field) seen from the inertial frame.
+
+    The frame of integration is the body frame at t = 0; the body turns at omega about
+    +z, so a(t, r) = R(omega t) a_body(t, R(-omega t) r), and the Jacobian is
+    R G R^T.
+
+    Parameters
+    ----------
+    force : ForceModel
+        The force in the body frame (e.g. :class:`GravityForce`).
+    omega_rad_s : float
+        The body's spin rate [rad/s].
+    """
+
+    def __init__(self, force, omega_rad_s: float):
+        self.force = force
+        self.omega_rad_s = float(omega_rad_s)
+        self.name = force.name
+        self.parameters = force.parameters
+        self.time_dependent = True
+
+    def _rot(self, t_s: float) -> np.ndarray:
+        th = self.omega_rad_s * t_s
+        c, s = np.cos(th), np.sin(th)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def acceleration(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
+        """Inertial-frame acceleration (N, 3) [m/s^2] of points r_m (N, 3) [m] at t_s.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        r_m : ndarray (N, 3)
+            Inertial positions [m].
+
+        Returns
+        -------
+        ndarray (N, 3)
+            The acceleration.
+        """
+        rot = self._rot(t_s)
+        r = np.atleast_2d(np.asarray(r_m, dtype=float))
+        return self.force.acceleration(t_s, r @ rot) @ rot.T
+
+    def gradient(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
+        """R G R^T (N, 3, 3) [1/s^2].
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        r_m : ndarray (N, 3)
+            Inertial positions [m].
+
+        Returns
+        -------
+        ndarray (N, 3, 3)
+            The Jacobian.
+        """
+        rot = self._rot(t_s)
+        r = np.atleast_2d(np.asarray(r_m, dtype=float))
+        return rot @ self.force.gradient(t_s, r @ rot) @ rot.T
+
+    def partials(self, t_s: float, r_m: np.ndarray, names: tuple[str, ...]) -> dict:
+        """The body-frame partials turned into the inertial frame.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        r_m : ndarray (N, 3)
+            Inertial positions [m].
+        names : tuple of str
+            Parameter names of the wrapped force.
+
+        Returns
+        -------
+        dict of str to ndarray (N, 3)
+            Name -> d a / d p.
+        """
+        rot = self._rot(t_s)
+        r = np.atleast_2d(np.asarray(r_m, dtype=float))
+        return {k: v @ rot.T for k, v in self.force.partials(t_s, r @ rot, names).items()}
+
+    def acceleration_xyz(self, t_s: float, x: float, y: float, z: float) -> tuple:
+        """One point given as floats [m] (the integrator's path).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        x, y, z : float
+            Inertial position [m].
+
+        Returns
+        -------
+        tuple of float
+            (ax, ay, az) [m/s^2].
+        """
+        th = self.omega_rad_s * t_s
+        c, s = math.cos(th), math.sin(th)
+        bx, by = c * x + s * y, -s * x + c * y
+        ax, ay, az = self.force.acceleration_xyz(t_s, bx, by, z)
+        return c * ax - s * ay, s * ax + c * ay, az
+
+
+__all__ = ["BodyFixedForce", "ForceModel", "GravityForce"]

@@ -145,8 +145,11 @@ def propagate(
     """Propagate a rotating-frame SI state (6,) for duration_s; returns a :class:`Trajectory`.
 
     ``gravity`` is the body's field (the one force) or the whole :class:`Dynamics`, whose
-    frame must spin with the body. ``settings.method`` picks the integrator from
-    :data:`INTEGRATORS`.
+    frame spins with the body, or is inertial (omega 0: the body frame at t = 0, with the
+    body's field as a :class:`~relaysim.physics.forces.BodyFixedForce`); an inertial
+    integration is returned in the body frame like the others (nodes turned into it, a
+    quintic Hermite interpolant on them; impact tested in the body frame).
+    ``settings.method`` picks the integrator from :data:`INTEGRATORS`.
 
     Parameters
     ----------
@@ -189,12 +192,18 @@ def propagate(
         if bad:
             return Trajectory(name, w, 0.0, 0.0, status, why, np.array([0.0]), y0[None, :].copy())
     dynamics = gravity if isinstance(gravity, Dynamics) else Dynamics([GravityForce(gravity)], w)
-    if dynamics.omega_rad_s != w:
+    inertial = dynamics.omega_rad_s == 0.0 and w != 0.0
+    if dynamics.omega_rad_s != w and not inertial:
         raise ValueError(
-            f"the dynamics' frame spins at {dynamics.omega_rad_s} rad/s, the body at {w} rad/s"
+            f"the dynamics' frame spins at {dynamics.omega_rad_s} rad/s, the body at {w} rad/s "
+            "(or 0: the inertial frame)"
         )
-    p = _Problem(body, dynamics, r_esc)
+    p = _Problem(body, dynamics, r_esc, spin=w if inertial else 0.0)
+    if inertial:  # the body frame at t = 0: the same position, v + omega x r
+        y0 = np.concatenate([y0[:3], y0[3:] + np.cross([0.0, 0.0, w], y0[:3])])
     out = integrate(p, y0, float(duration_s), settings)
+    if inertial:
+        out = _to_body_frame(out, p, w)
     t_event, kind = out.t_event, out.event
     if out.failed:
         status, msg = "failed", f"integrator failed: {out.message}"
@@ -209,11 +218,32 @@ def propagate(
     )
 
 
+def _to_body_frame(out: _Integration, p: _Problem, w: float) -> _Integration:
+    """An inertial integration's nodes in the body frame, with a quintic Hermite
+    interpolant on them: r' = R r, v' = R v - w x r', a' = R a - 2 w x v' - w x (w x r'),
+    R the rotation by -w t."""
+    t, y = out.t, out.y
+    a_in = p.accelerations(t, y)
+    c, s = np.cos(w * t), np.sin(w * t)
+
+    def turn(v):  # R(-w t) v, row by row
+        return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]], 1)
+
+    omega = np.array([0.0, 0.0, w])
+    r = turn(y[:, :3])
+    v = turn(y[:, 3:]) - np.cross(omega, r)
+    a = turn(a_in) - 2.0 * np.cross(omega, v) - np.cross(omega, np.cross(omega, r))
+    y_rot = np.hstack([r, v])
+    return _Integration(t, y_rot, QuinticHermite(t, y_rot, a), out.nfev, out.event,
+                        out.t_event, out.failed, out.message)  # fmt: skip
+
+
 class _Problem:
     """The right-hand side and the terminal event functions of one propagation."""
 
-    def __init__(self, body: Ellipsoid, dynamics: Dynamics, r_esc_m: float):
+    def __init__(self, body: Ellipsoid, dynamics: Dynamics, r_esc_m: float, spin: float = 0.0):
         self.body, self.dynamics, self.r_esc2 = body, dynamics, r_esc_m * r_esc_m
+        self.spin = spin  # inertial integration: the body turns at spin under the states
         self.inv_axes2 = 1.0 / body.semi_axes_m**2
         self.nfev = 0
         f = dynamics.rhs
@@ -230,11 +260,16 @@ class _Problem:
             return self.dynamics.acceleration(0.0, y)
         return np.vstack([self.dynamics.acceleration(ti, yi) for ti, yi in zip(t, y, strict=True)])
 
-    def impact(self, y) -> float:
-        """x^2/a^2 + y^2/b^2 + z^2/c^2 - 1: crosses zero downward at the surface."""
-        return float(np.dot(np.asarray(y[:3]) ** 2, self.inv_axes2)) - 1.0
+    def impact(self, y, t: float = 0.0) -> float:
+        """x^2/a^2 + y^2/b^2 + z^2/c^2 - 1 in the body frame (the state turned by -spin t
+        for an inertial integration): crosses zero downward at the surface."""
+        r = np.asarray(y[:3], dtype=float)
+        if self.spin:
+            c, s = math.cos(self.spin * t), math.sin(self.spin * t)
+            r = np.array([c * r[0] + s * r[1], -s * r[0] + c * r[1], r[2]])
+        return float(np.dot(r**2, self.inv_axes2)) - 1.0
 
-    def escape(self, y) -> float:
+    def escape(self, y, t: float = 0.0) -> float:
         """|r|^2 - r_esc^2: crosses zero upward at the escape sphere."""
         return float(np.dot(y[:3], y[:3])) - self.r_esc2
 
@@ -269,7 +304,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
             return 0
         ts.append(t)
         ys.append(y.copy())
-        if p.impact(y) <= 0.0:
+        if p.impact(y, t) <= 0.0:
             hit["event"] = "impact"
             return -1
         if p.escape(y) >= 0.0:
@@ -292,7 +327,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
     t_event = None
     if event:
         fn = p.impact if event == "impact" else p.escape
-        t_event = brentq(lambda s: fn(interp(np.array([s]))[0]), t[-2], t[-1], xtol=1e-6)
+        t_event = brentq(lambda s: fn(interp(np.array([s]))[0], s), t[-2], t[-1], xtol=1e-6)
         y_end = interp(np.array([t_event]))
         t, y = np.append(t[:-1], t_event), np.vstack([y[:-1], y_end])
         interp = QuinticHermite(t, y, p.accelerations(t, y))
@@ -303,8 +338,8 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
 def _integrate_solve_ivp(p: _Problem, y0, t_end, settings) -> _Integration:
     """scipy.integrate.solve_ivp's DOP853 with its 7th-order dense output (slower)."""
 
-    def impact(_t, y):
-        return p.impact(y)
+    def impact(t, y):
+        return p.impact(y, t)
 
     impact.terminal = True
     impact.direction = -1
@@ -328,6 +363,12 @@ def _integrate_solve_ivp(p: _Problem, y0, t_end, settings) -> _Integration:
                         sol.status < 0, sol.message)  # fmt: skip
 
 
+FRAMES = {
+    "rotating": "the body-fixed frame, spinning at omega (Coriolis and centrifugal terms)",
+    "inertial": "the body frame at t = 0, not spinning (the body's field turned with it)",
+}
+"""Frames of integration (``propagation.frame``); both give body-frame trajectories."""
+
 INTEGRATORS = {
     "dop853": _integrate_fortran,
     "dop853-dense": _integrate_solve_ivp,
@@ -338,6 +379,7 @@ dense output (the cross-check)."""
 
 
 __all__ = [
+    "FRAMES",
     "INTEGRATORS",
     "PropagationSettings",
     "propagate",

@@ -21,7 +21,6 @@ from pathlib import Path
 
 from ..output.summary import Summary
 from ..output.tables import TABLE_FORMATS, markdown, orbit_frame
-from ..physics.dynamics import Dynamics
 from ..physics.orbit_stats import OrbitStats, orbit_statistics
 from ..physics.propagate import propagate
 from ..physics.trajectory import Trajectory
@@ -42,7 +41,7 @@ def _propagate_one(scenario: Scenario, orbiter) -> tuple[Trajectory, OrbitStats]
     tr = propagate(orbiter.name, body, dyn, orbiter.state0_array, scenario.duration_s, settings)
     period = scenario.period_s or scenario.duration_s
     stats = orbit_statistics(tr, body, grav, period, scenario.propagation.sample_step_s)
-    if isinstance(dyn, Dynamics):  # the Sun's forces: no Jacobi integral (NaN, see notes)
+    if scenario.sun is not None and scenario.sun.forces(body):  # no Jacobi integral (notes)
         stats = dataclasses.replace(stats, jacobi_rel_drift=math.nan)
     return tr, stats
 

@@ -17,7 +17,7 @@ from ..output.tables import TABLE_FORMATS
 from ..physics.body import CATALOGUE
 from ..physics.fields import GRAVITY_CHOICES
 from ..physics.lighttime import TIME_TAGS
-from ..physics.propagate import INTEGRATORS
+from ..physics.propagate import FRAMES, INTEGRATORS
 from .names import NAME_RULES
 
 INF = math.inf
@@ -388,6 +388,13 @@ PROPAGATION = {
         "step of the statistics sampling [s] (0: period/2000)",
         (1e-3, 1e7),
         special=(0.0,),
+    ),
+    "frame": Key(
+        "str",
+        "rotating",
+        "frame of integration: the rotating body frame, or inertial (the body frame at "
+        "t = 0); both give the same body-frame orbit to the integrator's tolerance",
+        choices=tuple(FRAMES),
     ),
 }
 

@@ -347,7 +347,11 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
             probe_fixes=rg["probe_fixes"],
         ),
         propagation=PropagationSpec(
-            prop["rtol"], prop["escape_radius_a"], prop["sample_step_s"], prop["method"]
+            prop["rtol"],
+            prop["escape_radius_a"],
+            prop["sample_step_s"],
+            prop["method"],
+            prop["frame"],
         ),
         plots=tables["output"]["plots"],
         table_format=tables["output"]["format"],

@@ -15,7 +15,7 @@ from ..network.ranging import RangingConfig
 from ..physics.body import Ellipsoid
 from ..physics.dynamics import Dynamics
 from ..physics.fields import FieldSource, real_field
-from ..physics.forces import GravityForce
+from ..physics.forces import BodyFixedForce, GravityForce
 from ..physics.gravity import GravityModel, gravity_model
 from ..physics.propagate import PropagationSettings
 from ..physics.sun import SolarRadiationPressure, SunEphemeris, SunThirdBody
@@ -136,20 +136,22 @@ class SunSpec:
     srp_cr: float = 1.0
     srp_shadow: bool = True
 
-    def forces(self, body: Ellipsoid) -> list:
-        """The force models in the body's rotating frame.
+    def forces(self, body: Ellipsoid, inertial: bool = False) -> list:
+        """The force models in the body's rotating frame (or the inertial frame).
 
         Parameters
         ----------
         body : Ellipsoid
             The body (spin rate; a for the shadow).
+        inertial : bool, default False
+            For an inertial frame of integration.
 
         Returns
         -------
         list
             SunThirdBody and/or SolarRadiationPressure.
         """
-        w = body.omega_rad_s
+        w = 0.0 if inertial else body.omega_rad_s
         out = [SunThirdBody(self.ephemeris, w)] if self.third_body else []
         if self.srp_area_m2 is not None:
             shadow = body.a_m if self.srp_shadow else None
@@ -189,12 +191,15 @@ class PropagationSpec:
         Step of the orbit statistics sampling [s] (0: period/2000).
     method : str, default "dop853"
         Integrator (a name of ``INTEGRATORS``).
+    frame : str, default "rotating"
+        Frame of integration (a name of ``FRAMES``).
     """
 
     rtol: float
     escape_radius_a: float
     sample_step_s: float
     method: str = "dop853"
+    frame: str = "rotating"
 
     def settings(self) -> PropagationSettings:
         """The integrator settings of :func:`relaysim.physics.propagate.propagate`.
@@ -304,10 +309,14 @@ class Scenario:
             What :func:`relaysim.physics.propagate.propagate` takes.
         """
         field = self.gravity_field()
-        if self.sun is None or not self.sun.forces(self.body):
+        inertial = self.propagation.frame == "inertial"
+        sun = self.sun.forces(self.body, inertial) if self.sun is not None else []
+        if not sun and not inertial:
             return field
-        forces = [GravityForce(field), *self.sun.forces(self.body)]
-        return Dynamics(forces, self.body.omega_rad_s)
+        w = self.body.omega_rad_s
+        if inertial:
+            return Dynamics([BodyFixedForce(GravityForce(field), w), *sun], 0.0)
+        return Dynamics([GravityForce(field), *sun], w)
 
     def gravity_field(self) -> GravityModel:
         """The scenario's gravity field for its body (a real field is built once, cached).
