@@ -165,3 +165,23 @@ def test_harmonics_of_the_eros_mesh_equal_its_own_field_at_35_km(eros_high):
     # measured: 7.5e-3, 2.7e-4, 3.3e-7 at degree 4, 8, 16
     assert err[4] > err[8] > err[16]
     assert err[16] <= 1e-6
+
+
+def test_an_orbit_impacts_the_mesh_not_the_ellipsoid(eros_low):
+    from relaysim.physics.body import CATALOGUE
+    from relaysim.physics.fields import PolyhedronField
+    from relaysim.physics.propagate import propagate
+
+    body = CATALOGUE["eros"]  # 20 x 7 x 7 km: the mesh's long end reaches only ~17.7 km
+    field = PolyhedronField(eros_low, body)
+    # falling from 30 km, at rest in the inertial frame (rotating-frame velocity -omega x
+    # r); the body turns under it: it meets the mesh at ~7.6 km from the centre, well
+    # inside the 20 x 7 x 7 km ellipsoid, which would have stopped it earlier
+    y0 = np.array([30e3, 0.0, 0.0, 0.0, -body.omega_rad_s * 30e3, 0.0])
+    tr = propagate("fall", body, field, y0, 5e5)
+    assert tr.status == "impact"
+    r_end, v_end = tr.y_nodes[-1, :3], tr.y_nodes[-1, 3:]
+    before = tr.position(tr.t_end_s - 0.05)
+    after = r_end + 0.05 * v_end  # 5 cm further along (~1 m/s)
+    assert not eros_low.inside(before[None])[0] and eros_low.inside(after[None])[0]
+    assert body.shape_function(r_end) < 0  # the ellipsoid would have stopped it earlier

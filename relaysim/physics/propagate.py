@@ -156,7 +156,8 @@ def propagate(
     name : str
         The orbiter's name, kept on the trajectory.
     body : Ellipsoid
-        The body (surface for the impact event, spin rate, escape sphere).
+        The body (surface for the impact event, unless the field is a polyhedron: then
+        its mesh; spin rate; escape sphere).
     gravity : GravityModel or Dynamics
         The body's field, or the whole equations of motion in the body frame.
     state0 : array_like (6,)
@@ -185,20 +186,22 @@ def propagate(
     y0 = np.asarray(state0, dtype=float)
     w = body.omega_rad_s
     r_esc = settings.escape_radius_factor * body.a_m
+    dynamics = gravity if isinstance(gravity, Dynamics) else Dynamics([GravityForce(gravity)], w)
+    mesh = _mesh_of(dynamics)  # a polyhedron field: impact against its mesh
+    inside = mesh.inside(y0[None, :3])[0] if mesh is not None else body.shape_function(y0[:3]) <= 0
     for bad, status, why in (
-        (body.shape_function(y0[:3]) <= 0.0, "impact", "initial state is inside or on the body"),
+        (inside, "impact", "initial state is inside or on the body"),
         (np.linalg.norm(y0[:3]) >= r_esc, "escape", "initial state is outside the escape sphere"),
     ):
         if bad:
             return Trajectory(name, w, 0.0, 0.0, status, why, np.array([0.0]), y0[None, :].copy())
-    dynamics = gravity if isinstance(gravity, Dynamics) else Dynamics([GravityForce(gravity)], w)
     inertial = dynamics.omega_rad_s == 0.0 and w != 0.0
     if dynamics.omega_rad_s != w and not inertial:
         raise ValueError(
             f"the dynamics' frame spins at {dynamics.omega_rad_s} rad/s, the body at {w} rad/s "
             "(or 0: the inertial frame)"
         )
-    p = _Problem(body, dynamics, r_esc, spin=w if inertial else 0.0)
+    p = _Problem(body, dynamics, r_esc, spin=w if inertial else 0.0, mesh=mesh)
     if inertial:  # the body frame at t = 0: the same position, v + omega x r
         y0 = np.concatenate([y0[:3], y0[3:] + np.cross([0.0, 0.0, w], y0[:3])])
     out = integrate(p, y0, float(duration_s), settings)
@@ -216,6 +219,16 @@ def propagate(
     return Trajectory(
         name, w, 0.0, float(out.t[-1]), status, msg, out.t, out.y, out.interpolant, out.nfev
     )
+
+
+def _mesh_of(dynamics: Dynamics):
+    """The Polyhedron of a polyhedron field among the dynamics' forces (None if none)."""
+    for f in dynamics.forces:
+        field = getattr(getattr(f, "force", f), "field", None)
+        poly = getattr(field, "polyhedron", None)
+        if poly is not None:
+            return poly
+    return None
 
 
 def _to_body_frame(out: _Integration, p: _Problem, w: float) -> _Integration:
@@ -241,8 +254,9 @@ def _to_body_frame(out: _Integration, p: _Problem, w: float) -> _Integration:
 class _Problem:
     """The right-hand side and the terminal event functions of one propagation."""
 
-    def __init__(self, body: Ellipsoid, dynamics: Dynamics, r_esc_m: float, spin: float = 0.0):
+    def __init__(self, body, dynamics, r_esc_m, spin: float = 0.0, mesh=None):
         self.body, self.dynamics, self.r_esc2 = body, dynamics, r_esc_m * r_esc_m
+        self.mesh = mesh  # a Polyhedron: the surface is its mesh, not the ellipsoid
         self.spin = spin  # inertial integration: the body turns at spin under the states
         self.inv_axes2 = 1.0 / body.semi_axes_m**2
         self.nfev = 0
@@ -267,6 +281,8 @@ class _Problem:
         if self.spin:
             c, s = math.cos(self.spin * t), math.sin(self.spin * t)
             r = np.array([c * r[0] + s * r[1], -s * r[0] + c * r[1], r[2]])
+        if self.mesh is not None:  # 2 pi - the solid angle of the mesh: -2 pi inside
+            return 2.0 * math.pi - float(self.mesh.solid_angle_sum(r[None])[0])
         return float(np.dot(r**2, self.inv_axes2)) - 1.0
 
     def escape(self, y, t: float = 0.0) -> float:
