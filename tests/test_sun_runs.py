@@ -63,3 +63,19 @@ def test_a_rotating_frame_orbit_with_the_sun_equals_an_inertial_integration():
     ours = rotate_z(tr.position(t_end)[None], w * t_end)[0]  # body frame -> inertial
     assert np.linalg.norm(ours - ref.y[:3, -1]) < 1e-2  # [m] after 10 days
     assert math.isclose(np.linalg.norm(ref.y[:3, -1]), np.linalg.norm(ours), rel_tol=1e-6)
+
+
+def test_a_circular_orbit_from_its_radius_and_inclination():
+    sc = load_scenario_path(
+        str(SCEN), ["orbiters.0.circular_radius_km=500", "orbiters.0.inclination_deg=30"]
+    )
+    y = np.array(sc.orbiters[0].state0_array)
+    mu, w = sc.body.mu_m3_s2, sc.body.omega_rad_s
+    v_in = y[3:] + np.cross([0.0, 0.0, w], y[:3])
+    assert np.linalg.norm(y[:3]) == pytest.approx(500e3, rel=1e-15)
+    assert np.linalg.norm(v_in) == pytest.approx(math.sqrt(mu / 500e3), rel=1e-14)
+    assert math.degrees(math.atan2(v_in[2], v_in[1])) == pytest.approx(30.0, rel=1e-12)
+    assert (
+        abs(v_in @ y[:3]) < 1e-12 * np.linalg.norm(v_in) * 500e3
+    )  # circular: v perpendicular to r
+    assert sc.period_s == pytest.approx(2 * math.pi * math.sqrt(500e3**3 / mu), rel=1e-12)

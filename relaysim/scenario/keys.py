@@ -224,6 +224,19 @@ ORBITER = {
         "rotating-frame velocity [m/s] (with position_km); 100 km/s is beyond any flyby",
         (-1e5, 1e5),
     ),
+    "circular_radius_km": Key(
+        "float",
+        None,
+        "instead: a circular two-body orbit of this radius [km], starting on +x at t = 0 "
+        "with the inertial circular speed sqrt(GM/r) (seed 002's orbits)",
+        (1e-3, 1e8),
+    ),
+    "inclination_deg": Key(
+        "float",
+        0.0,
+        "the circular orbit's inclination to the body's equator [deg] (90: polar)",
+        (0.0, 180.0),
+    ),
 }
 
 PROBE = {

@@ -187,8 +187,15 @@ def orbiters_from_tables(
             continue
         has_n = "state_normalized" in item
         has_pv = "position_km" in item or "velocity_m_s" in item
-        if has_n == has_pv:
-            problems.add(where, "give either state_normalized or position_km + velocity_m_s")
+        has_c = "circular_radius_km" in item
+        if has_n + has_pv + has_c != 1:
+            problems.add(
+                where,
+                "give one of state_normalized, position_km + velocity_m_s, circular_radius_km",
+            )
+            continue
+        if "inclination_deg" in item and not has_c:
+            problems.add(f"{where}.inclination_deg", "only with circular_radius_km")
             continue
         if has_pv and (vals["position_km"] is None or vals["velocity_m_s"] is None):
             if "position_km" not in item or "velocity_m_s" not in item:
@@ -196,7 +203,12 @@ def orbiters_from_tables(
             continue
         if body is None or (has_n and vals["state_normalized"] is None):
             continue
-        if has_n:
+        if has_c and (vals["circular_radius_km"] is None or vals["inclination_deg"] is None):
+            continue
+        if has_c:
+            state = _circular_state(vals["circular_radius_km"] * 1e3, vals["inclination_deg"], body)
+            key = f"{where}.circular_radius_km"
+        elif has_n:
             state = normalized_to_si(vals["state_normalized"], body)
             key = f"{where}.state_normalized"
         else:
@@ -214,6 +226,15 @@ def orbiters_from_tables(
         if vals["name"] is not None:
             out.append(OrbiterSpec(vals["name"], tuple(float(v) for v in state)))
     return out
+
+
+def _circular_state(radius_m: float, inclination_deg: float, body: Ellipsoid) -> np.ndarray:
+    """Rotating-frame state (6,) of a circular two-body orbit of radius_m [m] starting on
+    +x: inertial velocity sqrt(mu / r) (0, cos i, sin i), minus omega x r."""
+    inc = math.radians(inclination_deg)
+    v = math.sqrt(body.mu_m3_s2 / radius_m)
+    w = body.omega_rad_s
+    return np.array([radius_m, 0.0, 0.0, 0.0, v * math.cos(inc) - w * radius_m, v * math.sin(inc)])
 
 
 def probes_from_tables(
