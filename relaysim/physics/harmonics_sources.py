@@ -229,12 +229,42 @@ def coefficients_from_points(
     tuple of ndarray (n_max + 1, n_max + 1)
         (C̄, S̄).
     """
-    w = np.asarray(weights, dtype=float)
+    p, w = np.asarray(points_m, dtype=float), np.asarray(weights, dtype=float)
+    blocks = (
+        (p[k : k + BLOCK_NODES], w[k : k + BLOCK_NODES]) for k in range(0, len(w), BLOCK_NODES)
+    )
+    return coefficients_from_blocks(blocks, n_max, radius_m)
+
+
+BLOCK_NODES = 4096
+"""Rule nodes whose solid harmonics are evaluated at once (memory ~ 16 (n+1)^2 B each)."""
+
+
+def coefficients_from_blocks(blocks, n_max: int, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`coefficients_from_points` from a rule given block by block (bounded memory).
+
+    Parameters
+    ----------
+    blocks : iterable of tuple
+        (points (K, 3) [m], weights (K,)) of the rule, in any number of pieces.
+    n_max : int
+        The largest degree.
+    radius_m : float
+        Reference radius R [m].
+
+    Returns
+    -------
+    tuple of ndarray (n_max + 1, n_max + 1)
+        (C̄, S̄).
+    """
     mean = np.zeros((2, n_max + 1, n_max + 1))
-    for k in range(0, len(w), 4096):
-        block = regular_solid_harmonics(np.asarray(points_m[k : k + 4096], float), n_max)
-        mean += block @ w[k : k + 4096]
-    mean /= np.sum(w)
+    total = 0.0
+    for pts, w in blocks:
+        for k in range(0, len(w), BLOCK_NODES):
+            sl = slice(k, k + BLOCK_NODES)
+            mean += regular_solid_harmonics(np.asarray(pts[sl], float), n_max) @ w[sl]
+        total += float(np.sum(w))
+    mean /= total
     n = np.arange(n_max + 1)[:, None]
     m = np.arange(n_max + 1)[None, :]
     lg = np.vectorize(math.lgamma)
@@ -348,6 +378,7 @@ def ellipsoid_coefficients(
 __all__ = [
     "HarmonicsField",
     "HarmonicsFileError",
+    "coefficients_from_blocks",
     "coefficients_from_points",
     "ellipsoid_coefficients",
     "mascon_coefficients",

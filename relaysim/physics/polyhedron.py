@@ -417,16 +417,22 @@ def polyhedron_coefficients(poly: Polyhedron, n_max: int, radius_m: float):
     tuple of ndarray (n_max + 1, n_max + 1)
         (C̄, S̄), exact to rounding (tetrahedra origin-face, signed volumes).
     """
-    from .harmonics_sources import coefficients_from_points
+    from .harmonics_sources import BLOCK_NODES, coefficients_from_blocks
 
     nodes, w = tetrahedron_rule(n_max)
     v, f = poly.vertices, poly.facets
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]  # (F, 3)
-    det = np.einsum("fi,fi->f", a, np.cross(b, c))  # 6 x signed volume
-    pts = nodes[None, :, 0:1] * a[:, None] + nodes[None, :, 1:2] * b[:, None]
-    pts = pts + nodes[None, :, 2:3] * c[:, None]  # (F, K, 3)
-    weights = det[:, None] * w[None, :]
-    return coefficients_from_points(pts.reshape(-1, 3), weights.ravel(), n_max, radius_m)
+    per = max(1, BLOCK_NODES // len(w))  # facets whose rule nodes are built at once
+
+    def blocks():
+        for k in range(0, len(f), per):
+            fk = f[k : k + per]
+            a, b, c = v[fk[:, 0]], v[fk[:, 1]], v[fk[:, 2]]  # (F, 3)
+            det = np.einsum("fi,fi->f", a, np.cross(b, c))  # 6 x signed volume
+            pts = nodes[None, :, 0:1] * a[:, None] + nodes[None, :, 1:2] * b[:, None]
+            pts = pts + nodes[None, :, 2:3] * c[:, None]  # (F, K, 3)
+            yield pts.reshape(-1, 3), (det[:, None] * w[None, :]).ravel()
+
+    return coefficients_from_blocks(blocks(), n_max, radius_m)
 
 
 __all__ = [
