@@ -11,8 +11,10 @@ degree-16 harmonics from a 7,790-facet mesh takes a few seconds) and gives a
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -74,8 +76,6 @@ class FieldSource:
         str
             E.g. "harmonics to degree 16 derived from eros007790.tab".
         """
-        from pathlib import Path
-
         if self.model == "polyhedron":
             return f"polyhedron of {Path(self.shape_file).name} ({self.facets} facets)"
         if self.harmonics_file:
@@ -106,8 +106,6 @@ def inspect_source(source: FieldSource) -> FieldSource:
         (HarmonicsFileError, MeshError) a file that cannot be read or is malformed, a
         mesh that is open or inside out, a degree above the file's.
     """
-    import dataclasses
-
     out = source
     if source.harmonics_file:
         f = read_harmonics_file(source.harmonics_file)  # a CSV needs R and GM: refused

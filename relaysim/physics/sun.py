@@ -244,6 +244,16 @@ def earth_from_body_m(t_s, ephemeris: SunEphemeris, epoch_jd_tdb: float) -> np.n
     return earth_heliocentric_ecliptic_m(epoch_jd_tdb + t / 86400.0) + ephemeris.position_m(t)
 
 
+def _inverse_square_jacobian(d: np.ndarray, k) -> np.ndarray:
+    """d/dr of k d / |d|^3 with d = r - s: k (I - 3 u uᵀ) / |d|^3, (N, 3, 3).
+
+    Both of the Sun's forces have this form (k = -mu_sun, or the SRP constant)."""
+    dn = np.linalg.norm(d, axis=1)
+    u = d / dn[:, None]
+    scale = np.asarray(k, dtype=float) / dn**3
+    return scale[:, None, None] * (np.eye(3)[None] - 3.0 * u[:, :, None] * u[:, None, :])
+
+
 class _SunForce:
     """Common part: the Sun's position in the frame of integration at t."""
 
@@ -377,11 +387,7 @@ class SunThirdBody(_SunForce):
             The Jacobian.
         """
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
-        d = r - self.sun_m(t_s)
-        dn = np.linalg.norm(d, axis=1)
-        u = d / dn[:, None]
-        k = -self.ephemeris.mu_sun_m3_s2 / dn**3
-        return k[:, None, None] * (np.eye(3)[None] - 3.0 * u[:, :, None] * u[:, None, :])
+        return _inverse_square_jacobian(r - self.sun_m(t_s), -self.ephemeris.mu_sun_m3_s2)
 
     def partials(self, t_s: float, r_m: np.ndarray, names: tuple[str, ...]) -> dict:
         """{"sun_scale": a} (N, 3): the acceleration is linear in the scale of mu_sun.
@@ -455,7 +461,7 @@ class SolarRadiationPressure(_SunForce):
                 return 0.0, 0.0, 0.0
         dx, dy, dz = x - sx, y - sy, z - sz
         d3 = math.sqrt(dx * dx + dy * dy + dz * dz) ** 3
-        k = self.cr * self.area_m2 / self.mass_kg * P1_N_M2 * AU_M**2 / d3
+        k = self._k / d3
         return k * dx, k * dy, k * dz
 
     def __init__(self, ephemeris, area_m2, mass_kg, cr=1.0, shadow_radius_m=None, omega_rad_s=0.0):
@@ -465,6 +471,7 @@ class SolarRadiationPressure(_SunForce):
                 f"SRP needs area > 0, mass > 0, Cr >= 0 (got {area_m2}, {mass_kg}, {cr})"
             )
         self.area_m2, self.mass_kg, self.cr = float(area_m2), float(mass_kg), float(cr)
+        self._k = self.cr * self.area_m2 / self.mass_kg * P1_N_M2 * AU_M**2  # a = k d / d^3
         self.shadow_radius_m = shadow_radius_m
 
     def _lit(self, r: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -495,8 +502,7 @@ class SolarRadiationPressure(_SunForce):
         s = self.sun_m(t_s)
         d = r - s
         dn = np.linalg.norm(d, axis=1)[:, None]
-        k = self.cr * self.area_m2 / self.mass_kg * P1_N_M2 * AU_M**2
-        return (k * self._lit(r, s))[:, None] * d / dn**3 if len(r) else d
+        return (self._k * self._lit(r, s))[:, None] * d / dn**3 if len(r) else d
 
     def gradient(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
         """d a / d r = K (I - 3 u uᵀ) / d^3 (N, 3, 3) [1/s^2] (0 in the shadow).
@@ -515,11 +521,7 @@ class SolarRadiationPressure(_SunForce):
         """
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         s = self.sun_m(t_s)
-        d = r - s
-        dn = np.linalg.norm(d, axis=1)
-        u = d / dn[:, None]
-        k = self.cr * self.area_m2 / self.mass_kg * P1_N_M2 * AU_M**2 * self._lit(r, s) / dn**3
-        return k[:, None, None] * (np.eye(3)[None] - 3.0 * u[:, :, None] * u[:, None, :])
+        return _inverse_square_jacobian(r - s, self._k * self._lit(r, s))
 
     def partials(self, t_s: float, r_m: np.ndarray, names: tuple[str, ...]) -> dict:
         """{"srp_scale": a / Cr} (N, 3).
