@@ -24,6 +24,9 @@ from .harmonics import SphericalHarmonics, brillouin_radius_m
 from .harmonics_sources import ellipsoid_coefficients, read_harmonics_file
 from .polyhedron import Polyhedron, polyhedron_coefficients, read_mesh
 
+MAX_DEGREE = 60
+"""The largest harmonics degree a scenario uses (the key's bound; a file may hold more)."""
+
 DERIVED_DEGREE = 8
 """The degree of harmonics derived from a mesh or the ellipsoid when none is given."""
 
@@ -113,6 +116,11 @@ def inspect_source(source: FieldSource) -> FieldSource:
             raise ValueError(
                 f"{source.harmonics_file}: degree {source.degree} is above the file's {f.degree}"
             )
+        if source.degree is None and f.degree > MAX_DEGREE:
+            raise ValueError(
+                f"{source.harmonics_file}: degree {f.degree} is above {MAX_DEGREE} (the "
+                "unnormalised recursion overflows beyond ~150); set harmonics_degree"
+            )
         gm = f.mu_m3_s2 if f.mu_m3_s2 == f.mu_m3_s2 else None
         out = dataclasses.replace(out, file_gm_m3_s2=gm, file_degree=f.degree)
     if source.shape_file:
@@ -194,6 +202,7 @@ GRAVITY_CHOICES = {**GRAVITY_MODELS, **REAL_FIELD_MODELS}
 
 __all__ = [
     "DERIVED_DEGREE",
+    "MAX_DEGREE",
     "GRAVITY_CHOICES",
     "REAL_FIELD_MODELS",
     "FieldSource",

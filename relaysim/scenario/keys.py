@@ -15,7 +15,7 @@ from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
 from ..network.ranging import SCHEDULES
 from ..output.tables import TABLE_FORMATS
 from ..physics.body import CATALOGUE
-from ..physics.fields import GRAVITY_CHOICES
+from ..physics.fields import GRAVITY_CHOICES, MAX_DEGREE
 from ..physics.lighttime import TIME_TAGS
 from ..physics.propagate import FRAMES, INTEGRATORS
 from .names import NAME_RULES
@@ -201,7 +201,7 @@ BODY = {
         "int",
         None,
         "degree of the harmonics field (default: the file's; 8 when derived)",
-        (0, 60),
+        (0, MAX_DEGREE),
         why="the recursion is exact to about degree 150; 60 is beyond any small-body field",
     ),
 }
