@@ -1,0 +1,84 @@
+"""Extended Kalman filter: the state-transition matrix, Joseph updates, scalar sequences.
+
+Prediction over [t0, t1]: x⁻ = φ(t1; t0, x), P⁻ = Φ P Φᵀ + Q(Δt) with Φ from the
+propagator's variational equations (Q added by :class:`SequentialFilter`). The update
+linearises h once at the prior, H = ∂h/∂x(x⁻), innovation y = z ⊖ h(x⁻) (the model's
+residual, so angles wrap), S = H P⁻ Hᵀ + R, and the gate tests yᵀ S⁻¹ y. Then either
+
+- ``sequential=True`` (default): the m components are processed as m scalar updates,
+  after whitening with R = L Lᵀ (y ← L⁻¹ y, H ← L⁻¹ H, R ← I) when R is not diagonal,
+  each with the residual taken about the running correction dx (yᵢ − Hᵢ dx), so that
+  the sequence equals the vector update exactly for a linear h; or
+- ``sequential=False``: one vector update with K = P⁻ Hᵀ S⁻¹.
+
+Every covariance update is the Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, symmetrised.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .covariance import DEFAULT_GATE_PROBABILITY, joseph_update, whiten
+from .kalman import SequentialFilter
+
+_ONE = np.ones((1, 1))
+
+
+class ExtendedKalmanFilter(SequentialFilter):
+    """EKF with Joseph-form, optionally scalar-sequential updates.
+
+    Parameters
+    ----------
+    propagator : Propagator
+        Dynamics; ``propagate`` gives the state and Φ.
+    process_noise : callable, optional
+        dt_s -> Q (n, n); None adds none.
+    gate_probability : float or None, default DEFAULT_GATE_PROBABILITY
+        Chi-square probability of the innovation gate; None disables it.
+    recovery : str, default "floor"
+        Positive-definiteness recovery (:data:`relaysim.estimation.covariance.RECOVERIES`).
+    store_covariance : bool, default True
+        Keep the full P in every record.
+    sequential : bool, default True
+        Scalar sequential updates (whitened); False for one vector update.
+    """
+
+    name = "ekf"
+
+    def __init__(
+        self,
+        propagator,
+        process_noise=None,
+        gate_probability=DEFAULT_GATE_PROBABILITY,
+        recovery="floor",
+        store_covariance=True,
+        sequential=True,
+    ):
+        super().__init__(propagator, process_noise, gate_probability, recovery, store_covariance)
+        self.sequential = bool(sequential)
+
+    def _predict_impl(self, t0_s, t1_s):
+        x1, phi = self.propagator.propagate(t0_s, t1_s, self.x)
+        return x1, phi @ self.P @ phi.T
+
+    def _innovation_impl(self, t_s, z, model):
+        h = np.asarray(model.jacobian(t_s, self.x), dtype=float)
+        r = np.asarray(model.noise_covariance(), dtype=float)
+        y = np.asarray(model.residual(z, model.predict(t_s, self.x)), dtype=float)
+        return y, h @ self.P @ h.T + r, (h, r)
+
+    def _update_impl(self, t_s, y, s, model, context):
+        h, r = context
+        if not self.sequential:
+            k = np.linalg.solve(s, h @ self.P).T
+            return self.x + k @ y, joseph_update(self.P, k, h, r)
+        yw, hw = whiten(y, h, r)
+        dx = np.zeros_like(self.x)
+        p = self.P
+        for i in range(yw.shape[0]):
+            hi = hw[i : i + 1]
+            ph = p @ hi[0]
+            k = (ph / (hi[0] @ ph + 1.0))[:, None]
+            dx = dx + k[:, 0] * (yw[i] - hi[0] @ dx)
+            p = joseph_update(p, k, hi, _ONE)
+        return self.x + dx, p
