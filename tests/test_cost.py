@@ -24,17 +24,21 @@ GASPRA = ROOT / "scenarios" / "gaspra.toml"
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_estimate_bounds_the_real_run(path):
     """Upper estimates, but not absurd ones: steps within 1x-4x of the integrator's,
-    windows and fluid events above what the run finds (5 orbits, no plots)."""
+    windows and fluid events above what the run finds (5 orbits, no plots); a real-field
+    run's what-if twin (run here on its own) is part of the estimate."""
     sc = load_scenario_path(str(path), ["duration_orbits=5", "output.plots=false"])
     res = run_scenario(sc, plots=False)
-    steps = sum(len(t.t_nodes_s) - 1 for t in res.trajectories.values())
+    twin = sc.compare_twin()
+    runs = [res] + ([run_scenario(twin, plots=False)] if twin is not None else [])
+    steps = sum(len(t.t_nodes_s) - 1 for r in runs for t in r.trajectories.values())
     est = sc.cost
     assert steps <= est.integrator_steps <= 4.0 * steps
-    windows = sum(len(w) for w in res.windows.values())
+    windows = sum(len(w) for r in runs for w in r.windows.values())
     assert windows <= est.contact_windows <= 20.0 * max(windows, 1)
-    assert res.network.event_count <= est.network_events
-    samples = sum(s.n_samples for s in res.orbit_stats)
-    assert samples <= est.statistics_samples <= samples + 2 * len(sc.orbiters)
+    assert sum(r.network.event_count for r in runs) <= est.network_events
+    samples = sum(s.n_samples for r in runs for s in r.orbit_stats)
+    n_stats = sum(len(r.scenario.orbiters) for r in runs)
+    assert samples <= est.statistics_samples <= samples + 2 * n_stats
     if sc.ranging is not None:
         assert len(res.tables["ranges"]) <= est.ranging_exchanges
     n = len(sc.probes)

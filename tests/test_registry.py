@@ -9,17 +9,18 @@ from relaysim.network.policies import DROP_POLICIES, SCHEDULING_POLICIES
 from relaysim.network.ranging import SCHEDULES, RangingConfig
 from relaysim.output.ccsds import FORMATS
 from relaysim.output.tables import TABLE_FORMATS
-from relaysim.physics.body import CATALOGUE, catalogue_body
-from relaysim.physics.fields import GRAVITY_CHOICES
+from relaysim.physics.body import catalogue_body
+from relaysim.physics.fields import COMPARE_GRAVITY, GRAVITY_CHOICES
 from relaysim.physics.gravity import gravity_model
 from relaysim.physics.lighttime import TIME_TAGS, time_tag_offset_s
 from relaysim.physics.propagate import FRAMES, INTEGRATORS, PropagationSettings, propagate
+from relaysim.physics.real_bodies import BODIES
 from relaysim.physics.registry import UnknownNameError, lookup
 from relaysim.scenario.keys import ARRAYS, TABLES, TOP
 
 # every scenario key with choices -> the registry the run looks its value up in
 REGISTRY_OF_KEY = {
-    "body.catalogue": CATALOGUE,
+    "body.catalogue": BODIES,
     "body.gravity": GRAVITY_CHOICES,
     "traffic.drop_policy": DROP_POLICIES,
     "traffic.fidelity": FIDELITIES,
@@ -30,6 +31,7 @@ REGISTRY_OF_KEY = {
     "propagation.method": INTEGRATORS,
     "propagation.frame": FRAMES,
     "output.format": TABLE_FORMATS,
+    "output.compare_gravity": COMPARE_GRAVITY,
 }
 
 

@@ -200,7 +200,12 @@ either."""
 GRAVITY_CHOICES = {**GRAVITY_MODELS, **REAL_FIELD_MODELS}
 """Every value of ``body.gravity``: the ellipsoid models, then the real fields."""
 
+COMPARE_GRAVITY = {"none": None, **GRAVITY_MODELS}
+"""Values of ``output.compare_gravity``: the ellipsoid model a real-field run is rerun in
+for the summary's what-if (its visibility and relay rates beside the real field's)."""
+
 __all__ = [
+    "COMPARE_GRAVITY",
     "DERIVED_DEGREE",
     "MAX_DEGREE",
     "GRAVITY_CHOICES",

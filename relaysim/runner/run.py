@@ -30,6 +30,7 @@ from .outdir import OutputWriteError, check_output_dir
 from .result import RunResult, RunState
 from .stages import SKIPPED, STAGES, field_notes, force_notes, per_orbiter_in_workers
 from .staging import clean_stale, install, new_staging
+from .whatif import whatif_table
 
 
 def _propagate_one(scenario: Scenario, orbiter) -> tuple[Trajectory, OrbitStats]:
@@ -129,6 +130,16 @@ def run_scenario(
         state.timings_s["propagation"] = time.perf_counter() - t0
         result = run_stages(state, on_stage=start)
         bar.update(bar.total - bar.n)
+    twin_sc = scenario.compare_twin()
+    if twin_sc is not None:
+        t1 = time.perf_counter()
+        twin = run_scenario(twin_sc, plots=False)
+        table, note = whatif_table(result, twin)
+        result = result.replace(
+            tables={**result.tables, "field_whatif": table},
+            notes=(*result.notes, note),
+            timings_s={**result.timings_s, "whatif": time.perf_counter() - t1},
+        )
     return result
 
 

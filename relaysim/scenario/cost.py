@@ -45,6 +45,7 @@ does in minutes with 4 GB to spare; change them here (one place) if that changes
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -314,8 +315,23 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
     Returns
     -------
     CostEstimate
-        Upper estimates, by arithmetic alone.
+        Upper estimates, by arithmetic alone; with a what-if twin
+        (:meth:`~relaysim.scenario.model.Scenario.compare_twin`) its cost is added (it
+        runs after the main run, whose result it holds in memory).
     """
+    est = _estimate_one(sc)
+    twin = sc.compare_twin()
+    if twin is None:
+        return est
+    more = _estimate_one(twin)
+    same = ("relay_pairs", "site_pairs")  # the same pairs, computed twice: times add up
+    return CostEstimate(**{
+        f.name: getattr(est, f.name) + (0 if f.name in same else getattr(more, f.name))
+        for f in dataclasses.fields(est)
+    })  # fmt: skip
+
+
+def _estimate_one(sc: Scenario) -> CostEstimate:
     d, spin = sc.duration_s, sc.body.spin_period_s
     method, n_probes = sc.propagation.method, len(sc.probes)
     step_cost = STEP_OVERHEAD_S.get(method, max(STEP_OVERHEAD_S.values()))

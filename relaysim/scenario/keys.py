@@ -14,10 +14,10 @@ from ..network.engine import FIDELITIES
 from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
 from ..network.ranging import SCHEDULES
 from ..output.tables import TABLE_FORMATS
-from ..physics.body import CATALOGUE
-from ..physics.fields import GRAVITY_CHOICES, MAX_DEGREE
+from ..physics.fields import COMPARE_GRAVITY, GRAVITY_CHOICES, MAX_DEGREE
 from ..physics.lighttime import TIME_TAGS
 from ..physics.propagate import FRAMES, INTEGRATORS
+from ..physics.real_bodies import BODIES
 from .names import NAME_RULES
 
 INF = math.inf
@@ -147,8 +147,9 @@ BODY = {
     "catalogue": Key(
         "str",
         None,
-        "start from a catalogue body; the other keys override it",
-        choices=tuple(CATALOGUE),
+        "start from a catalogue body; the other keys override it (eros-near, vesta-dawn: "
+        "real data, with their gravity files)",
+        choices=tuple(BODIES),
     ),
     "semi_axes_km": Key(
         "float3",
@@ -418,6 +419,15 @@ OUTPUT = {
         "csv",
         "the tables' files: csv, or parquet (columnar, for large runs; needs pyarrow)",
         choices=tuple(TABLE_FORMATS),
+    ),
+    "compare_gravity": Key(
+        "str",
+        "c20c22",
+        "with a real field (harmonics, polyhedron): rerun in this ellipsoid model for the "
+        "summary's what-if table field_whatif (visibility and relay rates of both; the "
+        "ellipsoid with the seed catalogue's density when the body is a seed body with its "
+        "semi-axes, else with the same GM); none: no rerun",
+        choices=tuple(COMPARE_GRAVITY),
     ),
 }
 

@@ -355,6 +355,7 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
         ),
         plots=tables["output"]["plots"],
         table_format=tables["output"]["format"],
+        compare_gravity=tables["output"]["compare_gravity"],
     )
 
 

@@ -6,13 +6,14 @@ checked and converted (km -> m, h -> s, kbit/s -> bit/s, deg -> rad).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..network.ranging import RangingConfig
-from ..physics.body import Ellipsoid
+from ..physics.body import CATALOGUE, Ellipsoid
 from ..physics.dynamics import Dynamics
 from ..physics.fields import FieldSource, real_field
 from ..physics.forces import BodyFixedForce, GravityForce
@@ -269,6 +270,8 @@ class Scenario:
         by the loader); None for the ellipsoid models.
     sun : SunSpec, optional
         The Sun's tidal pull and radiation pressure ([sun], [srp]); None: none.
+    compare_gravity : str, default "none"
+        With a real field, the ellipsoid model of the what-if rerun (``output``).
     """
 
     name: str
@@ -299,6 +302,9 @@ class Scenario:
     """Where a "harmonics" or "polyhedron" field comes from (None for the ellipsoid models)."""
     sun: SunSpec | None = None
     """The Sun's forces (None: the body's field alone)."""
+    compare_gravity: str = "none"
+    """With a real field: the ellipsoid model of the summary's what-if rerun ("none": no
+    rerun; the loader's default is "c20c22")."""
 
     def dynamics(self):
         """The orbiters' equations of motion: the field alone, or with the Sun's forces.
@@ -317,6 +323,31 @@ class Scenario:
         if inertial:
             return Dynamics([BodyFixedForce(GravityForce(field), w), *sun], 0.0)
         return Dynamics([GravityForce(field), *sun], w)
+
+    def compare_twin(self) -> Scenario | None:
+        """The what-if twin: this run with its real field replaced by ``compare_gravity``.
+
+        Everything else is equal (orbits, probes, traffic, the Sun's forces, duration),
+        without ranging or plots. The ellipsoid's mass: a seed body of the catalogue with
+        this scenario's semi-axes keeps the catalogue's density (seed 003's Vesta (2) at
+        3.5 g/cm^3, against Dawn's GM in the real field); any other body keeps the real
+        field's GM.
+
+        Returns
+        -------
+        Scenario or None
+            The twin; None without a real field or with ``compare_gravity`` "none".
+        """
+        if self.field is None or self.compare_gravity == "none":
+            return None
+        body = self.body
+        seed = CATALOGUE.get(body.name)
+        if seed is not None and np.max(np.abs(body.semi_axes_m - seed.semi_axes_m)) < 1.0:
+            body = body.with_overrides(density_kg_m3=seed.density_kg_m3)
+        return dataclasses.replace(
+            self, gravity=self.compare_gravity, field=None, body=body, ranging=None,
+            plots=False, compare_gravity="none", cost=None,
+        )  # fmt: skip
 
     def gravity_field(self) -> GravityModel:
         """The scenario's gravity field for its body (a real field is built once, cached).

@@ -9,11 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from ..physics.body import CATALOGUE, Ellipsoid
+from ..physics.body import Ellipsoid
 from ..physics.constants import G_M3_KG_S2
 from ..physics.fields import REAL_FIELD_MODELS, FieldSource, inspect_source
 from ..physics.polyhedron import MeshError
 from ..physics.propagate import normalized_to_si
+from ..physics.real_bodies import BODIES, REAL_BODIES, bundled_file
 from .keys import ARRAYS, TABLES
 from .model import OrbiterSpec, ProbeSpec
 from .names import node_name_problem
@@ -57,13 +58,16 @@ def body_from_table(
         return None, "c20c22", None
     spec = TABLES["body"]
     vals = table(raw, spec, "body", problems, required="catalogue" not in raw)
+    real = REAL_BODIES.get(vals["catalogue"])
     gravity = vals["gravity"] or "c20c22"
+    if real is not None and "gravity" not in raw:
+        gravity = real.gravity
     if any(vals[k] is None and k in raw for k in spec):
         return None, gravity, None
-    field = _field_source(vals, gravity, raw, problems, base_dir)
+    field = _field_source(vals, gravity, raw, problems, base_dir, real)
     if field is False:
         return None, gravity, None
-    base = CATALOGUE.get(vals["catalogue"]) if vals["catalogue"] else None
+    base = BODIES.get(vals["catalogue"]) if vals["catalogue"] else None
     file_gm = field.file_gm_m3_s2 if field is not None else None
     if "density_g_cm3" in raw and "gm_m3_s2" in raw:
         problems.add("body.gm_m3_s2", "give density_g_cm3 or gm_m3_s2, not both")
@@ -110,10 +114,19 @@ def body_from_table(
     return body, gravity, field
 
 
-def _field_source(vals, gravity, raw, problems, base_dir) -> FieldSource | None | bool:
+def _field_source(vals, gravity, raw, problems, base_dir, real) -> FieldSource | None | bool:
     """The inspected FieldSource of a real field; None for the ellipsoid models; False if
-    a problem was reported."""
+    a problem was reported. A real catalogue body (``real``, a RealBody or None) gives
+    its bundled file and degree when the scenario names no file."""
     files = {k: vals[k] for k in ("shape_file", "harmonics_file") if vals[k] is not None}
+    if real is not None and not files and gravity in REAL_FIELD_MODELS:
+        vals = dict(vals)
+        for k in ("shape_file", "harmonics_file"):
+            name = getattr(real, k)
+            if name is not None and (k == "shape_file" or gravity == "harmonics"):
+                files[k] = vals[k] = bundled_file(name)
+        if "harmonics_degree" not in raw and "harmonics_file" not in files:
+            vals["harmonics_degree"] = real.harmonics_degree
     if gravity not in REAL_FIELD_MODELS:
         for k in (*files, *(["harmonics_degree"] if "harmonics_degree" in raw else [])):
             problems.add(
