@@ -112,7 +112,7 @@ def test_keplerian_ephemeris_keeps_its_orbit():
 
 def test_sphere_of_influence():
     # Laplace's radius with seed 002's mu = 440,135 m^3/s^2 at 218.155e6 km: 352.4 km
-    # (seed 002 prints 366.437 km, which needs a mass ratio of 3.66e-15, about 4 % more)
+    # (seed 002 prints 366.437 km: 4 % more radius, a mass ratio of 3.66e-15, 10 % above its mu)
     r = sphere_of_influence_m(D_EROS, 440_135.0)
     assert r == pytest.approx(D_EROS * (440_135.0 / MU_SUN_M3_S2) ** 0.4, rel=1e-15)
     assert r / 1e3 == pytest.approx(352.4, abs=0.1)

@@ -31,6 +31,10 @@ def test_the_summary_gives_each_forces_peak_and_they_are_the_hand_values():
     assert sun >= 0.5 * 2 * MU_SUN_M3_S2 * r_max / D**3
     assert srp == pytest.approx(2.0 / 1000.0 * P1_N_M2 * (AU_M / D) ** 2, rel=2e-3)
     assert any("jacobi_rel_drift is empty" in n for n in res.notes)
+    soi = next(n for n in res.notes if n.startswith("sphere of influence"))
+    # seed 002's mu 440,135 m^3/s^2 at 218.155e6 km: 352.4 km (by hand, test_sun.py); the
+    # 350 km orbit stays inside
+    assert ": 352.4 km;" in soi and "(inside)" in soi
     assert math.isnan(orbit["jacobi_rel_drift"])
 
 

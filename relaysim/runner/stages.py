@@ -98,7 +98,8 @@ FORCE_SAMPLES = 400
 def force_notes(scenario, trajectories) -> list[str]:
     """Summary notes on the Sun's forces: per orbiter, each force's peak magnitude along
     the orbit (sampled at up to FORCE_SAMPLES of the integrator's steps) beside the
-    body's field, so that a user sees when the Sun dominates; and that orbit.csv has no
+    body's field, so that a user sees when the Sun dominates; the sphere of influence
+    against the orbits' largest radius; and that orbit.csv has no
     Jacobi drift then (the Sun's forces do not conserve the integral).
 
     Parameters
@@ -116,6 +117,7 @@ def force_notes(scenario, trajectories) -> list[str]:
     import numpy as np
 
     from ..physics.forces import GravityForce
+    from ..physics.sun import sphere_of_influence_m
 
     if scenario.sun is None:
         return []
@@ -135,6 +137,17 @@ def force_notes(scenario, trajectories) -> list[str]:
         parts = [f"{n} {p:.3g} m/s^2" + ("" if i == 0 else f" ({p / field:.2g} of the field)")
                  for i, (n, p) in enumerate(peaks)]  # fmt: skip
         notes.append(f"forces on {name!r} (peak along the orbit): " + ", ".join(parts))
+    d = float(np.linalg.norm(scenario.sun.ephemeris.position_m(0.0)))
+    soi = sphere_of_influence_m(d, scenario.gravity_field().mu_m3_s2)
+    r_max = max(
+        float(np.max(np.linalg.norm(t.y_nodes[:, :3], axis=1))) for t in trajectories.values()
+    )
+    where = "inside" if r_max <= soi else "beyond"
+    notes.append(
+        f"sphere of influence (Laplace, d (mu/mu_sun)^(2/5)) at the Sun's distance "
+        f"{d / 1e9:.6g}e6 km at t = 0: {soi / 1e3:.4g} km; the orbits reach {r_max / 1e3:.4g} "
+        f"km ({where})"
+    )
     notes.append(
         "with the Sun's forces the Jacobi integral is not conserved: orbit.csv's "
         "jacobi_rel_drift is empty (NaN)"
