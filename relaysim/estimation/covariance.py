@@ -89,7 +89,7 @@ def gate_threshold(dim: int, probability: float | None = DEFAULT_GATE_PROBABILIT
 
 
 def _floor(p):
-    s = np.sqrt(np.maximum(np.diag(p), np.finfo(float).tiny))
+    s = np.sqrt(np.maximum(np.abs(np.diag(p)), np.finfo(float).tiny))
     w, v = np.linalg.eigh(p / np.outer(s, s))
     return symmetrize(np.outer(s, s) * ((v * np.maximum(w, EIGENVALUE_FLOOR)) @ v.T))
 
