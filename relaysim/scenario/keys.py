@@ -425,8 +425,8 @@ OUTPUT = {
         "c20c22",
         "with a real field (harmonics, polyhedron): rerun in this ellipsoid model for the "
         "summary's what-if table field_whatif (visibility and relay rates of both; the "
-        "ellipsoid with the seed catalogue's density when the body is a seed body with its "
-        "semi-axes, else with the same GM); none: no rerun",
+        "ellipsoid keeps the GM, or for a coefficient file's GM on a seed body with its "
+        "semi-axes takes the seed's density, seed 003's own model); none: no rerun",
         choices=tuple(COMPARE_GRAVITY),
     ),
 }

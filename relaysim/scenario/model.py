@@ -328,10 +328,11 @@ class Scenario:
         """The what-if twin: this run with its real field replaced by ``compare_gravity``.
 
         Everything else is equal (orbits, probes, traffic, the Sun's forces, duration),
-        without ranging or plots. The ellipsoid's mass: a seed body of the catalogue with
-        this scenario's semi-axes keeps the catalogue's density (seed 003's Vesta (2) at
-        3.5 g/cm^3, against Dawn's GM in the real field); any other body keeps the real
-        field's GM.
+        without ranging or plots. The ellipsoid's mass: when the real field's GM comes
+        from its coefficient file and the body is a seed body of the catalogue with this
+        scenario's semi-axes, the seed's density (seed 003's own model: Vesta (2) at
+        3.5 g/cm^3, against Dawn's GM in the real field); otherwise the same GM (a
+        scenario's gm_m3_s2 or density, e.g. Eros' mesh fields).
 
         Returns
         -------
@@ -342,7 +343,8 @@ class Scenario:
             return None
         body = self.body
         seed = CATALOGUE.get(body.name)
-        if seed is not None and np.max(np.abs(body.semi_axes_m - seed.semi_axes_m)) < 1.0:
+        same = seed is not None and np.max(np.abs(body.semi_axes_m - seed.semi_axes_m)) < 1.0
+        if same and self.field.harmonics_file is not None:
             body = body.with_overrides(density_kg_m3=seed.density_kg_m3)
         return dataclasses.replace(
             self, gravity=self.compare_gravity, field=None, body=body, ranging=None,
