@@ -4,8 +4,10 @@ Locally hypothesis explores fresh examples (and keeps failures in .hypothesis/).
 """
 
 import os
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import settings
 
@@ -46,3 +48,27 @@ def pytest_collection_modifyitems(config, items):
 
     duration = json.loads(stats.read_text()).get("duration_by_test", {})
     items.sort(key=lambda item: duration.get(item.nodeid, 0.0))
+
+
+@pytest.fixture(scope="session")
+def ellipsoid_mesh():
+    """``f(axes_m, n_lat, n_lon) -> (vertices (V, 3) [m], facets (F, 3))``: a closed
+    latitude-longitude mesh of an ellipsoid, outward facets, 0-based indices."""
+    return _ellipsoid_mesh
+
+
+def _ellipsoid_mesh(axes_m, n_lat, n_lon):
+    """A closed latitude-longitude mesh of an ellipsoid (outward facets, 0-based)."""
+    lat = np.linspace(-math.pi / 2, math.pi / 2, n_lat + 1)[1:-1]
+    lon = np.linspace(0.0, 2 * math.pi, n_lon, endpoint=False)
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    ring = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], -1)
+    v = np.vstack([[0, 0, -1.0], ring.reshape(-1, 3), [0, 0, 1.0]]) * np.asarray(axes_m)
+    idx = 1 + np.arange((n_lat - 1) * n_lon).reshape(n_lat - 1, n_lon)
+    nxt = np.roll(idx, -1, axis=1)
+    f = [np.stack([idx[:-1], nxt[:-1], nxt[1:]], -1), np.stack([idx[:-1], nxt[1:], idx[1:]], -1)]
+    f = [x.reshape(-1, 3) for x in f]
+    south = np.stack([np.zeros(n_lon, int), nxt[0], idx[0]], -1)
+    top = len(v) - 1
+    north = np.stack([np.full(n_lon, top), idx[-1], nxt[-1]], -1)
+    return v, np.vstack([*f, south, north])

@@ -185,3 +185,25 @@ def test_an_orbit_impacts_the_mesh_not_the_ellipsoid(eros_low):
     after = r_end + 0.05 * v_end  # 5 cm further along (~1 m/s)
     assert not eros_low.inside(before[None])[0] and eros_low.inside(after[None])[0]
     assert body.shape_function(r_end) < 0  # the ellipsoid would have stopped it earlier
+
+
+def test_jacobi_integral_is_kept_over_ten_orbits_about_a_lumpy_polyhedron(ellipsoid_mesh):
+    # a star-shaped lumpy body (an ellipsoid mesh with radii scaled by 0.85-1.15, 320
+    # facets: the field is conservative whatever the mesh; a coarse one keeps it fast)
+    from relaysim.physics.body import Ellipsoid
+    from relaysim.physics.fields import PolyhedronField
+    from relaysim.physics.propagate import PropagationSettings, jacobi_integral, propagate
+
+    v, f = ellipsoid_mesh((12e3, 7e3, 6e3), 9, 20)
+    v = v * np.random.default_rng(3).uniform(0.85, 1.15, size=(len(v), 1))
+    body = Ellipsoid("lumpy", 12e3, 7e3, 6e3, 2500.0, 5.0 * 3600.0)
+    field = PolyhedronField(Polyhedron.from_gm(v, f, body.mu_m3_s2), body)
+    r0, w = 30e3, body.omega_rad_s
+    pos = np.array([r0, 0.0, 0.0])
+    v_in = np.sqrt(body.mu_m3_s2 / r0) * np.array([0.0, 0.8, 0.6])  # inclined 37 deg
+    state0 = np.concatenate([pos, v_in - np.cross([0.0, 0.0, w], pos)])
+    period = 2 * np.pi * np.sqrt(r0**3 / body.mu_m3_s2)
+    tr = propagate("o", body, field, state0, 10 * period, PropagationSettings())
+    assert tr.status == "ok" and len(f) == 320
+    jac = jacobi_integral(tr.y_nodes, field, w)
+    assert np.max(np.abs(jac - jac[0])) <= 1e-8 * abs(jac[0])  # measured 6.4e-12

@@ -16,26 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
 
 
-def _ellipsoid_mesh(axes_m, n_lat=160, n_lon=320):
-    """A closed latitude-longitude mesh of an ellipsoid (outward facets, 0-based)."""
-    lat = np.linspace(-math.pi / 2, math.pi / 2, n_lat + 1)[1:-1]
-    lon = np.linspace(0.0, 2 * math.pi, n_lon, endpoint=False)
-    la, lo = np.meshgrid(lat, lon, indexing="ij")
-    ring = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], -1)
-    v = np.vstack([[0, 0, -1.0], ring.reshape(-1, 3), [0, 0, 1.0]]) * np.asarray(axes_m)
-    idx = 1 + np.arange((n_lat - 1) * n_lon).reshape(n_lat - 1, n_lon)
-    nxt = np.roll(idx, -1, axis=1)
-    f = [np.stack([idx[:-1], nxt[:-1], nxt[1:]], -1), np.stack([idx[:-1], nxt[1:], idx[1:]], -1)]
-    f = [x.reshape(-1, 3) for x in f]
-    south = np.stack([np.zeros(n_lon, int), nxt[0], idx[0]], -1)
-    top = len(v) - 1
-    north = np.stack([np.full(n_lon, top), idx[-1], nxt[-1]], -1)
-    return v, np.vstack([*f, south, north])
-
-
-def test_the_equal_volume_ellipsoid_of_an_ellipsoid_mesh_is_that_ellipsoid():
+def test_the_equal_volume_ellipsoid_of_an_ellipsoid_mesh_is_that_ellipsoid(ellipsoid_mesh):
     axes = np.array([3000.0, 2000.0, 1000.0])
-    v, f = _ellipsoid_mesh(axes)
+    v, f = ellipsoid_mesh(axes, 160, 320)
     assert check_closed(v, f) > 0  # closed and outward
     got = equal_volume_ellipsoid_m(v, f)
     np.testing.assert_allclose(got, axes, atol=2.0)  # metres, a 160 x 320 mesh
