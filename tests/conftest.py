@@ -3,8 +3,8 @@
 Locally hypothesis explores fresh examples (and keeps failures in .hypothesis/).
 """
 
-import os
 import math
+import os
 from pathlib import Path
 
 import numpy as np
