@@ -166,7 +166,8 @@ def test_station_radius_is_the_wgs84_radius_at_its_latitude():
         rho = (n + site.height_m) * math.cos(phi)
         z = (n * (1.0 - e2) + site.height_m) * math.sin(phi)
         dist = np.linalg.norm(REAL.station_m(t, key) - REAL.earth_m(t), axis=1)
-        np.testing.assert_allclose(dist, math.hypot(rho, z), atol=1e-6, err_msg=key)
+        # 0.1 mm: the round-off of subtracting the 1e11 m Earth vector back out
+        np.testing.assert_allclose(dist, math.hypot(rho, z), atol=1e-4, err_msg=key)
 
 
 def test_earth_position_equals_sun_module_within_its_date_resolution():

@@ -359,7 +359,7 @@ class DsnGeometry:
         return Leg(tau, dt_s + direction * tau, big_r, d / dist[:, None], res)
 
     def leg_gradient(self, t_s: float, leg: Leg, station: str, direction: int) -> np.ndarray:
-        """d(c tau)/dr (k, 3) of a solved leg: u / (1 - direction u.V / c)... with its sign.
+        """d(c tau)/dr (k, 3) of a solved leg, exact in the light time.
 
         For the uplink (direction -1) u / (1 - u.V/c); for the downlink u / (1 + u.V/c).
 
