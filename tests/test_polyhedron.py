@@ -207,3 +207,24 @@ def test_jacobi_integral_is_kept_over_ten_orbits_about_a_lumpy_polyhedron(ellips
     assert tr.status == "ok" and len(f) == 320
     jac = jacobi_integral(tr.y_nodes, field, w)
     assert np.max(np.abs(jac - jac[0])) <= 1e-8 * abs(jac[0])  # measured 6.4e-12
+
+
+def test_the_one_point_kernel_equals_the_batched_field(eros_low):
+    # the integrator's path (compiled when numba is installed) against the numpy blocks,
+    # inside, near and far from the surface; the kernel's own Python as well
+    from relaysim.physics import polyhedron_kernel
+
+    u = np.random.default_rng(5).normal(size=(60, 3))
+    pts = u / np.linalg.norm(u, axis=1)[:, None] * np.linspace(1e3, 60e3, 60)[:, None]
+    acc, omega = eros_low.acceleration(pts), eros_low.solid_angle_sum(pts)
+    one = np.array([eros_low.acceleration_xyz(*p) for p in pts])
+    np.testing.assert_allclose(one, acc, rtol=1e-12, atol=1e-13 * np.abs(acc).max())
+    sa = np.array([eros_low.solid_angle_xyz(*p) for p in pts])
+    np.testing.assert_allclose(sa, omega, atol=1e-11)
+    assert (sa > 2 * np.pi).any() and (sa < 2 * np.pi).any()  # points inside and outside
+    p = eros_low
+    plain = polyhedron_kernel.field_one(*pts[3], p.vertices, p._edge_ends, p._edge_e,
+                                        p._edge_len, p.facets, p._face_f,
+                                        G_M3_KG_S2 * p.density_kg_m3, True)  # fmt: skip
+    np.testing.assert_allclose(plain[:3], acc[3], rtol=1e-12)
+    assert plain[3] == pytest.approx(omega[3], abs=1e-11)

@@ -118,17 +118,25 @@ def polyhedron_rates(n_points: int = 256) -> list[dict]:
     Returns
     -------
     list of dict
-        Per mesh: facets, edges, accelerations/s.
+        Per mesh: facets, edges, accelerations/s batched, one point per call with the
+        numpy path (the naive baseline), and with the compiled one-point kernel the
+        integrator calls.
     """
     rows = []
     u = np.random.default_rng(1).normal(size=(n_points, 3))
     pts = u / np.linalg.norm(u, axis=1)[:, None] * 35e3
+    few = pts[:32]
     for name in ("EROS856Vert1708Fac.txt", "eros007790.tab"):
         v, f = read_mesh(_DATA / name)
         poly = Polyhedron.from_gm(v, f, EROS_GM_M3_S2)
         t = _timed(lambda p=poly: p.acceleration(pts), min_s=0.5)
+        poly.acceleration_xyz(*pts[0])  # compile (or load) the kernel outside the timing
+        t1 = _timed(lambda p=poly: [p.acceleration_xyz(*q) for q in few], min_s=0.5)
+        t0 = _timed(lambda p=poly: [p.acceleration(q[None]) for q in few], min_s=0.5)
         rows.append({"mesh": name, "facets": len(f), "edges": len(poly._edge_ends),
-                     "acc_per_s": n_points / t})  # fmt: skip
+                     "batched_acc_per_s": n_points / t,
+                     "one_point_numpy_per_s": len(few) / t0,
+                     "one_point_kernel_per_s": len(few) / t1})  # fmt: skip
     return rows
 
 

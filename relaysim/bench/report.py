@@ -269,8 +269,10 @@ def _forces(progress) -> list[str]:
             pd.DataFrame(harmonics_rates()),
         ),
         _section(
-            "Polyhedron (Werner-Scheeres) accelerations per second, the two Eros meshes, "
-            "256 points at 35 km per call",
+            "Polyhedron (Werner-Scheeres) accelerations per second, the two Eros meshes: "
+            "256 points at 35 km in one call (batched), one point per call with the numpy "
+            "path (the naive baseline) and with the compiled one-point kernel the "
+            "integrator calls (numba; the numpy path without it)",
             pd.DataFrame(polyhedron_rates()),
         ),
         _section(

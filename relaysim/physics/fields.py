@@ -191,6 +191,21 @@ class PolyhedronField(GravityModel):
     def _gradient_impl(self, r: np.ndarray) -> np.ndarray:
         return self.polyhedron.gradient(r)
 
+    def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """The acceleration at one point (the integrator's path, compiled with numba).
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame.
+
+        Returns
+        -------
+        tuple of float
+            (ax, ay, az) [m/s^2].
+        """
+        return self.polyhedron.acceleration_xyz(x, y, z)
+
 
 REAL_FIELD_MODELS = {"harmonics": SphericalHarmonics, "polyhedron": PolyhedronField}
 """The gravity models built from files or derived (:func:`real_field`), beside

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import roots_jacobi
 
+from . import polyhedron_kernel
 from .constants import G_M3_KG_S2
 
 BLOCK_POINTS = 64
@@ -228,6 +229,8 @@ class Polyhedron:
         keys = list(edges)
         self._edge_ends = np.array(keys, dtype=np.int64)  # (E, 2)
         self._edge_e = np.array([mats[k] for k in keys])  # (E, 3, 3)
+        i, j = self._edge_ends.T
+        self._edge_len = np.linalg.norm(v[j] - v[i], axis=1)
         self.mu_m3_s2 = G_M3_KG_S2 * self.density_kg_m3 * self.volume_m3
 
     @classmethod
@@ -255,7 +258,7 @@ class Polyhedron:
         r = v[None, :, :] - p[:, None, :]  # (B, V, 3): vertices seen from the points
         dist = np.linalg.norm(r, axis=2)
         i, j = self._edge_ends.T
-        length = np.linalg.norm(v[j] - v[i], axis=1)
+        length = self._edge_len
         s = dist[:, i] + dist[:, j]
         le = np.log((s + length) / (s - length))  # (B, E)
         r1, r2, r3 = r[:, f[:, 0]], r[:, f[:, 1]], r[:, f[:, 2]]
@@ -339,6 +342,55 @@ class Polyhedron:
             return G_M3_KG_S2 * self.density_kg_m3 * (edge - face)
 
         return np.concatenate(self._blocks(r_m, block))
+
+    def _one(self, x: float, y: float, z: float, acceleration: bool):
+        kernel = polyhedron_kernel.compiled()
+        if kernel is None:
+            return None
+        return kernel(float(x), float(y), float(z), self.vertices, self._edge_ends,
+                      self._edge_e, self._edge_len, self.facets, self._face_f,
+                      G_M3_KG_S2 * self.density_kg_m3, acceleration)  # fmt: skip
+
+    def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """The acceleration at one point given as floats [m] -> (ax, ay, az) [m/s^2].
+
+        The integrator's right-hand side: the compiled one-point kernel
+        (:mod:`relaysim.physics.polyhedron_kernel`) when numba is installed, else
+        :meth:`acceleration` with one point; equal to rounding.
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame.
+
+        Returns
+        -------
+        tuple of float
+            (ax, ay, az) [m/s^2].
+        """
+        got = self._one(x, y, z, True)
+        if got is None:
+            a = self.acceleration(np.array([[x, y, z]]))[0]
+            return float(a[0]), float(a[1]), float(a[2])
+        return got[0], got[1], got[2]
+
+    def solid_angle_xyz(self, x: float, y: float, z: float) -> float:
+        """:meth:`solid_angle_sum` at one point given as floats [m] (the impact event).
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame.
+
+        Returns
+        -------
+        float
+            The summed signed solid angle [sr] (compiled when numba is installed).
+        """
+        got = self._one(x, y, z, False)
+        if got is None:
+            return float(self.solid_angle_sum(np.array([[x, y, z]]))[0])
+        return got[3]
 
     def solid_angle_sum(self, r_m: np.ndarray) -> np.ndarray:
         """Σ_f ω_f (N,): 4π inside the body, 0 outside, 2π on a face.

@@ -282,7 +282,7 @@ class _Problem:
             c, s = math.cos(self.spin * t), math.sin(self.spin * t)
             r = np.array([c * r[0] + s * r[1], -s * r[0] + c * r[1], r[2]])
         if self.mesh is not None:  # 2 pi - the solid angle of the mesh: -2 pi inside
-            return 2.0 * math.pi - float(self.mesh.solid_angle_sum(r[None])[0])
+            return 2.0 * math.pi - self.mesh.solid_angle_xyz(r[0], r[1], r[2])
         return float(np.dot(r**2, self.inv_axes2)) - 1.0
 
     def escape(self, y, t: float = 0.0) -> float:
