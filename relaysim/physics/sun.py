@@ -186,13 +186,18 @@ JD_J2000 = 2451545.0
 """Julian date of J2000.0 (TDB)."""
 
 
-def earth_heliocentric_ecliptic_m(jd_tdb) -> np.ndarray:
+def earth_heliocentric_ecliptic_m(jd_tdb, day_fraction=0.0) -> np.ndarray:
     """Earth's heliocentric position in the J2000 ecliptic frame [m], from erfa.epv00.
+
+    The date is given in two parts (as erfa takes it), so that seconds after an epoch keep
+    their precision: one float Julian date resolves only ~40 us, 1.2 m of Earth's motion.
 
     Parameters
     ----------
     jd_tdb : float or ndarray (T,)
-        Julian dates (TDB).
+        Julian dates (TDB), or their first part.
+    day_fraction : float or ndarray (T,), default 0
+        The second part [days], added to ``jd_tdb``.
 
     Returns
     -------
@@ -201,8 +206,8 @@ def earth_heliocentric_ecliptic_m(jd_tdb) -> np.ndarray:
     """
     import erfa
 
-    jd = np.asarray(jd_tdb, dtype=float)
-    pvh, _ = erfa.epv00(np.full(jd.shape, JD_J2000), jd - JD_J2000)
+    jd, frac = np.broadcast_arrays(np.asarray(jd_tdb, float), np.asarray(day_fraction, float))
+    pvh, _ = erfa.epv00(jd, frac)
     p = np.asarray(pvh["p"]) * AU_M  # epv00's pv-vector: fields p [AU], v [AU/d]
     c, s = math.cos(OBLIQUITY_J2000_RAD), math.sin(OBLIQUITY_J2000_RAD)
     out = np.empty_like(p)
@@ -241,7 +246,7 @@ def earth_from_body_m(t_s, ephemeris: SunEphemeris, epoch_jd_tdb: float) -> np.n
     if ephemeris.fixed_m is not None:
         raise ValueError("Earth's position needs the body's heliocentric orbit, not a fixed Sun")
     t = np.asarray(t_s, dtype=float)
-    return earth_heliocentric_ecliptic_m(epoch_jd_tdb + t / 86400.0) + ephemeris.position_m(t)
+    return earth_heliocentric_ecliptic_m(epoch_jd_tdb, t / 86400.0) + ephemeris.position_m(t)
 
 
 def _inverse_square_jacobian(d: np.ndarray, k) -> np.ndarray:
