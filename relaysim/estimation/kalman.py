@@ -203,6 +203,24 @@ class SequentialFilter:
             p = p + self.process_noise(t1_s - self.t_s)
         self.t_s, self.x, self.P = float(t1_s), x, symmetrize(p)
 
+    def maneuver(self, t_s: float, delta_v_m_s, covariance: np.ndarray) -> None:
+        """Apply an impulsive manoeuvre: predict to t, add Δv and its execution covariance.
+
+        Parameters
+        ----------
+        t_s : float
+            Epoch of the burn [s], not before the filter's.
+        delta_v_m_s : array_like (3,)
+            Planned Δv [m/s], in the state's frame, added to components 3-5.
+        covariance : ndarray (n, n)
+            Execution-error covariance added to P (e.g.
+            :func:`relaysim.estimation.lincov.maneuver_covariance`).
+        """
+        self.predict(t_s)
+        self.x = self.x.copy()
+        self.x[3:6] += np.asarray(delta_v_m_s, dtype=float)
+        self.P = symmetrize(self.P + np.asarray(covariance, dtype=float))
+
     def update(self, observation) -> FilterRecord:
         """Predict to the observation's epoch, gate it, update, and record.
 
