@@ -14,10 +14,11 @@ singular at the poles (seed 002 flies polar orbits; its eq. 2 is singular there)
 Derivatives: the x, y and z derivatives of a sum ``sum C V + S W`` of degree n are sums of
 the same kind of degree n + 1 (M&G eq. 3.33 read as a map on the coefficient arrays,
 :func:`derivative_coefficients`). So the acceleration, the gradient (applied twice) and
-the single-term partials d a / d C̄_nm, d a / d S̄_nm are each a fixed set of coefficients
-over V, W to degree n_max + 2, prepared once; evaluating them at N points is one
-recursion and one matrix product. d a / d mu = a / mu. C̄00 is 1 (mu is the state), and
-the expansion is valid outside the Brillouin sphere (:func:`brillouin_radius_m`).
+the single-term partials d a / d C̄_nm, d a / d S̄_nm (and their gradients) are each a
+fixed set of coefficients over V, W to degree n_max + 2, prepared once (a term's on first
+use); evaluating them at N points is one recursion and one matrix product. d a / d mu =
+a / mu. C̄00 is 1 (mu is the state), and the expansion is valid outside the Brillouin
+sphere (:func:`brillouin_radius_m`).
 """
 
 from __future__ import annotations
@@ -239,10 +240,7 @@ class SphericalHarmonics(GravityModel):
         return scale * self._evaluate(r, self._rows("a")).T
 
     def _gradient_impl(self, r):
-        scale = self.mu_m3_s2 / self.radius_m**3
-        g6 = scale * self._evaluate(r, self._rows("g"))
-        xx, xy, xz, yy, yz, zz = g6
-        return np.stack([xx, xy, xz, xy, yy, yz, xz, yz, zz], axis=1).reshape(-1, 3, 3)
+        return _symmetric(self.mu_m3_s2 / self.radius_m**3 * self._evaluate(r, self._rows("g")))
 
     def acceleration_xyz(self, x: float, y: float, z: float) -> tuple[float, float, float]:
         """dU/dr at one position given as floats [m] -> (ax, ay, az) [m/s^2].
@@ -285,9 +283,35 @@ class SphericalHarmonics(GravityModel):
         both = np.vstack([self._rows("a"), self._rows("g")])
         got = self._evaluate(r, both)
         a = self.mu_m3_s2 / self.radius_m**2 * got[:3].T
-        xx, xy, xz, yy, yz, zz = self.mu_m3_s2 / self.radius_m**3 * got[3:]
-        g = np.stack([xx, xy, xz, xy, yy, yz, xz, yz, zz], axis=1).reshape(-1, 3, 3)
-        return a, g
+        return a, _symmetric(self.mu_m3_s2 / self.radius_m**3 * got[3:])
+
+    def _term_rows(self, terms: list, kind: str) -> np.ndarray:
+        """Stacked single-term rows ``kind`` ("a": 3, "g": 6 per term), cached per term."""
+        blocks = []
+        for kind_nm in terms:
+            rows = self._rows_cache.get((kind, *kind_nm))
+            if rows is None:
+                c_or_s, n, m = kind_nm
+                ok = c_or_s in ("C", "S") and 0 <= m <= n <= self.degree
+                if not ok or (c_or_s, m) == ("S", 0):
+                    raise ValueError(
+                        f"no coefficient {c_or_s}{n},{m} in a degree-{self.degree} field"
+                    )
+                c, s = np.zeros_like(self._c), np.zeros_like(self._s)
+                (c if c_or_s == "C" else s)[n, m] = normalisation(self.degree)[n, m]
+                rows = self._rows_cache[(kind, *kind_nm)] = self._functionals(c, s, kind)
+            blocks.append(rows)
+        return np.vstack(blocks)
+
+    def _terms(self, r_m: np.ndarray, terms, kind: str) -> tuple[list, np.ndarray]:
+        """The terms as tuples and their single-term functionals at r_m, times mu / R^k."""
+        terms = [tuple(t) for t in terms]
+        if not terms:
+            return terms, np.zeros((0, 0))
+        r = np.atleast_2d(np.asarray(r_m, dtype=float))
+        power = 2 if kind == "a" else 3
+        got = self._evaluate(r, self._term_rows(terms, kind))
+        return terms, self.mu_m3_s2 / self.radius_m**power * got
 
     def coefficient_partials(self, r_m: np.ndarray, terms) -> dict[tuple, np.ndarray]:
         """d a / d C̄_nm and d a / d S̄_nm (N, 3) [m/s^2] for the chosen terms.
@@ -312,20 +336,37 @@ class SphericalHarmonics(GravityModel):
         ValueError
             For a term outside the field's degree, or S with m = 0.
         """
-        terms = [tuple(t) for t in terms]
-        norm = normalisation(self.degree)
-        rows = []
-        for kind, n, m in terms:
-            if kind not in ("C", "S") or not 0 <= m <= n <= self.degree or (kind, m) == ("S", 0):
-                raise ValueError(f"no coefficient {kind}{n},{m} in a degree-{self.degree} field")
-            c, s = np.zeros_like(self._c), np.zeros_like(self._s)
-            (c if kind == "C" else s)[n, m] = norm[n, m]
-            rows.append(self._functionals(c, s, "a"))
-        if not rows:
-            return {}
-        r = np.atleast_2d(np.asarray(r_m, dtype=float))
-        got = self.mu_m3_s2 / self.radius_m**2 * self._evaluate(r, np.vstack(rows))
+        terms, got = self._terms(r_m, terms, "a")
         return {t: got[3 * k : 3 * k + 3].T for k, t in enumerate(terms)}
+
+    def coefficient_gradients(self, r_m: np.ndarray, terms) -> dict[tuple, np.ndarray]:
+        """d/dr of :meth:`coefficient_partials`, (N, 3, 3) [1/s^2] per term.
+
+        Parameters
+        ----------
+        r_m : ndarray (N, 3)
+            Positions [m], body frame.
+        terms : iterable of tuple
+            ("C", n, m) or ("S", n, m), as for :meth:`coefficient_partials`.
+
+        Returns
+        -------
+        dict of tuple to ndarray (N, 3, 3)
+            Term -> d^2 a_i / (d r_j d coefficient), symmetric in i, j.
+
+        Raises
+        ------
+        ValueError
+            For a term outside the field's degree, or S with m = 0.
+        """
+        terms, got = self._terms(r_m, terms, "g")
+        return {t: _symmetric(got[6 * k : 6 * k + 6]) for k, t in enumerate(terms)}
+
+
+def _symmetric(g6: np.ndarray) -> np.ndarray:
+    """(6, N) rows xx, xy, xz, yy, yz, zz -> the symmetric (N, 3, 3)."""
+    xx, xy, xz, yy, yz, zz = g6
+    return np.stack([xx, xy, xz, xy, yy, yz, xz, yz, zz], axis=1).reshape(-1, 3, 3)
 
 
 def brillouin_radius_m(vertices_m: np.ndarray) -> float:
