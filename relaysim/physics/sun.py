@@ -318,8 +318,19 @@ class _SunForce:
             )
 
 
+def _battin_f(q):
+    """(1 + q)^(3/2) - 1 without the cancellation (Battin 1987, eq. 8.60), floats or arrays."""
+    return q * (3.0 + q * (3.0 + q)) / (1.0 + (1.0 + q) ** 1.5)
+
+
 class SunThirdBody(_SunForce):
     """The Sun's tidal pull: a = -k mu_sun [(r - s)/|r - s|^3 + s/|s|^3], k = 1 (``sun_scale``).
+
+    Evaluated as -k mu_sun (r + F(q) s) / |r - s|^3 with q = (r.r - 2 r.s) / s.s and
+    F(q) = (1 + q)^(3/2) - 1 = |r - s|^3 / |s|^3 - 1 (Battin's form): the bracket is a
+    difference of two terms 10^7 times larger than itself near an asteroid, whose direct
+    evaluation keeps only ~8 digits (noise that forced the sensitivity to sun_scale into
+    tiny steps); this form keeps all of them.
 
     Parameters
     ----------
@@ -349,10 +360,12 @@ class SunThirdBody(_SunForce):
         """
         sx, sy, sz = self.sun_xyz(t_s)
         dx, dy, dz = x - sx, y - sy, z - sz
-        d3 = math.sqrt(dx * dx + dy * dy + dz * dz) ** 3
-        s3 = math.sqrt(sx * sx + sy * sy + sz * sz) ** 3
-        mu = self.ephemeris.mu_sun_m3_s2
-        return -mu * (dx / d3 + sx / s3), -mu * (dy / d3 + sy / s3), -mu * (dz / d3 + sz / s3)
+        q = (x * x + y * y + z * z - 2.0 * (x * sx + y * sy + z * sz)) / (
+            sx * sx + sy * sy + sz * sz
+        )
+        f = _battin_f(q)
+        k = -self.ephemeris.mu_sun_m3_s2 / math.sqrt(dx * dx + dy * dy + dz * dz) ** 3
+        return k * (x + f * sx), k * (y + f * sy), k * (z + f * sz)
 
     def acceleration(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
         """Tidal acceleration (N, 3) [m/s^2] of points r_m (N, 3) [m] at t_s [s].
@@ -371,10 +384,10 @@ class SunThirdBody(_SunForce):
         """
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         s = self.sun_m(t_s)
-        d = r - s
-        dn = np.linalg.norm(d, axis=1)[:, None]
-        mu = self.ephemeris.mu_sun_m3_s2
-        return -mu * (d / dn**3 + s / np.linalg.norm(s) ** 3)
+        q = (np.sum(r * r, axis=1) - 2.0 * (r @ s)) / (s @ s)
+        dn = np.linalg.norm(r - s, axis=1)
+        k = -self.ephemeris.mu_sun_m3_s2 / dn**3
+        return k[:, None] * (r + _battin_f(q)[:, None] * s)
 
     def gradient(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
         """d a / d r = -mu_sun (I - 3 u uᵀ) / |r - s|^3 (N, 3, 3) [1/s^2].
