@@ -13,18 +13,25 @@ deviations obey dy' = A(t) dy + B(t) dp with
 
 so the state-transition matrix Phi = d y(t) / d y(t0) (6, 6) obeys Phi' = A Phi,
 Phi(t0) = I, and the parameter sensitivity S = d y(t) / d p (6, P) obeys S' = A S + B,
-S(t0) = 0. :func:`propagate_stm` integrates them alongside the state.
+S(t0) = 0. :func:`~relaysim.physics.variational.propagate_stm` integrates them
+alongside the state, from any start time and at any parameter values (it and
+:class:`~relaysim.physics.variational.StmSolution` are re-exported here).
+
+The ``*_with`` methods evaluate the same right-hand side at K states each with its own
+values of some parameters (a filter's sigma points), exactly
+(:mod:`relaysim.physics.parametric`);
+:func:`~relaysim.physics.variational.propagate_points` integrates such states together.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
+from . import parametric
 from .forces import ForceModel
+from .parameters import describe_parameters
 
 
 class Dynamics:
@@ -50,6 +57,44 @@ class Dynamics:
         self.omega_rad_s = float(omega_rad_s)
         self.rhs = _scalar_rhs(self.forces, self.omega_rad_s)
         """Scalar fast path: y' (list of 6 floats) for one state y (6,) [m, m/s] at t [s]."""
+        self._owners: dict[str, list[int]] = {}
+        for i, f in enumerate(self.forces):
+            for name in f.parameters:
+                self._owners.setdefault(name, []).append(i)
+
+    def _groups(self, names: Sequence[str], distinct: bool = False) -> dict[int, list[int]]:
+        """Force index -> the columns of ``names`` it owns; ValueError for a name with no
+        owner or several (or, if ``distinct``, a name given twice)."""
+        groups: dict[int, list[int]] = {}
+        for k, name in enumerate(names):
+            owners = self._owners.get(name, [])
+            if len(owners) != 1:
+                why = "no force model has" if not owners else "several force models have"
+                valid = describe_parameters(self._owners)
+                raise ValueError(f"{why} a parameter {name!r}; valid: {valid}")
+            groups.setdefault(owners[0], []).append(k)
+        if distinct and len(set(names)) != len(names):
+            raise ValueError(f"parameter names repeat: {', '.join(names)}")
+        return groups
+
+    def _frame_acceleration(self, a: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """a (N, 3) plus the Coriolis and centrifugal terms at y (N, 6), in place."""
+        w = self.omega_rad_s
+        a[:, 0] += 2.0 * w * y[:, 4] + w * w * y[:, 0]
+        a[:, 1] += -2.0 * w * y[:, 3] + w * w * y[:, 1]
+        return a
+
+    def _frame_jacobian(self, g: np.ndarray) -> np.ndarray:
+        """A (N, 6, 6) from the forces' d a / d r (N, 3, 3) and the frame's terms."""
+        w = self.omega_rad_s
+        a = np.zeros((len(g), 6, 6))
+        a[:, :3, 3:] = np.eye(3)
+        a[:, 3:, :3] = g
+        a[:, 3, 0] += w * w
+        a[:, 4, 1] += w * w
+        a[:, 3, 4] += 2.0 * w
+        a[:, 4, 3] -= 2.0 * w
+        return a
 
     def acceleration(self, t_s: float, y: np.ndarray) -> np.ndarray:
         """Total acceleration v' (N, 3) [m/s^2] at states y (N, 6), frame terms included.
@@ -67,11 +112,7 @@ class Dynamics:
             Sum of the force models plus the Coriolis and centrifugal terms [m/s^2].
         """
         y = np.atleast_2d(np.asarray(y, dtype=float))
-        a = sum(f.acceleration(t_s, y[:, :3]) for f in self.forces)
-        w = self.omega_rad_s
-        a[:, 0] += 2.0 * w * y[:, 4] + w * w * y[:, 0]
-        a[:, 1] += -2.0 * w * y[:, 3] + w * w * y[:, 1]
-        return a
+        return self._frame_acceleration(sum(f.acceleration(t_s, y[:, :3]) for f in self.forces), y)
 
     def derivative(self, t_s: float, y: np.ndarray) -> np.ndarray:
         """y' (N, 6) at states y (N, 6), vectorised (e.g. all sigma points of a filter).
@@ -108,15 +149,7 @@ class Dynamics:
             lower-left block, [1/s] in the lower-right, 1 in the upper-right).
         """
         y = np.atleast_2d(np.asarray(y, dtype=float))
-        w = self.omega_rad_s
-        a = np.zeros((len(y), 6, 6))
-        a[:, :3, 3:] = np.eye(3)
-        a[:, 3:, :3] = sum(f.gradient(t_s, y[:, :3]) for f in self.forces)
-        a[:, 3, 0] += w * w
-        a[:, 4, 1] += w * w
-        a[:, 3, 4] += 2.0 * w
-        a[:, 4, 3] -= 2.0 * w
-        return a
+        return self._frame_jacobian(sum(f.gradient(t_s, y[:, :3]) for f in self.forces))
 
     def parameter_partials(self, t_s: float, r_m: np.ndarray, names: Sequence[str]) -> np.ndarray:
         """d v' / d p (N, 3, P) for the parameters ``names`` of the force models.
@@ -145,14 +178,174 @@ class Dynamics:
         """
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         out = np.zeros((len(r), 3, len(names)))
-        for k, name in enumerate(names):
-            owners = [f for f in self.forces if name in f.parameters]
-            if len(owners) != 1:
-                valid = sorted({p for f in self.forces for p in f.parameters})
-                why = "no force model has" if not owners else "several force models have"
-                raise ValueError(f"{why} a parameter {name!r}; valid: {', '.join(valid)}")
-            out[:, :, k] = owners[0].partials(t_s, r, (name,))[name]
+        for i, cols in self._groups(names).items():
+            own = tuple(names[k] for k in cols)
+            got = self.forces[i].partials(t_s, r, own)  # one call per force model
+            for k, name in zip(cols, own, strict=True):
+                out[:, :, k] = got[name]
         return out
+
+    def parameter_values(self, names: Sequence[str]) -> np.ndarray:
+        """The nominal values (P,) of parameters: the ones the force models are built with.
+
+        Parameters
+        ----------
+        names : sequence of str
+            P parameter names of the force models.
+
+        Returns
+        -------
+        ndarray (P,)
+            mu [m^3/s^2], C̄nm / S̄nm of the field, sun_scale 1, srp_scale the SRP's Cr.
+
+        Raises
+        ------
+        ValueError
+            For an unknown or shared name, or a force model with no known values.
+        """
+        groups = self._groups(names)
+        out = np.zeros(len(names))
+        for i, cols in groups.items():
+            for k in cols:
+                out[k] = parametric.nominal_value(self.forces[i], names[k])
+        return out
+
+    def values_array(self, names: Sequence[str], values, k: int) -> np.ndarray:
+        """Parameter values as a (K, P) array: one row for every point.
+
+        Parameters
+        ----------
+        names : sequence of str
+            P parameter names.
+        values : array_like (K, P) or (P,) or None
+            Values per point, one vector for all, or None for the nominal ones.
+        k : int
+            The number of points K.
+
+        Returns
+        -------
+        ndarray (K, P)
+            The values.
+
+        Raises
+        ------
+        ValueError
+            If the shape is neither (K, P) nor (P,).
+        """
+        values = self.parameter_values(names) if values is None else values
+        values = np.asarray(values, dtype=float)
+        if values.shape not in ((len(names),), (k, len(names))):
+            raise ValueError(f"values must be ({k}, {len(names)}) or ({len(names)},), "
+                             f"got {values.shape}")  # fmt: skip
+        return np.broadcast_to(values, (k, len(names)))
+
+    def _with(self, t_s, r_m, names, values, gradient):
+        names = tuple(names)
+        groups = self._groups(names, distinct=True)
+        values = self.values_array(names, values, len(r_m))
+        return parametric.forces_with(self.forces, groups, t_s, r_m, names, values, gradient)
+
+    def acceleration_with(
+        self, t_s: float, r_m: np.ndarray, names: Sequence[str], values: np.ndarray
+    ) -> np.ndarray:
+        """The force models' acceleration (K, 3) at K points each with its own values.
+
+        Exact (see :mod:`relaysim.physics.parametric`); the frame's terms, which need the
+        velocity, are not included: this is the sum of the force models, as the velocity
+        part of :meth:`acceleration` without the Coriolis and centrifugal terms
+        (:meth:`derivative_with` includes them).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        r_m : array_like (K, 3) or (3,)
+            Positions [m] in the dynamics' frame.
+        names : sequence of str
+            P distinct parameter names (the others stay nominal).
+        values : array_like (K, P) or (P,)
+            Their values per point (or one vector for all).
+
+        Returns
+        -------
+        ndarray (K, 3)
+            Sum of the force models at those values [m/s^2].
+
+        Raises
+        ------
+        ValueError
+            For an unknown, shared or repeated name, or values of the wrong shape.
+        """
+        r = np.atleast_2d(np.asarray(r_m, dtype=float))
+        return self._with(t_s, r, names, values, False)[0]
+
+    def derivative_with(
+        self, t_s: float, y: np.ndarray, names: Sequence[str], values: np.ndarray
+    ) -> np.ndarray:
+        """y' (K, 6) at K states each with its own parameter values, frame terms included.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        y : array_like (K, 6) or (6,)
+            States (position [m], velocity [m/s]) in the dynamics' frame.
+        names : sequence of str
+            P distinct parameter names (the others stay nominal).
+        values : array_like (K, P) or (P,)
+            Their values per state (or one vector for all).
+
+        Returns
+        -------
+        ndarray (K, 6)
+            (v [m/s], v' [m/s^2]) per state; equal to :meth:`derivative` at nominal values.
+
+        Raises
+        ------
+        ValueError
+            For an unknown, shared or repeated name, or values of the wrong shape.
+        """
+        y = np.atleast_2d(np.asarray(y, dtype=float))
+        a = self._frame_acceleration(self._with(t_s, y[:, :3], names, values, False)[0], y)
+        return np.concatenate([y[:, 3:], a], axis=1)
+
+    def variational_with(
+        self, t_s: float, y: np.ndarray, names: Sequence[str], values: np.ndarray
+    ) -> tuple:
+        """y', A = d y' / d y and d v' / d p at K states each with its own values.
+
+        All three at the given values (mu scales the gradient and the coefficients'
+        partials too), from one evaluation of the forces.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        y : array_like (K, 6) or (6,)
+            States (position [m], velocity [m/s]) in the dynamics' frame.
+        names : sequence of str
+            P distinct parameter names (the others stay nominal).
+        values : array_like (K, P) or (P,)
+            Their values per state (or one vector for all).
+
+        Returns
+        -------
+        derivative : ndarray (K, 6)
+            As :meth:`derivative_with`.
+        jacobian : ndarray (K, 6, 6)
+            As :meth:`jacobian`, at the values.
+        partials : ndarray (K, 3, P)
+            As :meth:`parameter_partials`, at the values.
+
+        Raises
+        ------
+        ValueError
+            For an unknown, shared or repeated name, or values of the wrong shape.
+        """
+        y = np.atleast_2d(np.asarray(y, dtype=float))
+        a, g, partials = self._with(t_s, y[:, :3], names, values, True)
+        a = self._frame_acceleration(a, y)
+        return np.concatenate([y[:, 3:], a], axis=1), self._frame_jacobian(g), partials
 
 
 def _scalar_rhs(forces: tuple[ForceModel, ...], w: float):
@@ -182,103 +375,7 @@ def _scalar_rhs(forces: tuple[ForceModel, ...], w: float):
     return rhs_sum
 
 
-@dataclass(frozen=True)
-class StmSolution:
-    """States, state-transition matrices and parameter sensitivities at the asked times.
-
-    Parameters
-    ----------
-    t_s : ndarray (K,)
-        Times [s].
-    y : ndarray (K, 6)
-        States [m, m/s].
-    phi : ndarray (K, 6, 6)
-        d y(t) / d y(t0).
-    sensitivity : ndarray (K, 6, P)
-        d y(t) / d p for the parameters ``parameters``.
-    parameters : tuple of str
-        Names of the sensitivity's columns.
-    nfev : int
-        Right-hand-side evaluations.
-    """
-
-    t_s: np.ndarray
-    y: np.ndarray
-    phi: np.ndarray
-    sensitivity: np.ndarray
-    parameters: tuple[str, ...]
-    nfev: int
-
-
-def propagate_stm(
-    dynamics: Dynamics,
-    y0: np.ndarray,
-    t_s: np.ndarray,
-    parameters: Sequence[str] = (),
-    rtol: float = 1e-12,
-) -> StmSolution:
-    """Integrate the state with its variational equations (DOP853) to the times t_s.
-
-    Parameters
-    ----------
-    dynamics : Dynamics
-        The equations of motion.
-    y0 : ndarray (6,)
-        State at t = 0 [m, m/s].
-    t_s : ndarray (K,)
-        Increasing output times >= 0 [s].
-    parameters : sequence of str
-        Force-model parameters to carry sensitivities for (e.g. ``("mu",)``).
-    rtol : float
-        Relative tolerance; absolute tolerances follow the scales of |r0| and |v0|.
-
-    Returns
-    -------
-    StmSolution
-        States, Phi and sensitivities at the integrator's output times (t_s).
-
-    Raises
-    ------
-    RuntimeError
-        If the integration fails.
-    """
-    y0 = np.asarray(y0, dtype=float)
-    t_s = np.asarray(t_s, dtype=float)
-    names = tuple(parameters)
-    n_p = len(names)
-    ncol = 6 + n_p
-    scale = np.array([np.linalg.norm(y0[:3])] * 3 + [max(np.linalg.norm(y0[3:]), 1e-12)] * 3)
-    p_scale = _parameter_scales(dynamics, y0, names)
-    col_scale = np.concatenate([scale, p_scale])
-    atol = rtol * np.concatenate([scale, (scale[:, None] / col_scale[None, :]).ravel()])
-
-    def rhs(t, z):
-        y = z[:6]
-        m = z[6:].reshape(6, ncol)
-        dm = dynamics.jacobian(t, y)[0] @ m
-        if n_p:
-            dm[3:, 6:] += dynamics.parameter_partials(t, y[:3], names)[0]
-        return np.concatenate([dynamics.derivative(t, y)[0], dm.ravel()])
-
-    m0 = np.zeros((6, ncol))
-    m0[:, :6] = np.eye(6)
-    z0 = np.concatenate([y0, m0.ravel()])
-    sol = solve_ivp(rhs, (0.0, float(t_s[-1])), z0, method="DOP853", t_eval=t_s, rtol=rtol,
-                    atol=atol)  # fmt: skip
-    if sol.status < 0:
-        raise RuntimeError(f"variational integration failed: {sol.message}")
-    z = sol.y.T
-    m = z[:, 6:].reshape(-1, 6, ncol)
-    return StmSolution(sol.t, z[:, :6], m[:, :, :6], m[:, :, 6:], names, sol.nfev)
-
-
-def _parameter_scales(dynamics: Dynamics, y0: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
-    """A typical size of each parameter (|a| / |d a / d p| at y0), for the tolerances."""
-    if not names:
-        return np.zeros(0)
-    a = np.linalg.norm(sum(f.acceleration(0.0, y0[None, :3]) for f in dynamics.forces))
-    dp = np.linalg.norm(dynamics.parameter_partials(0.0, y0[:3], names)[0], axis=0)
-    return np.where(dp > 0.0, a / np.where(dp > 0.0, dp, 1.0), 1.0)
-
+# re-exported: propagate_stm lived here (and tests/test_dynamics.py reads _parameter_scales)
+from .variational import StmSolution, _parameter_scales, propagate_stm  # noqa: E402, F401
 
 __all__ = ["Dynamics", "StmSolution", "propagate_stm"]

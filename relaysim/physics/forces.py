@@ -7,9 +7,12 @@ the variational equations) and its partials with respect to its own parameters
 (:class:`relaysim.physics.dynamics.Dynamics`); the frame's own fictitious forces
 (Coriolis, centrifugal) belong to the dynamics, not to a force model.
 
-Today's models are the body's gravity fields (:class:`GravityForce`); the Sun's tidal
-pull and radiation pressure will be force models of the same interface, which is why
-every method takes the time.
+The models are the body's gravity fields (:class:`GravityForce`, seen from the inertial
+frame through :class:`BodyFixedForce`) and the Sun's tidal pull and radiation pressure
+(:mod:`relaysim.physics.sun`), which is why every method takes the time. A field of
+spherical harmonics has, besides "mu", one parameter per fully normalised coefficient,
+named "C_n_m" and "S_n_m" (:mod:`relaysim.physics.parameters`; never C_0_0, which mu
+stands for, nor S_n_0).
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .gravity import GravityModel
+from .harmonics import SphericalHarmonics
+from .parameters import coefficient_names, coefficient_term, unknown_parameters
 
 
 @runtime_checkable
@@ -112,22 +117,35 @@ class ForceModel(Protocol):
 
 
 class GravityForce:
-    """A body's gravity field as a force model; its one parameter is mu [m^3/s^2].
+    """A body's gravity field as a force model; its parameters are mu [m^3/s^2] and, for
+    spherical harmonics, the coefficients.
 
-    Every field of :mod:`relaysim.physics.gravity` scales with mu, so d a / d mu = a / mu.
+    Every field scales with mu, so d a / d mu = a / mu. A :class:`SphericalHarmonics`
+    field also has the parameters C_n_m, S_n_m of degrees 1 ... its degree
+    (:func:`~relaysim.physics.parameters.coefficient_names`), with d a / d C̄_nm from its
+    ``coefficient_partials``.
 
     Parameters
     ----------
     field : GravityModel
         The field, evaluated in the body-fixed frame (the frame of integration).
+
+    Attributes
+    ----------
+    parameters : tuple of str
+        "mu", then the coefficients' names (degree order).
+    parameter_set : frozenset of str
+        The same names, for cheap membership tests.
     """
 
-    parameters = ("mu",)
     time_dependent = False
 
     def __init__(self, field: GravityModel):
         self.field = field
         self.name = field.name
+        harmonic = isinstance(field, SphericalHarmonics) and field.degree >= 1
+        self.parameters = ("mu", *(coefficient_names(1, field.degree) if harmonic else ()))
+        self.parameter_set = frozenset(self.parameters)
         self.static_xyz = field.acceleration_xyz
         """The field's scalar fast path without the time: (x, y, z) [m] -> (ax, ay, az)."""
 
@@ -166,7 +184,7 @@ class GravityForce:
         return self.field.gradient(np.atleast_2d(np.asarray(r_m, dtype=float)))
 
     def partials(self, t_s: float, r_m: np.ndarray, names: tuple[str, ...]) -> dict:
-        """{"mu": a / mu} (N, 3) [1/m^2]; any other name is refused (ValueError).
+        """{"mu": a / mu [1/m^2], "C_n_m": d a / d C̄_nm [m/s^2], ...} (N, 3) each.
 
         Parameters
         ----------
@@ -175,26 +193,29 @@ class GravityForce:
         r_m : array_like (N, 3) or (3,)
             Positions [m], body frame; a single (3,) position is treated as (1, 3).
         names : tuple of str
-            Parameter names; only "mu" is known.
+            Parameter names, of ``parameters``.
 
         Returns
         -------
         dict of str to ndarray (N, 3)
-            Name -> d a / d mu = a / mu [1/m^2].
+            Name -> d a / d p: a / mu for "mu", the single-term acceleration for a
+            coefficient (all evaluated in one recursion).
 
         Raises
         ------
         ValueError
-            For a name other than "mu".
+            For a name not in ``parameters``.
         """
-        unknown = sorted(set(names) - set(self.parameters))
-        if unknown:
-            raise ValueError(
-                f"force model {self.name!r} has no parameter {', '.join(unknown)}; "
-                f"valid: {', '.join(self.parameters)}"
-            )
-        a = self.acceleration(t_s, r_m)
-        return {n: a / self.field.mu_m3_s2 for n in names}
+        unknown_parameters(self, names)
+        r = np.atleast_2d(np.asarray(r_m, dtype=float))
+        terms = {n: coefficient_term(n) for n in names if n != "mu"}
+        out = {}
+        if terms:
+            got = self.field.coefficient_partials(r, set(terms.values()))
+            out = {n: got[t] for n, t in terms.items()}
+        if "mu" in names:
+            out["mu"] = self.acceleration(t_s, r) / self.field.mu_m3_s2
+        return {n: out[n] for n in names}
 
     def acceleration_xyz(self, t_s: float, x: float, y: float, z: float) -> tuple:
         """The field's scalar fast path (plain floats) for the integrator's right-hand side.
@@ -234,9 +255,22 @@ class BodyFixedForce:
         self.omega_rad_s = float(omega_rad_s)
         self.name = force.name
         self.parameters = force.parameters
+        self.parameter_set = getattr(force, "parameter_set", frozenset(force.parameters))
         self.time_dependent = True
 
-    def _rot(self, t_s: float) -> np.ndarray:
+    def rotation(self, t_s: float) -> np.ndarray:
+        """R(omega t) (3, 3): body-frame vectors to inertial ones (r_body = r_in @ R).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+
+        Returns
+        -------
+        ndarray (3, 3)
+            The rotation about +z by omega t.
+        """
         th = self.omega_rad_s * t_s
         c, s = np.cos(th), np.sin(th)
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -256,7 +290,7 @@ class BodyFixedForce:
         ndarray (N, 3)
             The acceleration.
         """
-        rot = self._rot(t_s)
+        rot = self.rotation(t_s)
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         return self.force.acceleration(t_s, r @ rot) @ rot.T
 
@@ -275,12 +309,12 @@ class BodyFixedForce:
         ndarray (N, 3, 3)
             The Jacobian.
         """
-        rot = self._rot(t_s)
+        rot = self.rotation(t_s)
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         return rot @ self.force.gradient(t_s, r @ rot) @ rot.T
 
     def partials(self, t_s: float, r_m: np.ndarray, names: tuple[str, ...]) -> dict:
-        """The body-frame partials turned into the inertial frame.
+        """The body-frame partials turned into the inertial frame: R (d a_body / d p).
 
         Parameters
         ----------
@@ -296,7 +330,7 @@ class BodyFixedForce:
         dict of str to ndarray (N, 3)
             Name -> d a / d p.
         """
-        rot = self._rot(t_s)
+        rot = self.rotation(t_s)
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         return {k: v @ rot.T for k, v in self.force.partials(t_s, r @ rot, names).items()}
 
