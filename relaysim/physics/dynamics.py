@@ -14,8 +14,9 @@ deviations obey dy' = A(t) dy + B(t) dp with
 so the state-transition matrix Phi = d y(t) / d y(t0) (6, 6) obeys Phi' = A Phi,
 Phi(t0) = I, and the parameter sensitivity S = d y(t) / d p (6, P) obeys S' = A S + B,
 S(t0) = 0. :func:`~relaysim.physics.variational.propagate_stm` integrates them
-alongside the state, from any start time and at any parameter values (it and
-:class:`~relaysim.physics.variational.StmSolution` are re-exported here).
+alongside the state, from any start time and at any parameter values (it,
+:class:`~relaysim.physics.variational.StmSolution` and ``propagate_points`` are
+re-exported here).
 
 The ``*_with`` methods evaluate the same right-hand side at K states each with its own
 values of some parameters (a filter's sigma points), exactly
@@ -32,6 +33,9 @@ import numpy as np
 from . import parametric
 from .forces import ForceModel
 from .parameters import describe_parameters
+
+# re-exported: propagate_stm lived here (and tests/test_dynamics.py reads _parameter_scales)
+from .variational import StmSolution, _parameter_scales, propagate_points, propagate_stm  # noqa: F401
 
 
 class Dynamics:
@@ -375,7 +379,4 @@ def _scalar_rhs(forces: tuple[ForceModel, ...], w: float):
     return rhs_sum
 
 
-# re-exported: propagate_stm lived here (and tests/test_dynamics.py reads _parameter_scales)
-from .variational import StmSolution, _parameter_scales, propagate_stm  # noqa: E402, F401
-
-__all__ = ["Dynamics", "StmSolution", "propagate_stm"]
+__all__ = ["Dynamics", "StmSolution", "propagate_points", "propagate_stm"]
