@@ -2,6 +2,8 @@
 
 Every executor yields ``(point, (status, figures, error))`` as points finish; a worker
 exception or a dead worker process is an "error" outcome, never an exception.
+:func:`run_tasks` is the machinery underneath, for any picklable call (Monte Carlo
+members, :mod:`relaysim.batch.montecarlo`).
 """
 
 from __future__ import annotations
@@ -208,44 +210,77 @@ def execute(todo: list[SweepPoint], worker: Worker, workers: int | None, schedul
     outcome : tuple of (str, dict of str to str, str)
         As :func:`run_point` returns; a dead worker process is an "error" outcome.
     """
-    if not todo:
+    tasks = [(p, run_point, (worker, p.overrides, p.seed)) for p in todo]
+    yield from run_tasks(tasks, workers, scheduler, _lost_point)
+
+
+def run_tasks(tasks: list, workers: int | None, scheduler, lost: Callable):
+    """Yield (key, value) as calls ``function(*args)`` finish, on the chosen executor.
+
+    The machinery under :func:`execute`, for any picklable call whose value is picklable
+    (a sweep point's figures, a Monte Carlo member's arrays). The calls should not raise:
+    catch their exceptions inside ``function`` and return a failure value.
+
+    Parameters
+    ----------
+    tasks : list of (object, callable, tuple)
+        ``(key, function, args)``; the key identifies the call to the caller.
+    workers : int or None
+        Local processes (None: os.cpu_count()); 0 runs the calls in this process.
+    scheduler : distributed.Client or None
+        A connected Dask client; used instead of ``workers`` when given.
+    lost : callable
+        ``lost(key, exc) -> value`` for a call whose process died (e.g. BrokenProcessPool).
+
+    Yields
+    ------
+    key : object
+        A finished call's key, in order of completion (task order when inline).
+    value : object
+        What the call returned, or ``lost(key, exc)``.
+    """
+    if not tasks:
         return
     if scheduler is not None:
-        yield from _execute_dask(todo, worker, scheduler)
+        yield from _run_dask(tasks, scheduler, lost)
     elif workers == 0:
-        for p in todo:
-            yield p, run_point(worker, p.overrides, p.seed)
+        for key, function, args in tasks:
+            yield key, function(*args)
     else:
-        yield from _execute_pool(todo, worker, workers or os.cpu_count() or 1)
+        yield from _run_pool(tasks, workers or os.cpu_count() or 1, lost)
 
 
-def _execute_pool(todo, worker, n_workers: int):
+def _run_pool(tasks, n_workers: int, lost):
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    pool = ProcessPoolExecutor(max_workers=min(n_workers, len(todo)))
+    pool = ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)))
     try:
-        futures = {pool.submit(run_point, worker, p.overrides, p.seed): p for p in todo}
+        futures = {pool.submit(function, *args): key for key, function, args in tasks}
         for fut in as_completed(futures):
-            yield futures[fut], _future_outcome(fut)
+            yield futures[fut], _future_value(fut, futures[fut], lost)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _execute_dask(todo, worker, client):
+def _run_dask(tasks, client, lost):
     """On a connected ``distributed.Client`` (closed by the caller)."""
     from distributed import as_completed
 
-    futures = {client.submit(run_point, worker, p.overrides, p.seed, pure=False): p for p in todo}
+    futures = {client.submit(function, *args, pure=False): key for key, function, args in tasks}
     for fut in as_completed(list(futures)):
-        yield futures[fut], _future_outcome(fut)
+        yield futures[fut], _future_value(fut, futures[fut], lost)
 
 
-def _future_outcome(fut):
+def _future_value(fut, key, lost):
     try:
         return fut.result()
     except Exception as exc:  # the worker process died, e.g. BrokenProcessPool
-        return "error", {}, one_line(f"worker process failed: {type(exc).__name__}: {exc}")
+        return lost(key, exc)
+
+
+def _lost_point(point, exc):
+    return "error", {}, one_line(f"worker process failed: {type(exc).__name__}: {exc}")
 
 
 __all__ = ["Worker", "check_picklable", "connect_scheduler", "execute", "one_line", "run_point",
-           "scheduler_address"]  # fmt: skip
+           "run_tasks", "scheduler_address"]  # fmt: skip
