@@ -4,6 +4,8 @@ A 3-D constant-velocity target measured in position (σ 10 m) every 60 s for 120
 driven by white acceleration noise (q = 1e-4 m²/s³), with an impulsive manoeuvre at
 epoch 30 (0.1 m/s planned, 2 cm/s execution error per axis). The truth is drawn from the
 a priori; the filter is the EKF, whose process noise may be mistuned by a factor.
+:func:`member` is one run; :func:`monte_carlo` draws N runs from one generator and
+:func:`case_run` one from its own seed (a CaseRun, for ``run_monte_carlo``).
 """
 
 from functools import lru_cache
@@ -11,6 +13,8 @@ from functools import lru_cache
 import numpy as np
 
 from relaysim.estimation.ekf import ExtendedKalmanFilter
+from relaysim.estimation.ensemble import case_run_from
+from relaysim.estimation.kalman import FilterResult
 from relaysim.estimation.lincov import linear_covariance, maneuver_covariance, reference_steps
 from relaysim.estimation.models import Observation, PositionMeasurement
 from relaysim.estimation.process_noise import WhiteNoiseAcceleration
@@ -50,29 +54,43 @@ def lincov(q_factor=1.0):
     return linear_covariance(P0, steps)
 
 
+def member(rng, q_factor=1.0):
+    """One EKF run on a truth drawn with ``rng``: its FilterResult and the truths (T, 6)."""
+    truth = X0 + np.linalg.cholesky(P0) @ rng.standard_normal(6)
+    chol_q = np.linalg.cholesky(Q_TRUTH(DT_S))
+    ekf = ExtendedKalmanFilter(PROP, Q_TRUTH.scaled(q_factor), gate_probability=None)
+    ekf.reset(0.0, X0, P0)
+    t, records, truths = 0.0, [], np.empty((N_EPOCHS, 6))
+    for k, t_k in enumerate(TIMES_S):
+        truth, _ = PROP.propagate(t, t_k, truth)
+        truth = truth + chol_q @ rng.standard_normal(6)
+        if k == MANEUVER_EPOCH:
+            truth[3:6] += DV_M_S + DV_SIGMA_M_S * rng.standard_normal(3)
+            ekf.maneuver(t_k, DV_M_S, M_COV)
+        records.append(ekf.update(Observation(t_k, MODEL.simulate(t_k, truth, rng), MODEL)))
+        truths[k] = truth
+        t = t_k
+    result = FilterResult("ok", "ok", tuple(records), ekf.t_s, ekf.x.copy(), ekf.P.copy())
+    return result, truths
+
+
+def case_run(seed, q_factor=1.0):
+    """One Monte Carlo member (CaseRun) from its own seed, for run_monte_carlo."""
+    result, truths = member(np.random.default_rng(seed), q_factor)
+    truth_at = dict(zip(TIMES_S.tolist(), truths, strict=True)).__getitem__
+    return case_run_from(result, truth_at, LAYOUT.names)
+
+
 @lru_cache(maxsize=4)
 def monte_carlo(q_factor=1.0, seed=2024, n_runs=N_RUNS):
     """Errors (N, T, 6), covariances (N, T, 6, 6) and NIS (N, T) of the EKF runs."""
     rng = np.random.default_rng(seed)
-    chol_p0 = np.linalg.cholesky(P0)
-    chol_q = np.linalg.cholesky(Q_TRUTH(DT_S))
     errors = np.empty((n_runs, N_EPOCHS, 6))
     covs = np.empty((n_runs, N_EPOCHS, 6, 6))
     nis = np.empty((n_runs, N_EPOCHS))
     for run in range(n_runs):
-        truth = X0 + chol_p0 @ rng.standard_normal(6)
-        ekf = ExtendedKalmanFilter(PROP, Q_TRUTH.scaled(q_factor), gate_probability=None)
-        ekf.reset(0.0, X0, P0)
-        t = 0.0
-        for k, t_k in enumerate(TIMES_S):
-            truth, _ = PROP.propagate(t, t_k, truth)
-            truth = truth + chol_q @ rng.standard_normal(6)
-            if k == MANEUVER_EPOCH:
-                truth[3:6] += DV_M_S + DV_SIGMA_M_S * rng.standard_normal(3)
-                ekf.maneuver(t_k, DV_M_S, M_COV)
-            rec = ekf.update(Observation(t_k, MODEL.simulate(t_k, truth, rng), MODEL))
-            errors[run, k] = rec.x - truth
-            covs[run, k] = rec.covariance
-            nis[run, k] = rec.nis
-            t = t_k
+        result, truths = member(rng, q_factor)
+        errors[run] = np.array([r.x for r in result.records]) - truths
+        covs[run] = np.array([r.covariance for r in result.records])
+        nis[run] = [r.nis for r in result.records]
     return errors, covs, nis

@@ -16,6 +16,7 @@ from .consistency import (
 )
 from .covariance import RECOVERIES, CovarianceError, checked_cholesky, joseph_update
 from .ekf import ExtendedKalmanFilter
+from .ensemble import CaseRun, EnsembleStats, case_run_from, ensemble_stats, failed_run
 from .fixes import BatchFixResult, FixResult
 from .information import BatchResult, CramerRaoResult, batch_least_squares, cramer_rao_bound
 from .kalman import FilterRecord, FilterResult, SequentialFilter
@@ -91,6 +92,11 @@ __all__ = [
     "FILTERS",
     "make_filter",
     "BatchResult",
+    "CaseRun",
+    "EnsembleStats",
+    "case_run_from",
+    "ensemble_stats",
+    "failed_run",
     "ConsistencyResult",
     "CovarianceError",
     "CramerRaoResult",
