@@ -156,9 +156,8 @@ class KeplerPropagator:
         return self._solve(rhs, t0_s, t1_s, pts.ravel(), atol).reshape(k, n)
 
     def _solve(self, rhs, t0_s, t1_s, y0, atol):
-        sol = solve_ivp(
-            rhs, (t0_s, t1_s), y0, method="DOP853", rtol=self.rtol, atol=atol, t_eval=[t1_s]
-        )
+        sol = solve_ivp(rhs, (t0_s, t1_s), y0, method="DOP853", rtol=self.rtol, atol=atol,
+                        t_eval=[t1_s], first_step=abs(t1_s - t0_s) or None)  # fmt: skip
         self.nfev += sol.nfev
         if sol.status != 0:
             raise RuntimeError(f"KeplerPropagator: {t0_s} -> {t1_s} s failed: {sol.message}")

@@ -58,6 +58,7 @@ def propagate_stm(
     rtol: float = 1e-12,
     t0_s: float = 0.0,
     values: np.ndarray | None = None,
+    first_step_s: float | None = None,
 ) -> StmSolution:
     """Integrate the state with its variational equations (DOP853) from t0_s to the times t_s.
 
@@ -79,6 +80,9 @@ def propagate_stm(
         Values of ``parameters`` to integrate with (default: the nominal ones; then the
         dynamics is evaluated exactly as built); the Jacobian and the partials are taken
         at these values (:meth:`~relaysim.physics.dynamics.Dynamics.variational_with`).
+    first_step_s : float, optional
+        The integrator's first step [s] (default: its own estimate, two evaluations and a
+        cautious step); a filter's short interval between measurements is one step.
 
     Returns
     -------
@@ -126,7 +130,7 @@ def propagate_stm(
     m0[:, :6] = np.eye(6)
     z0 = np.concatenate([y0, m0.ravel()])
     sol = solve_ivp(rhs, (float(t0_s), float(t_s[-1])), z0, method="DOP853", t_eval=t_s,
-                    rtol=rtol, atol=atol)  # fmt: skip
+                    rtol=rtol, atol=atol, first_step=first_step_s)  # fmt: skip
     if sol.status < 0:
         raise RuntimeError(f"variational integration failed: {sol.message}")
     z = sol.y.T
@@ -172,6 +176,7 @@ def propagate_points(
     names: Sequence[str] = (),
     values: np.ndarray | None = None,
     rtol: float = 1e-12,
+    first_step_s: float | None = None,
 ) -> np.ndarray:
     """Integrate K states, each with its own parameter values, as one vectorised ODE.
 
@@ -199,6 +204,8 @@ def propagate_points(
         Their values per state (default: the nominal ones).
     rtol : float, default 1e-12
         Relative tolerance of each state.
+    first_step_s : float, optional
+        The integrator's first step [s] (default: its own estimate).
 
     Returns
     -------
@@ -225,7 +232,8 @@ def propagate_points(
 
     tol = max(rtol / np.sqrt(k), 100.0 * np.finfo(float).eps)  # DOP853's floor
     atol = tol * state_scales(y).ravel()
-    sol = solve_ivp(rhs, (float(t0_s), float(t1_s)), y.ravel(), "DOP853", rtol=tol, atol=atol)
+    sol = solve_ivp(rhs, (float(t0_s), float(t1_s)), y.ravel(), "DOP853", rtol=tol, atol=atol,
+                    first_step=first_step_s)  # fmt: skip
     if sol.status < 0:
         raise RuntimeError(f"integration of {k} states failed: {sol.message}")
     return sol.y[:, -1].reshape(k, 6)
