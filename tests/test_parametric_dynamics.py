@@ -152,6 +152,8 @@ def test_values_equal_rebuilt_dynamics(frame):
     y = np.hstack([r, np.random.default_rng(2).normal(size=(k, 3))])
     acc = dyn.acceleration_with(t, r, NAMES_ALL, values)
     der, jac, par = dyn.variational_with(t, y, NAMES_ALL, values)
+    # derivative_with takes the compiled kernel with each point's own coefficients (with
+    # numba), variational_with the linear sum over the coefficient partials: two paths
     np.testing.assert_allclose(dyn.derivative_with(t, y, NAMES_ALL, values), der, rtol=1e-14)
     worst = {"a": 0.0, "y'": 0.0, "A": 0.0, "dp": 0.0}
     for i in range(k):

@@ -243,11 +243,12 @@ class Dynamics:
                              f"got {values.shape}")  # fmt: skip
         return np.broadcast_to(values, (k, len(names)))
 
-    def _with(self, t_s, r_m, names, values, gradient):
+    def _with(self, t_s, r_m, names, values, gradient, partials=True):
         names = tuple(names)
         groups = self._groups(names, distinct=True)
         values = self.values_array(names, values, len(r_m))
-        return parametric.forces_with(self.forces, groups, t_s, r_m, names, values, gradient)
+        return parametric.forces_with(self.forces, groups, t_s, r_m, names, values, gradient,
+                                      partials)  # fmt: skip
 
     def acceleration_with(
         self, t_s: float, r_m: np.ndarray, names: Sequence[str], values: np.ndarray
@@ -281,7 +282,7 @@ class Dynamics:
             For an unknown, shared or repeated name, or values of the wrong shape.
         """
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
-        return self._with(t_s, r, names, values, False)[0]
+        return self._with(t_s, r, names, values, False, False)[0]
 
     def derivative_with(
         self, t_s: float, y: np.ndarray, names: Sequence[str], values: np.ndarray
@@ -310,7 +311,7 @@ class Dynamics:
             For an unknown, shared or repeated name, or values of the wrong shape.
         """
         y = np.atleast_2d(np.asarray(y, dtype=float))
-        a = self._frame_acceleration(self._with(t_s, y[:, :3], names, values, False)[0], y)
+        a = self._frame_acceleration(self._with(t_s, y[:, :3], names, values, False, False)[0], y)
         return np.concatenate([y[:, 3:], a], axis=1)
 
     def variational_with(

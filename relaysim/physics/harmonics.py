@@ -199,7 +199,7 @@ class SphericalHarmonics(GravityModel):
         self.sbar = np.where(tri, sbar[: degree + 1, : degree + 1], 0.0)
         self.cbar[0, 0] = 1.0
         self.sbar[:, 0] = 0.0
-        norm = normalisation(degree)
+        self._norm = norm = normalisation(degree)
         self._c, self._s = self.cbar * norm, self.sbar * norm  # unnormalised
         self._rows_cache: dict[tuple, np.ndarray] = {}
 
@@ -263,6 +263,36 @@ class SphericalHarmonics(GravityModel):
         if kernel is None:
             return super().acceleration_xyz(x, y, z)
         return kernel(float(x), float(y), float(z), self.radius_m, self.mu_m3_s2, self._c, self._s)
+
+    def acceleration_per_point(
+        self, r_m: np.ndarray, cbar: np.ndarray, sbar: np.ndarray
+    ) -> np.ndarray | None:
+        """Acceleration (K, 3) [m/s^2] at K points, each with its own coefficients.
+
+        The field's mu and radius, the points' own fully normalised C̄, S̄ (a filter's
+        sigma points with their estimated coefficients), through the compiled kernel.
+
+        Parameters
+        ----------
+        r_m : ndarray (K, 3)
+            Positions [m], body frame.
+        cbar, sbar : ndarray (K, L + 1, L + 1)
+            Each point's coefficients (L = the field's degree).
+
+        Returns
+        -------
+        ndarray (K, 3) or None
+            The accelerations; None without numba (the caller takes the linear path).
+        """
+        kernel = harmonics_kernel.compiled_points()
+        if kernel is None:
+            return None
+        norm = self._norm[None]
+        r = np.ascontiguousarray(r_m, dtype=float)
+        out = np.empty((len(r), 3))
+        kernel(r, self.radius_m, self.mu_m3_s2, np.ascontiguousarray(cbar * norm),
+               np.ascontiguousarray(sbar * norm), out)  # fmt: skip
+        return out
 
     def acceleration_and_gradient(self, r_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Acceleration (N, 3) [m/s^2] and gradient (N, 3, 3) [1/s^2] from one recursion.

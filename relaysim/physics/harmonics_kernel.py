@@ -89,4 +89,40 @@ def compiled():
     return compile_or_none(acceleration_one, __file__)
 
 
-__all__ = ["acceleration_one", "compiled"]
+def _points_loop(one):
+    """The loop of :func:`compiled_points` around the compiled one-point kernel."""
+
+    def points(r, radius_m, mu_m3_s2, c, s, out):
+        for k in range(r.shape[0]):
+            ax, ay, az = one(r[k, 0], r[k, 1], r[k, 2], radius_m, mu_m3_s2, c[k], s[k])
+            out[k, 0] = ax
+            out[k, 1] = ay
+            out[k, 2] = az
+
+    return points
+
+
+@functools.cache
+def compiled_points():
+    """Many points, each with its own unnormalised coefficients, compiled (or None).
+
+    ``points(r (K, 3), radius_m, mu_m3_s2, c (K, L+1, L+1), s (K, L+1, L+1), out (K, 3))``
+    fills ``out`` with :func:`acceleration_one` at each point with its own c, s: a
+    filter's sigma points, each with its own estimated coefficients, in one call. A
+    closure around the compiled one-point kernel (numba compiles it per process, about
+    a second; closures are not cached).
+
+    Returns
+    -------
+    callable or None
+        The compiled loop; None without numba.
+    """
+    one = compiled()
+    if one is None:
+        return None
+    import numba
+
+    return numba.njit(nogil=True)(_points_loop(one))
+
+
+__all__ = ["acceleration_one", "compiled", "compiled_points"]

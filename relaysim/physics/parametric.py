@@ -33,6 +33,7 @@ integrates K such states, each with its own values, as one vectorised ODE.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -89,6 +90,7 @@ def force_with(
     names: Sequence[str],
     values: np.ndarray,
     gradient: bool = False,
+    partials: bool = True,
 ) -> tuple:
     """One force model at K points, each with its own values of some of its parameters.
 
@@ -106,6 +108,8 @@ def force_with(
         Their values, a row per point.
     gradient : bool, default False
         Also return d a / d r.
+    partials : bool, default True
+        Also return d a / d p (False: None, and a faster path for the acceleration).
 
     Returns
     -------
@@ -113,8 +117,8 @@ def force_with(
         a [m/s^2] at the values.
     gradient : ndarray (K, 3, 3) or None
         d a_i / d r_j [1/s^2] at the values (None unless asked).
-    partials : ndarray (K, 3, P)
-        d a / d p at the values.
+    partials : ndarray (K, 3, P) or None
+        d a / d p at the values (None unless asked).
 
     Raises
     ------
@@ -123,11 +127,11 @@ def force_with(
     """
     if isinstance(force, BodyFixedForce):
         rot = force.rotation(t_s)
-        a, g, p = force_with(force.force, t_s, r_m @ rot, names, values, gradient)
+        a, g, p = force_with(force.force, t_s, r_m @ rot, names, values, gradient, partials)
         g = None if g is None else rot @ g @ rot.T
-        return a @ rot.T, g, np.einsum("ij,kjp->kip", rot, p)
+        return a @ rot.T, g, None if p is None else np.einsum("ij,kjp->kip", rot, p)
     if isinstance(force, GravityForce):
-        return _field_with(force.field, r_m, names, values, gradient)
+        return _field_with(force.field, r_m, names, values, gradient, partials)
     if isinstance(force, (SunThirdBody, SolarRadiationPressure)):
         unit = force
         if isinstance(force, SolarRadiationPressure):
@@ -136,26 +140,39 @@ def force_with(
         p = values[:, 0]
         u = unit.acceleration(t_s, r_m)
         g = p[:, None, None] * unit.gradient(t_s, r_m) if gradient else None
-        return p[:, None] * u, g, u[:, :, None]
+        return p[:, None] * u, g, u[:, :, None] if partials else None
     raise _no_values(force)
 
 
-def _field_with(field, r, names, values, gradient):
-    """A gravity field at its values: (mu / mu0) [a0 + sum_k (C_k - C_k0) P_k]."""
+@functools.lru_cache(maxsize=64)
+def _split_terms(names: tuple) -> tuple[list, list]:
+    """(columns, terms) of the coefficient names among ``names`` (mu left out)."""
+    cols = [j for j, name in enumerate(names) if name != "mu"]
+    return cols, [coefficient_term(names[j]) for j in cols]
+
+
+def _field_with(field, r, names, values, gradient, partials=True):
+    """A gravity field at its values: (mu / mu0) [a0 + sum_k (C_k - C_k0) P_k]; without
+    gradient or partials, the compiled kernel with each point's own coefficients when
+    the field offers it (the same sum, evaluated directly)."""
     mu0 = field.mu_m3_s2
     scale = np.ones(len(r))
-    cols, terms = [], []
-    for j, name in enumerate(names):
-        if name == "mu":
-            scale = values[:, j] / mu0
-        else:
-            cols.append(j)
-            terms.append(coefficient_term(name))
+    if "mu" in names:
+        scale = values[:, names.index("mu")] / mu0
+    cols, terms = _split_terms(tuple(names))
+    if terms and not gradient and not partials and hasattr(field, "acceleration_per_point"):
+        cbar = np.repeat(field.cbar[None], len(r), axis=0)
+        sbar = np.repeat(field.sbar[None], len(r), axis=0)
+        for j, (kind, n, m) in zip(cols, terms, strict=True):
+            (cbar if kind == "C" else sbar)[:, n, m] = values[:, j]
+        a = field.acceleration_per_point(r, cbar, sbar)
+        if a is not None:
+            return scale[:, None] * a, None, None
     if gradient and hasattr(field, "acceleration_and_gradient"):
         a, g = field.acceleration_and_gradient(r)
     else:
         a, g = field.acceleration(r), (field.gradient(r) if gradient else None)
-    partials = np.zeros((len(r), 3, len(names)))
+    part = np.zeros((len(r), 3, len(names)))
     if terms:
         got = field.coefficient_partials(r, terms)
         p = np.stack([got[t] for t in terms], axis=2)  # (K, 3, T)
@@ -165,11 +182,11 @@ def _field_with(field, r, names, values, gradient):
         if gradient:
             dg = field.coefficient_gradients(r, terms)
             g = g + np.einsum("tkij,kt->kij", np.stack([dg[t] for t in terms]), dc)
-        partials[:, :, cols] = scale[:, None, None] * p
+        part[:, :, cols] = scale[:, None, None] * p
     if "mu" in names:
-        partials[:, :, names.index("mu")] = a / mu0
+        part[:, :, names.index("mu")] = a / mu0
     g = None if g is None else scale[:, None, None] * g
-    return scale[:, None] * a, g, partials
+    return scale[:, None] * a, g, (part if partials else None)
 
 
 def forces_with(
@@ -180,6 +197,7 @@ def forces_with(
     names: Sequence[str],
     values: np.ndarray,
     gradient: bool = False,
+    partials: bool = True,
 ) -> tuple:
     """The sum of force models at K points with their own parameter values.
 
@@ -200,6 +218,8 @@ def forces_with(
         Their values per point.
     gradient : bool, default False
         Also return the sum of d a / d r.
+    partials : bool, default True
+        Also return d a / d p (False: None).
 
     Returns
     -------
@@ -207,12 +227,12 @@ def forces_with(
         Sum of the forces [m/s^2] (no frame terms).
     gradient : ndarray (K, 3, 3) or None
         Sum of their Jacobians [1/s^2] (None unless asked).
-    partials : ndarray (K, 3, P)
-        d a / d p at the values.
+    partials : ndarray (K, 3, P) or None
+        d a / d p at the values (None unless asked).
     """
     acc = np.zeros((len(r_m), 3))
     grad = np.zeros((len(r_m), 3, 3)) if gradient else None
-    partials = np.zeros((len(r_m), 3, len(names)))
+    part = np.zeros((len(r_m), 3, len(names))) if partials else None
     for i, force in enumerate(forces):
         cols = groups.get(i)
         if cols is None:
@@ -220,12 +240,14 @@ def forces_with(
             if gradient:
                 grad += force.gradient(t_s, r_m)
             continue
-        a, g, p = force_with(force, t_s, r_m, [names[j] for j in cols], values[:, cols], gradient)
+        a, g, p = force_with(force, t_s, r_m, [names[j] for j in cols], values[:, cols],
+                             gradient, partials)  # fmt: skip
         acc += a
-        partials[:, :, cols] = p
+        if partials:
+            part[:, :, cols] = p
         if gradient:
             grad += g
-    return acc, grad, partials
+    return acc, grad, part
 
 
 __all__ = ["force_with", "forces_with", "nominal_value"]
