@@ -21,6 +21,7 @@ from ..physics.surface import site_from_latlon
 from ..physics.windows import find_windows_many
 from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
+from .filters import filter_rates, sigma_point_propagation, ukf_ten_days
 from .forces import eros_orbit, harmonics_rates, polyhedron_rates
 from .network import benchmark_network
 from .propagation import benchmark_propagation
@@ -91,6 +92,7 @@ def run_benchmarks(
     sections += _network(trajs, progress)
     sections += _scale(progress)
     sections += _forces(progress)
+    sections += _filters(progress)
     sections += _trilateration(progress)
     if full_reproduce:
         sections += _reproduce(sdir, progress)
@@ -280,6 +282,32 @@ def _forces(progress) -> list[str]:
             "derived from the 7,790-facet mesh: deriving the field (exact integration over "
             "the facet tetrahedra) and propagating it",
             pd.DataFrame([orbit]),
+        ),
+    ]
+
+
+def _filters(progress) -> list[str]:
+    progress("filters ...")
+    ten = ukf_ten_days()
+    return [
+        _section(
+            "Sequential filters on the physics: EKF and UKF steps per second (one 60-s "
+            "prediction and one position update each) at L = 7 (r, v, mu) and L = 83 (mu "
+            "known, the 77 C̄/S̄ of degrees 2-8), a 35 km Eros orbit in a degree-8 field, "
+            "rotating frame; the EKF integrates the variational equations (6 x L), the UKF "
+            "its 2L + 1 sigma points in one vectorised ODE",
+            pd.DataFrame(filter_rates()),
+        ),
+        _section(
+            "UKF sigma points (L = 83: 167 points, each with its own coefficients) over one "
+            "60-s step: one vectorised ODE against a loop of single-state propagations (the "
+            "naive baseline); max_difference_m between the two",
+            pd.DataFrame([sigma_point_propagation()]),
+        ),
+        _section(
+            "The 10-day, 60-s-cadence UKF at L = 83: one day run, ten days by scaling "
+            "(target: under 120 s on one core)",
+            pd.DataFrame([ten]),
         ),
     ]
 

@@ -160,7 +160,7 @@ def _field_with(field, r, names, values, gradient, partials=True):
     if "mu" in names:
         scale = values[:, names.index("mu")] / mu0
     cols, terms = _split_terms(tuple(names))
-    if terms and not gradient and not partials and hasattr(field, "acceleration_per_point"):
+    if not gradient and not partials and hasattr(field, "acceleration_per_point"):
         cbar = np.repeat(field.cbar[None], len(r), axis=0)
         sbar = np.repeat(field.sbar[None], len(r), axis=0)
         for j, (kind, n, m) in zip(cols, terms, strict=True):
