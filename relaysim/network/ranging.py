@@ -76,6 +76,10 @@ class RangingConfig:
         The probes' nominal processing delay d0 [s], known to the orbiter; >= 0.
     processing_jitter_s : float, default 0.0
         Standard deviation of the delay's jitter, unknown to the orbiter [s]; >= 0.
+    processing_delay_offset_s : float, default 0.0
+        The probes' true delay minus the nominal d0 the orbiter assumes [s] (an
+        unmodelled transponder delay: the ranges read c offset / 2 long; a navigation
+        filter may estimate it); d0 + offset >= 0.
     range_sigma_m : float, default 0.316
         Standard deviation of the range noise [m], also the estimators' sigma; > 0.
     schedule : str, default "round-robin"
@@ -121,6 +125,7 @@ class RangingConfig:
     interval_s: float = 60.0
     processing_delay_s: float = 0.0
     processing_jitter_s: float = 0.0
+    processing_delay_offset_s: float = 0.0
     range_sigma_m: float = 0.316
     schedule: str = "round-robin"
     time_tag: str = "midpoint"
@@ -150,6 +155,11 @@ class RangingConfig:
         for key in ("processing_delay_s", "processing_jitter_s"):
             if not getattr(self, key) >= 0.0:
                 raise ValueError(f"ranging.{key} must be >= 0, got {getattr(self, key)!r}")
+        if not self.processing_delay_s + self.processing_delay_offset_s >= 0.0:
+            raise ValueError(
+                "ranging.processing_delay_offset_s: the true delay d0 + offset must be >= 0, "
+                f"got {self.processing_delay_s + self.processing_delay_offset_s!r}"
+            )
         if self.min_anchors < 3:
             raise ValueError(f"ranging.min_anchors must be >= 3, got {self.min_anchors}")
         if self.probe_fix_downsample < 1:
@@ -315,7 +325,8 @@ class _Run:
             yield env.timeout(max(t_k - env.now, 0.0))
             self.out.n_events += 1
             n = len(chosen)
-            delay = processing_delays(cfg.processing_delay_s, cfg.processing_jitter_s, n, self.rng)
+            d_true = cfg.processing_delay_s + cfg.processing_delay_offset_s
+            delay = processing_delays(d_true, cfg.processing_jitter_s, n, self.rng)
             rp = np.array([self.r_probe[p] for p in chosen])
             lt = two_way_light_time(tr, rp, np.full(n, t_k), delay, cfg.time_tag)
             measured = measured_ranges(

@@ -1,0 +1,94 @@
+"""What a run's navigation filter estimates and how: the validated ``[navigation]`` table.
+
+The scenario loader builds a :class:`NavigationConfig` (SI units); the network's
+navigation process hands it, with the truth, to
+:class:`relaysim.estimation.navigation.NavigationFilter`, which consumes the relay's
+ranges as they complete. The table's presence turns navigation on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+ESTIMABLE = ("mu", "probe_positions", "transponder_delay", "range_bias")
+"""Names ``estimate`` may list (beside the orbiter's position and velocity, always
+estimated): the body's GM; each probe's body-frame position (3 states per probe); one
+transponder delay offset common to the probes [s] (the true delay minus the nominal one
+the orbiter assumes); one range bias [m]."""
+
+FILTER_NAMES = ("ekf", "ukf")
+"""Values of ``filter``."""
+
+NAV_FRAMES = ("rotating", "inertial")
+"""Values of ``frame``: the filter's state frame (the body-fixed or the inertial one)."""
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """A navigation filter's settings (SI).
+
+    Parameters
+    ----------
+    filter : str, default "ekf"
+        "ekf" or "ukf".
+    frame : str, default "rotating"
+        The state's frame, "rotating" (body-fixed) or "inertial".
+    estimate : tuple of str, default ()
+        Extra states, names of :data:`ESTIMABLE`.
+    process_noise_psd_m2_s3 : float, default 1e-12
+        White-noise acceleration PSD q of the filter [m^2/s^3], >= 0.
+    a_priori_position_sigma_m : float, default 100.0
+        A-priori sigma of the orbiter's position per axis [m], > 0.
+    a_priori_velocity_sigma_m_s : float, default 0.1
+        A-priori sigma of its velocity per axis [m/s], > 0.
+    a_priori_probe_sigma_m : float, default 100.0
+        A-priori sigma of each probe's position per axis [m] (with "probe_positions").
+    a_priori_mu_sigma : float, default 0.01
+        A-priori sigma of mu, relative to mu [-] (with "mu").
+    a_priori_delay_sigma_s : float, default 1e-6
+        A-priori sigma of the transponder delay offset [s].
+    a_priori_bias_sigma_m : float, default 1.0
+        A-priori sigma of the range bias [m].
+    gate_probability : float or None, default 0.9999
+        Chi-square probability of the innovation gate; None: no gate.
+    seed : int, default 0
+        Seed of the a-priori draw (the filter starts at the truth plus a draw from its
+        a-priori covariance).
+    """
+
+    filter: str = "ekf"
+    frame: str = "rotating"
+    estimate: tuple[str, ...] = ()
+    process_noise_psd_m2_s3: float = 1e-12
+    a_priori_position_sigma_m: float = 100.0
+    a_priori_velocity_sigma_m_s: float = 0.1
+    a_priori_probe_sigma_m: float = 100.0
+    a_priori_mu_sigma: float = 0.01
+    a_priori_delay_sigma_s: float = 1e-6
+    a_priori_bias_sigma_m: float = 1.0
+    gate_probability: float | None = 0.9999
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.filter not in FILTER_NAMES:
+            raise ValueError(f"filter {self.filter!r}: valid {', '.join(FILTER_NAMES)}")
+        if self.frame not in NAV_FRAMES:
+            raise ValueError(f"frame {self.frame!r}: valid {', '.join(NAV_FRAMES)}")
+        bad = [e for e in self.estimate if e not in ESTIMABLE]
+        if bad:
+            raise ValueError(f"estimate: unknown {bad}; valid {', '.join(ESTIMABLE)}")
+        if len(set(self.estimate)) != len(self.estimate):
+            raise ValueError(f"estimate lists a name twice: {list(self.estimate)}")
+        if not self.process_noise_psd_m2_s3 >= 0:
+            raise ValueError("process_noise_psd_m2_s3 must be >= 0")
+        for name in ("a_priori_position_sigma_m", "a_priori_velocity_sigma_m_s",
+                     "a_priori_probe_sigma_m", "a_priori_mu_sigma", "a_priori_delay_sigma_s",
+                     "a_priori_bias_sigma_m"):  # fmt: skip
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
+        p = self.gate_probability
+        if p is not None and not 0.0 < p < 1.0:
+            raise ValueError(f"gate_probability must be in (0, 1) (got {p})")
+
+
+__all__ = ["ESTIMABLE", "FILTER_NAMES", "NAV_FRAMES", "NavigationConfig"]
