@@ -55,7 +55,20 @@ BASE = {
     },
     "relay": {"link_rate_kbps": 100.0, "matrix": True, "scheduling": "independent"},
     "earth": {"link_rate_kbps": 1000.0, "orbiter_buffer_capacity_kbit": 1e6},
-    "ranging": {"interval_s": 60.0, "min_anchors": 3, "gn_iterations": 5, "fix_window_s": 0.0},
+    "ranging": {
+        "interval_s": 60.0,
+        "min_anchors": 3,
+        "gn_iterations": 5,
+        "fix_window_s": 0.0,
+        "processing_delay_ms": 1.0,
+        "processing_delay_offset_us": -2.0,
+    },
+    "navigation": {
+        "filter": "ekf",
+        "estimate": ["mu", "probe_positions"],
+        "a_priori_delay_sigma_us": 1.0,
+        "gate_probability": 0.9999,
+    },
     "propagation": {"rtol": 1e-11, "escape_radius_a": 200.0, "sample_step_s": 0.0},
     "output": {"plots": False},
 }

@@ -3,6 +3,7 @@ registries' own names."""
 
 import pytest
 
+from relaysim.estimation.navigation_config import ESTIMABLE, FILTER_NAMES, NAV_FRAMES
 from relaysim.estimation.trilateration import FIX_METHODS, trilaterate
 from relaysim.network.engine import FIDELITIES
 from relaysim.network.policies import DROP_POLICIES, SCHEDULING_POLICIES
@@ -28,6 +29,9 @@ REGISTRY_OF_KEY = {
     "ranging.schedule": SCHEDULES,
     "ranging.time_tag": TIME_TAGS,
     "ranging.fix_method": FIX_METHODS,
+    "navigation.filter": FILTER_NAMES,
+    "navigation.frame": NAV_FRAMES,
+    "navigation.estimate": ESTIMABLE,
     "propagation.method": INTEGRATORS,
     "propagation.frame": FRAMES,
     "output.format": TABLE_FORMATS,

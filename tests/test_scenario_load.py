@@ -8,7 +8,7 @@ import pytest
 
 from relaysim.physics.body import CATALOGUE
 from relaysim.physics.propagate import normalized_to_si, osculating_period_s
-from relaysim.scenario.load import load_scenario
+from relaysim.scenario.load import ScenarioError, load_scenario
 
 BASE = b"""
 name = "t"
@@ -99,3 +99,54 @@ def test_ranging_defaults_give_snapshot_fixes():
     fixes = run_scenario(sc, plots=False).tables["fix_summary"]
     orbiter = fixes[fixes.target == "relay"]
     assert orbiter.n_ok.sum() > 0
+
+
+RANGED = (
+    BASE
+    + b"""
+[[probes]]
+name = "p2"
+lat_deg = -30.0
+lon_deg = 60.0
+[[probes]]
+name = "p3"
+lat_deg = 0.0
+lon_deg = 150.0
+[ranging]
+processing_delay_ms = 2.0
+processing_delay_offset_us = -0.5
+"""
+)
+
+
+def test_navigation_table_turns_navigation_on_in_si_units():
+    """[navigation]'s keys as written (issue 14 item 3), us -> s, 0 -> no gate; the seed is
+    the scenario's; without the table there is no navigation."""
+    assert _load(RANGED).navigation is None
+    nav = b"""[navigation]
+filter = "ukf"
+estimate = ["mu", "probe_positions", "transponder_delay"]
+process_noise_psd_m2_s3 = 1e-10
+a_priori_position_sigma_m = 50.0
+a_priori_velocity_sigma_m_s = 0.02
+a_priori_delay_sigma_us = 0.25
+gate_probability = 0
+"""
+    sc = _load(RANGED + nav, values={"seed": 11})
+    n = sc.navigation
+    assert (n.filter, n.frame) == ("ukf", "rotating")
+    assert n.estimate == ("mu", "probe_positions", "transponder_delay")
+    assert (n.process_noise_psd_m2_s3, n.a_priori_position_sigma_m) == (1e-10, 50.0)
+    assert n.a_priori_velocity_sigma_m_s == 0.02 and n.a_priori_probe_sigma_m == 100.0
+    assert n.a_priori_delay_sigma_s == pytest.approx(0.25e-6, rel=1e-15)
+    assert n.gate_probability is None and n.seed == 11
+    assert sc.ranging.processing_delay_offset_s == pytest.approx(-0.5e-6, rel=1e-15)
+    assert _load(RANGED + b"[navigation]\n").navigation.gate_probability == 0.9999
+
+
+def test_a_duration_override_replaces_the_file_s_duration_key():
+    """(test_cost runs every bundled scenario, duration_days ones too, with duration_orbits=5)"""
+    sc = _load(sets=["duration_s=600"])
+    assert (sc.duration_key, sc.duration_s) == ("duration_s", 600.0)
+    with pytest.raises(ScenarioError, match="give exactly one of"):
+        _load(values={"duration_s": 600.0, "duration_orbits": 2.0})

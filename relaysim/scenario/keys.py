@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..estimation.navigation_config import ESTIMABLE, FILTER_NAMES, NAV_FRAMES
 from ..estimation.trilateration import FIX_METHODS
 from ..network.engine import FIDELITIES
 from ..network.policies import DROP_POLICIES, SCHEDULING_POLICIES
@@ -33,10 +34,11 @@ class Key:
     Parameters
     ----------
     kind : str
-        float, int, str, bool, or floatN (a list of N floats).
+        float, int, str, bool, floatN (a list of N floats) or strs (a list of distinct
+        strings, each one of ``choices``).
     default : object, default REQUIRED
         The value when the key is not given (in the key's unit; "inf" for inf, None for no
-        value); :data:`REQUIRED`: the key must be given.
+        value, a tuple for strs); :data:`REQUIRED`: the key must be given.
     doc : str, default ""
         What the key means, with its unit (the key table's "meaning").
     bounds : tuple of (float, float), optional
@@ -46,7 +48,8 @@ class Key:
     allow_inf : bool, default False
         The string "inf" (or a TOML inf) is accepted for a float.
     choices : tuple of str, optional
-        The valid strings for a str key (or, with ``auto_ok``, a float or "auto").
+        The valid strings for a str key or each element of a strs key (or, with
+        ``auto_ok``, a float or "auto").
     auto_ok : bool, default False
         The string "auto" is accepted for a float.
     open_lo, open_hi : bool, default False
@@ -329,8 +332,18 @@ EARTH = {
 
 RANGING = {
     "interval_s": Key("float", 60.0, "time between ranging exchanges [s]", (0.1, 1e7)),
-    "processing_delay_ms": Key("float", 0.0, "probe transponder delay d [ms]", (0.0, 1e4)),
+    "processing_delay_ms": Key(
+        "float", 0.0, "probe transponder delay d [ms], known to the orbiter", (0.0, 1e4)
+    ),
     "processing_jitter_ms": Key("float", 0.0, "1-sigma Gaussian jitter of d [ms]", (0.0, 1e3)),
+    "processing_delay_offset_us": Key(
+        "float",
+        0.0,
+        "the probes' true delay minus the d the orbiter assumes [us]: an unmodelled "
+        "transponder delay, every range reads c offset / 2 long (d + offset >= 0)",
+        (-1e7, 1e7),
+        why="10 s either way, the longest processing delay",
+    ),
     "range_sigma_m": Key(
         "float",
         0.316,
@@ -456,6 +469,83 @@ SRP = {
     "shadow": Key("bool", True, "the body's cylindrical shadow (radius a) switches SRP off"),
 }
 
+NAVIGATION = {
+    "filter": Key(
+        "str", "ekf", "the orbiters' navigation filter on the relay's ranges", choices=FILTER_NAMES
+    ),
+    "frame": Key(
+        "str",
+        "rotating",
+        "the filter's state frame: the rotating body frame, or inertial (the body frame at t = 0)",
+        choices=NAV_FRAMES,
+    ),
+    "estimate": Key(
+        "strs",
+        (),
+        "states estimated beside the orbiter's position and velocity: mu (the body's GM), "
+        "probe_positions (3 per probe), transponder_delay (one offset for all probes), "
+        "range_bias (one, [m]); each at most once",
+        choices=ESTIMABLE,
+    ),
+    "process_noise_psd_m2_s3": Key(
+        "float",
+        1e-12,
+        "white-noise acceleration PSD of the filter [m^2/s^3] (0: none)",
+        (0.0, 1.0),
+        why="1 m^2/s^3 is a random 1 m/s^2 each second, beyond any unmodelled force",
+    ),
+    "a_priori_position_sigma_m": Key(
+        "float",
+        100.0,
+        "a-priori 1-sigma of the orbiter's position per axis [m]",
+        (1e-3, 1e7),
+        why="a millimetre to 10,000 km, beyond the largest small body",
+    ),
+    "a_priori_velocity_sigma_m_s": Key(
+        "float",
+        0.1,
+        "a-priori 1-sigma of the orbiter's velocity per axis [m/s]",
+        (1e-6, 1e4),
+        why="10 km/s is beyond any orbit about a small body",
+    ),
+    "a_priori_probe_sigma_m": Key(
+        "float",
+        100.0,
+        "a-priori 1-sigma of each probe's position per axis [m] (with probe_positions)",
+        (1e-3, 1e6),
+        why="a millimetre to 1000 km, twice the radius of Ceres",
+    ),
+    "a_priori_mu_sigma": Key(
+        "float",
+        0.01,
+        "a-priori 1-sigma of the body's GM relative to its value (with mu)",
+        (1e-9, 10.0),
+    ),
+    "a_priori_delay_sigma_us": Key(
+        "float",
+        1.0,
+        "a-priori 1-sigma of the transponder delay offset [us] (with transponder_delay)",
+        (1e-6, 1e7),
+        why="a picosecond to 10 s, the longest processing delay",
+    ),
+    "a_priori_bias_sigma_m": Key(
+        "float",
+        1.0,
+        "a-priori 1-sigma of the range bias [m] (with range_bias)",
+        (1e-6, 1e5),
+    ),
+    "gate_probability": Key(
+        "float",
+        0.9999,
+        "chi-square probability of the innovation gate: a range whose normalised innovation "
+        "lies beyond it is edited out (0: no gate)",
+        (0.5, 1.0),
+        open_hi=True,
+        special=(0.0,),
+        why="below 0.5 the gate would edit most good ranges; 1 would be no gate, written 0",
+    ),
+}
+
 TABLES: dict[str, dict[str, Key]] = {
     "body": BODY,
     "probe_layout": PROBE_LAYOUT,
@@ -464,6 +554,7 @@ TABLES: dict[str, dict[str, Key]] = {
     "relay": RELAY,
     "earth": EARTH,
     "ranging": RANGING,
+    "navigation": NAVIGATION,
     "propagation": PROPAGATION,
     "sun": SUN,
     "srp": SRP,

@@ -14,6 +14,8 @@ def _default_text(key: Key) -> str:
         return str(key.default).lower()
     if isinstance(key.default, str):
         return f'"{key.default}"'
+    if isinstance(key.default, tuple):  # strs
+        return "[" + ", ".join(f'"{v}"' for v in key.default) + "]"
     return f"{key.default:g}" if isinstance(key.default, float) else str(key.default)
 
 
@@ -24,7 +26,8 @@ def keys_markdown() -> str:
     -------
     str
         Columns key, type, default, accepted, meaning; one row per key, top level first,
-        then tables, then arrays of tables (``orbiters[].name``); ends in a newline.
+        then tables, then arrays of tables (``orbiters[].name``); a list of names has the
+        type "list of a \\| b" and a default such as ``[]``; ends in a newline.
     """
     rows = [
         "| key | type | default | accepted | meaning |",
@@ -35,6 +38,7 @@ def keys_markdown() -> str:
     for prefix, spec in sections:
         for name, key in spec.items():
             kind = key.kind if not key.choices else " \\| ".join(key.choices)
+            kind = f"list of {kind}" if key.kind == "strs" else kind
             doc = key.doc.replace("|", "\\|")
             accepted = key.range_text() if key.rule else key.range_text().replace("|", "\\|")
             rows.append(

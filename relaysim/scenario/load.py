@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
+from ..estimation.navigation_config import NavigationConfig
 from ..network.ranging import RangingConfig
 from ..output.tables import parquet_available
 from ..physics.propagate import osculating_period_s
@@ -120,6 +121,7 @@ def load_scenario(
     """
     problems = Problems(source)
     raw = _parse(fh.read(), source)
+    durations = [k for k in DURATION_KEYS if k in raw]  # the file's own
     try:
         for path, msg in apply_overrides(raw, sets or []):
             problems.add(path, msg)
@@ -129,6 +131,7 @@ def load_scenario(
                 problems.add(path, err)
         if problems:
             raise ScenarioError(problems)
+        _override_duration(raw, durations, [*_set_paths(sets or []), *(values or {})])
         scenario = _build(raw, source, problems)
     except RecursionError:  # a hostile override nested beyond Python's stack
         raise ScenarioError([f"{source}: a value is nested too deeply"]) from None
@@ -190,6 +193,8 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
             f"an orbiter fix needs {rg['min_anchors']} anchors but the scenario has "
             f"{len(probes)} probe(s); lower it or set ranging.orbiter_fixes = false",
         )
+    _check_delay_offset(raw, rg, problems)
+    navigation = _navigation(raw, tables["navigation"], top["seed"], problems)
     sun = _sun(raw, tables, problems)
     if tables["output"]["format"] == "parquet" and not parquet_available():
         problems.add(
@@ -201,11 +206,65 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
         return None
     duration = (duration_key, float(duration_s), float(top[duration_key]), period_s)
     sc = _assemble(raw, top, tables, (source, name), duration, body, gravity, orbiters, probes)
-    sc = dataclasses.replace(sc, field=field, sun=sun)
+    sc = dataclasses.replace(sc, field=field, sun=sun, navigation=navigation)
     est = estimate_cost(sc)
     for key, message in cost_problems(sc, est):
         problems.add(key, message)
     return None if problems else dataclasses.replace(sc, cost=est)
+
+
+def _set_paths(sets: list[str]) -> list[str]:
+    """The key paths of ``key.path=value`` overrides."""
+    return [item.split("=", 1)[0].strip() for item in sets if "=" in item]
+
+
+def _override_duration(raw: dict, in_file: list[str], overridden: list[str]) -> None:
+    """An override of a duration key replaces the file's duration key (``raw``, in place):
+    ``--set duration_orbits=5`` runs a ``duration_days`` scenario for 5 orbits."""
+    if any(k in DURATION_KEYS for k in overridden):
+        for k in in_file:
+            if k not in overridden:
+                raw.pop(k, None)
+
+
+def _check_delay_offset(raw, rg, problems: Problems) -> None:
+    """The probes' true delay, d + offset, must not be negative."""
+    d_ms, offset_us = rg["processing_delay_ms"], rg["processing_delay_offset_us"]
+    if "ranging" not in raw or d_ms is None or offset_us is None:
+        return
+    if not d_ms * 1e-3 + offset_us * 1e-6 >= 0.0:  # as RangingConfig checks it, in s
+        problems.add(
+            "ranging.processing_delay_offset_us",
+            f"the true delay d + offset must be >= 0: d = {d_ms * 1e3:g} us "
+            f"(processing_delay_ms), offset {offset_us:g} us",
+        )
+
+
+def _navigation(raw, nv, seed, problems: Problems) -> NavigationConfig | None:
+    """The navigation filter from [navigation] (None without it), seeded by the scenario's
+    seed; it needs the relay's ranges, [ranging]. Probe positions are estimable with any
+    number of probes: what one or two cannot observe is the filter's report to give."""
+    if "navigation" not in raw or not isinstance(raw["navigation"], dict):
+        return None  # (not a table: already a problem)
+    if "ranging" not in raw:
+        problems.add("navigation", "navigation needs the relay's ranges: add [ranging]")
+        return None
+    if seed is None or any(v is None for v in nv.values()):
+        return None  # already a problem
+    return NavigationConfig(
+        filter=nv["filter"],
+        frame=nv["frame"],
+        estimate=nv["estimate"],
+        process_noise_psd_m2_s3=nv["process_noise_psd_m2_s3"],
+        a_priori_position_sigma_m=nv["a_priori_position_sigma_m"],
+        a_priori_velocity_sigma_m_s=nv["a_priori_velocity_sigma_m_s"],
+        a_priori_probe_sigma_m=nv["a_priori_probe_sigma_m"],
+        a_priori_mu_sigma=nv["a_priori_mu_sigma"],
+        a_priori_delay_sigma_s=nv["a_priori_delay_sigma_us"] * 1e-6,
+        a_priori_bias_sigma_m=nv["a_priori_bias_sigma_m"],
+        gate_probability=nv["gate_probability"] or None,  # 0: no gate
+        seed=seed,
+    )
 
 
 def _sun(raw, tables, problems: Problems) -> SunSpec | None:
@@ -335,6 +394,7 @@ def _assemble(raw, top, tables, source_name, duration, body, gravity, orbiters, 
             interval_s=rg["interval_s"],
             processing_delay_s=rg["processing_delay_ms"] * 1e-3,
             processing_jitter_s=rg["processing_jitter_ms"] * 1e-3,
+            processing_delay_offset_s=rg["processing_delay_offset_us"] * 1e-6,
             range_sigma_m=rg["range_sigma_m"],
             schedule=rg["schedule"],
             time_tag=rg["time_tag"],

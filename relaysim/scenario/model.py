@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..estimation.navigation_config import NavigationConfig
 from ..network.ranging import RangingConfig
 from ..physics.body import CATALOGUE, Ellipsoid
 from ..physics.dynamics import Dynamics
@@ -272,6 +273,9 @@ class Scenario:
         The Sun's tidal pull and radiation pressure ([sun], [srp]); None: none.
     compare_gravity : str, default "none"
         With a real field, the ellipsoid model of the what-if rerun (``output``).
+    navigation : NavigationConfig, optional
+        The orbiters' navigation filter on the relay's ranges ([navigation], which needs
+        [ranging]); None: no navigation.
     """
 
     name: str
@@ -305,19 +309,28 @@ class Scenario:
     compare_gravity: str = "none"
     """With a real field: the ellipsoid model of the summary's what-if rerun ("none": no
     rerun; the loader's default is "c20c22")."""
+    navigation: NavigationConfig | None = None
+    """The orbiters' navigation filter ([navigation]; None: no navigation)."""
 
-    def dynamics(self):
+    def dynamics(self, frame: str | None = None):
         """The orbiters' equations of motion: the field alone, or with the Sun's forces.
+
+        Parameters
+        ----------
+        frame : str, optional
+            "rotating" or "inertial" (default: ``propagation.frame``); a navigation filter
+            asks for its own frame.
 
         Returns
         -------
         GravityModel or Dynamics
-            What :func:`relaysim.physics.propagate.propagate` takes.
+            What :func:`relaysim.physics.propagate.propagate` takes (a Dynamics whenever
+            ``frame`` is given).
         """
         field = self.gravity_field()
-        inertial = self.propagation.frame == "inertial"
+        inertial = (frame or self.propagation.frame) == "inertial"
         sun = self.sun.forces(self.body, inertial) if self.sun is not None else []
-        if not sun and not inertial:
+        if not sun and not inertial and frame is None:
             return field
         w = self.body.omega_rad_s
         if inertial:
@@ -328,7 +341,7 @@ class Scenario:
         """The what-if twin: this run with its real field replaced by ``compare_gravity``.
 
         Everything else is equal (orbits, probes, traffic, the Sun's forces, duration),
-        without ranging or plots. The ellipsoid's mass: when the real field's GM comes
+        without ranging, navigation or plots. The ellipsoid's mass: when the real field's GM comes
         from its coefficient file and the body is a seed body of the catalogue with this
         scenario's semi-axes, the seed's density (seed 003's own model: Vesta (2) at
         3.5 g/cm^3, against Dawn's GM in the real field); otherwise the same GM (a
@@ -348,7 +361,7 @@ class Scenario:
             body = body.with_overrides(density_kg_m3=seed.density_kg_m3)
         return dataclasses.replace(
             self, gravity=self.compare_gravity, field=None, body=body, ranging=None,
-            plots=False, compare_gravity="none", cost=None,
+            navigation=None, plots=False, compare_gravity="none", cost=None,
         )  # fmt: skip
 
     def gravity_field(self) -> GravityModel:

@@ -7,6 +7,7 @@ list, each naming its key path. Used by :mod:`relaysim.scenario.load`.
 
 from __future__ import annotations
 
+import collections
 import difflib
 import math
 import reprlib
@@ -73,14 +74,44 @@ def _did_you_mean(key: str, where: str | None, valid: list[str]) -> str:
     return ""
 
 
+def _choice_problem(value: Any, key: Key) -> str | None:
+    """Why ``value`` is not one of ``key.choices`` (with a "did you mean"), or None."""
+    if not isinstance(value, str):
+        return f"expected a string, got {show(value)}"
+    if key.choices and value not in key.choices:
+        near = difflib.get_close_matches(value, key.choices, n=1, cutoff=0.6)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        return f"unknown value {show(value)}{hint}; valid: {', '.join(key.choices)}"
+    return None
+
+
+def _names(path: str, key: Key, value: Any, problems: Problems) -> tuple[str, ...] | None:
+    """A strs value: a list of distinct names of ``key.choices``, as a tuple."""
+    if not isinstance(value, list):
+        problems.add(
+            path, f"expected a list of names ({', '.join(key.choices)}), got {show(value)}"
+        )
+        return None
+    bad = [(i, why) for i, v in enumerate(value) if (why := _choice_problem(v, key))]
+    for i, why in bad[:3]:  # a hostile list of a million gets three lines
+        problems.add(f"{path}[{i}]", why)
+    if bad:
+        return None
+    twice = sorted(v for v, n in collections.Counter(value).items() if n > 1)
+    if twice:
+        problems.add(path, f"lists {', '.join(map(repr, twice))} more than once")
+        return None
+    return tuple(value)
+
+
 def _convert(path: str, key: Key, value: Any, problems: Problems) -> Any:
     kind = key.kind
+    if kind == "strs":
+        return _names(path, key, value, problems)
     if kind == "str":
-        if not isinstance(value, str):
-            problems.add(path, f"expected a string, got {show(value)}")
-            return None
-        if key.choices and value not in key.choices:
-            problems.add(path, f"unknown value {show(value)}; valid: {', '.join(key.choices)}")
+        why = _choice_problem(value, key)
+        if why:
+            problems.add(path, why)
             return None
         why = NAME_RULES[key.rule][0](value) if key.rule else None
         if why:
