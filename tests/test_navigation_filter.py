@@ -140,14 +140,14 @@ def test_midpoint_tag_geometric_range_equals_light_time(scenario, round_robin):
     lt = np.array([C_M_S * (r.t_rx_s - r.t_tx_s - r.delay_s) / 2 - r.true_range_m for r in ranges])
     assert np.max(np.abs(lt)) < 0.01
     # The model: the light-time solution at the true state against the instantaneous
-    # geometric range (the filter's prediction), measured < 1e-9 m (second order).
+    # geometric range (the filter's prediction): measured 1.1e-11 m at most.
     nf = _filter(scenario, round_robin)
     p = nf.probes["p4"]
     geo = RelayRange(p, frame="rotating", omega_rad_s=scenario.body.omega_rad_s)
     light = RelayRange(p, frame="rotating", omega_rad_s=scenario.body.omega_rad_s, light_time=True)
     for r in ranges[::60]:
         x = nf.true_state(r.t_tag_s)
-        assert abs(light.predict(r.t_tag_s, x)[0] - geo.predict(r.t_tag_s, x)[0]) < 1e-6
+        assert abs(light.predict(r.t_tag_s, x)[0] - geo.predict(r.t_tag_s, x)[0]) < 1e-8
 
 
 def _first_pass_end(ranges):
