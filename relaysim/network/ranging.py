@@ -242,6 +242,7 @@ def simulate_ranging(
     duration_s: float,
     rng: np.random.Generator,
     probe_prior_r_m: dict[str, np.ndarray] | None = None,
+    navigators: dict | None = None,
 ) -> RangingResult:
     """Run the ranging exchanges and estimators over [0, duration_s].
 
@@ -264,6 +265,11 @@ def simulate_ranging(
         Seeded generator for the noise and the jitter.
     probe_prior_r_m : dict of str to ndarray (3,), optional
         Initial guess of each probe fix (default: the nominal sites, probe_r_m).
+    navigators : dict of str to object, optional
+        Orbiter name -> its navigation filter (anything with ``update(record)``, e.g.
+        :class:`relaysim.estimation.navigation.NavigationFilter`): a process hands it
+        each round's records as the round completes, in time order. The filter owns
+        its gating and its records; the ranges and fixes are the same with or without.
 
     Returns
     -------
@@ -281,7 +287,11 @@ def simulate_ranging(
     run = _Run(config, traj_by_orbiter, probe_r_m, windows, duration_s, rng, probe_prior_r_m)
     for orbiter in traj_by_orbiter:
         store = simpy.Store(run.env)
-        run.env.process(run.interrogator(orbiter, store))
+        stores = [store]
+        if navigators and orbiter in navigators:
+            stores.append(simpy.Store(run.env))
+            run.env.process(_navigator(stores[-1], navigators[orbiter]))
+        run.env.process(run.interrogator(orbiter, stores))
         if config.orbiter_fixes:
             run.env.process(run.orbiter_estimator(orbiter, store))
         if config.probe_fixes:
@@ -293,6 +303,13 @@ def simulate_ranging(
     bad = sum(f.status != "ok" for f in out.fixes)
     out.message = f"{len(out.ranges)} exchanges, {len(out.fixes)} fixes ({bad} not ok)"
     return out
+
+
+def _navigator(store: simpy.Store, nav):
+    """A navigation filter's process: each completed round's records, in time order."""
+    while True:
+        for rec in sorted((yield store.get()), key=lambda r: r.t_tag_s):
+            nav.update(rec)
 
 
 class _Run:
@@ -309,8 +326,9 @@ class _Run:
         self.prior = prior or self.r_probe
         self.by_pair: dict[tuple[str, str], list[RangeRecord]] = {}
 
-    def interrogator(self, orbiter: str, store: simpy.Store):
-        """Exchanges at the ticks with a probe in contact; each round's records to store."""
+    def interrogator(self, orbiter: str, stores: list):
+        """Exchanges at the ticks with a probe in contact; each round's records to the
+        stores (the orbiter fixes', and a navigation filter's)."""
         cfg, env, order = self.config, self.env, self.order
         tr = self.trajs[orbiter]
         t_stop = min(self.duration_s, tr.t_end_s - cfg.reply_guard_s)
@@ -352,7 +370,8 @@ class _Run:
                 self.out.ranges.append(rec)
                 self.by_pair.setdefault((orbiter, chosen[i]), []).append(rec)
                 recs.append(rec)
-            store.put(tuple(recs))
+            for store in stores:
+                store.put(tuple(recs))
 
     def orbiter_estimator(self, orbiter: str, store: simpy.Store):
         """Feed each round's records to the orbiter's snapshot estimator; record its fixes."""

@@ -46,6 +46,15 @@ HEADLINE_FIGURES: dict[str, str] = {
     "orbiter_fixes_n_ok": "orbiter fixes with status ok",
     "orbiter_fixes_rms_error_m": "RMS error of the ok orbiter fixes [m]",
     "orbiter_fixes_rms_crlb_m": "RMS Cramer-Rao bound of the ok orbiter fixes [m]",
+    "navigation_rms_position_error_m": "RMS orbiter position error of the navigation "
+    "filters over every update, all orbiters [m]",
+    "navigation_final_position_error_max_m": "largest final position error of an orbiter's "
+    "navigation filter [m]",
+    "navigation_final_position_sigma_max_m": "largest final position sigma of an orbiter's "
+    "navigation filter [m]",
+    "navigation_within_3_sigma_min": "smallest fraction of updates with the position error "
+    "within 3 sigma, over the orbiters",
+    "navigation_nees_mean": "mean NEES of the navigation filters over every update",
 }
 """Every headline figure (a sweep CSV column) and what it aggregates. NaN where the
 stage that makes it did not run (no network, no relay matrix, no ranging)."""
@@ -100,6 +109,22 @@ def _fix_figures(result: RunResult) -> dict[str, float]:
     }
 
 
+def _navigation_figures(result: RunResult) -> dict[str, float]:
+    nav = result.tables.get("navigation")
+    keys = [k for k in HEADLINE_COLUMNS if k.startswith("navigation_")]
+    if nav is None or nav.empty:
+        return dict.fromkeys(keys, math.nan)
+    last = nav.groupby("orbiter").tail(1)
+    within = (nav.position_error_m <= 3 * nav.position_sigma_m).groupby(nav.orbiter).mean()
+    return {
+        "navigation_rms_position_error_m": math.sqrt(float((nav.position_error_m**2).mean())),
+        "navigation_final_position_error_max_m": float(last.position_error_m.max()),
+        "navigation_final_position_sigma_max_m": float(last.position_sigma_m.max()),
+        "navigation_within_3_sigma_min": float(within.min()),
+        "navigation_nees_mean": float(nav.nees.mean()),
+    }
+
+
 def headline(result: RunResult) -> dict[str, float | str]:
     """The figures of :data:`HEADLINE_FIGURES`, in that order, for one run.
 
@@ -130,6 +155,7 @@ def headline(result: RunResult) -> dict[str, float | str]:
     out["orbiter_probe_max_gap_max_s"] = _stat(vis, "max_gap_s", "max")
     out.update(_network_figures(result))
     out.update(_fix_figures(result))
+    out.update(_navigation_figures(result))
     return {k: out[k] for k in HEADLINE_COLUMNS}
 
 

@@ -384,7 +384,7 @@ def render_summary(result: RunResult, overrides=()) -> str:
     return s.render()
 
 
-SUMMARY_SKIP = {"contacts", "buffer_timeseries", "ranges", "fixes"}
+SUMMARY_SKIP = {"contacts", "buffer_timeseries", "ranges", "fixes", "navigation"}
 """Tables too long for summary.md (they stay in their CSV files)."""
 
 __all__ = ["RunResult", "markdown", "propagate_all", "run_scenario", "run_stages", "write_result"]

@@ -242,6 +242,11 @@ def stage_ranging(result: RunState) -> None:
     if not trajs:
         result.notes.append("ranging skipped: no orbiter trajectory has a positive duration")
         return SKIPPED
+    navigators = {}
+    if sc.navigation is not None:
+        from .navigation import build_navigators
+
+        navigators = build_navigators(sc, trajs, result.sites)
     res = simulate_ranging(
         rg,
         trajs,
@@ -250,6 +255,7 @@ def stage_ranging(result: RunState) -> None:
         sc.body.omega_rad_s,
         min(t.t_end_s for t in trajs.values()),
         np.random.default_rng(sc.seed),
+        navigators=navigators,
     )
     result.ranging = res
     speed = [st.mean_speed_rotating_m_s for st in result.orbit_stats if st.orbiter in trajs]
@@ -257,6 +263,10 @@ def stage_ranging(result: RunState) -> None:
     result.tables["ranges"] = ranges_frame(res)
     result.tables["fixes"] = fixes_frame(res)
     result.tables["fix_summary"] = fix_summary(result.tables["fixes"])
+    if navigators:
+        from .navigation import navigation_outputs
+
+        navigation_outputs(result, navigators)
 
 
 def fix_summary(fixes):

@@ -123,6 +123,11 @@ RELAY_S_PER_PAIR_WINDOW_NUMPY = 5e-7
 MAX_RELAY_S = 600.0
 """Estimated relay-matrix time beyond which a run is refused [s]."""
 MAX_NETWORK_S = 3600.0
+MAX_NAVIGATION_S = 3600.0
+NAVIGATION_S_PER_UPDATE_STATE = 6e-4
+"""A navigation filter's cost per range update and per state [s]: 8.3 ms for an EKF of
+18 states (the orbiter and four probes) at Gaspra, 9.5 ms for the UKF (measured,
+navigation-gaspra, 1,161 updates); an upper estimate, linear in the states."""
 """Estimated network-simulation time beyond which a run is refused [s]."""
 BASE_MEMORY_BYTES = 4e8
 """The interpreter, numpy/scipy/pandas/SimPy and the run's tables [B]: 1,000 probes x 10
@@ -166,6 +171,8 @@ class CostEstimate:
         Ordered probe pairs of the relay matrix (0 without it).
     relay_s : float
         Relay-matrix computation time [s].
+    navigation_s : float
+        Navigation filters' time [s] (0 without a [navigation] table).
     ranging_exchanges : float
         Ranging exchanges (0 without a [ranging] table).
     site_pairs : int
@@ -184,6 +191,7 @@ class CostEstimate:
     relay_pairs: int
     relay_s: float
     ranging_exchanges: float
+    navigation_s: float
     site_pairs: int
 
     def rows(self) -> list[tuple[str, float, float]]:
@@ -204,6 +212,7 @@ class CostEstimate:
             ("network time [s]", self.network_s, MAX_NETWORK_S),
             ("relay-matrix time [s]", self.relay_s, MAX_RELAY_S),
             ("ranging exchanges", self.ranging_exchanges, MAX_RANGING_EXCHANGES),
+            ("navigation time [s]", self.navigation_s, MAX_NAVIGATION_S),
             ("site pairs", float(self.site_pairs), MAX_SITE_PAIRS),
         ]
 
@@ -386,8 +395,20 @@ def _estimate_one(sc: Scenario) -> CostEstimate:
         relay_pairs=pairs,
         relay_s=relay,
         ranging_exchanges=exchanges,
+        navigation_s=_navigation_s(sc, exchanges),
         site_pairs=n_probes * (n_probes - 1),
     )
+
+
+def _navigation_s(sc: Scenario, exchanges: float) -> float:
+    """The navigation filters' time: one update per range, linear in the states."""
+    nav = sc.navigation
+    if nav is None:
+        return 0.0
+    extra = {"mu": 1, "probe_positions": 3 * len(sc.probes), "transponder_delay": 1,
+             "range_bias": 1}  # fmt: skip
+    states = 6 + sum(extra[e] for e in nav.estimate)
+    return exchanges * states * NAVIGATION_S_PER_UPDATE_STATE
 
 
 def _bytes(n: float) -> str:
@@ -467,6 +488,8 @@ def cost_problems(sc: Scenario, est: CostEstimate | None = None) -> list[tuple[s
          f"set relay.matrix = false, use fewer probes or shorten {dur}"),
         (est.ranging_exchanges, MAX_RANGING_EXCHANGES, "ranging exchanges",
          "ranging.interval_s", f"raise ranging.interval_s or shorten {dur}"),
+        (est.navigation_s, MAX_NAVIGATION_S, "s of navigation filtering", "ranging.interval_s",
+         f"raise ranging.interval_s, estimate fewer states or shorten {dur}"),
         (float(est.site_pairs), MAX_SITE_PAIRS, "site pairs", "probes", "use fewer probes"),
     ]  # fmt: skip
     out = []
