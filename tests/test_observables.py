@@ -277,7 +277,7 @@ def test_earth_interpolant_equals_epv00_read_directly():
     """The smooth Earth (Hermite on 1 h nodes) against epv00 at each date (two-part)."""
     import erfa
 
-    from relaysim.estimation.dsn_geometry import equatorial_to_ecliptic
+    from relaysim.physics.sun import equatorial_to_ecliptic
 
     t = np.linspace(0.0, 10 * 86400.0, 97) + 1234.5
     pvh, _ = erfa.epv00(np.full(t.shape, EPOCH_JD), t / 86400.0)

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..physics.constants import C_M_S
 from ..physics.registry import lookup
-from ..physics.sun import AU_M, OBLIQUITY_J2000_RAD, SunEphemeris
+from ..physics.sun import AU_M, SunEphemeris, equatorial_to_ecliptic
 from ..physics.trajectory import rotate_z
 
 
@@ -72,27 +72,6 @@ EARTH_NODE_S = 3600.0
 
 ERA_RATE_RAD_S = 2.0 * math.pi * 1.00273781191135448 / 86400.0
 """Rate of the Earth rotation angle [rad/s of UT1] (IERS 2003)."""
-
-
-def equatorial_to_ecliptic(p: np.ndarray) -> np.ndarray:
-    """J2000 equatorial vectors (..., 3) -> J2000 ecliptic axes (the obliquity about x).
-
-    Parameters
-    ----------
-    p : ndarray (..., 3)
-        Vectors in equatorial axes (any unit).
-
-    Returns
-    -------
-    ndarray (..., 3)
-        The same vectors in ecliptic axes.
-    """
-    c, s = math.cos(OBLIQUITY_J2000_RAD), math.sin(OBLIQUITY_J2000_RAD)
-    out = np.empty_like(p)
-    out[..., 0] = p[..., 0]
-    out[..., 1] = c * p[..., 1] + s * p[..., 2]
-    out[..., 2] = -s * p[..., 1] + c * p[..., 2]
-    return out
 
 
 @dataclass(frozen=True)
@@ -393,5 +372,4 @@ __all__ = [
     "DsnGeometry",
     "DsnSite",
     "Leg",
-    "equatorial_to_ecliptic",
 ]

@@ -186,6 +186,27 @@ JD_J2000 = 2451545.0
 """Julian date of J2000.0 (TDB)."""
 
 
+def equatorial_to_ecliptic(p: np.ndarray) -> np.ndarray:
+    """J2000 equatorial vectors (..., 3) -> J2000 ecliptic axes (the obliquity about x).
+
+    Parameters
+    ----------
+    p : ndarray (..., 3)
+        Vectors in equatorial axes (any unit).
+
+    Returns
+    -------
+    ndarray (..., 3)
+        The same vectors in ecliptic axes.
+    """
+    c, s = math.cos(OBLIQUITY_J2000_RAD), math.sin(OBLIQUITY_J2000_RAD)
+    out = np.empty_like(p)
+    out[..., 0] = p[..., 0]
+    out[..., 1] = c * p[..., 1] + s * p[..., 2]
+    out[..., 2] = -s * p[..., 1] + c * p[..., 2]
+    return out
+
+
 def earth_heliocentric_ecliptic_m(jd_tdb, day_fraction=0.0) -> np.ndarray:
     """Earth's heliocentric position in the J2000 ecliptic frame [m], from erfa.epv00.
 
@@ -208,13 +229,7 @@ def earth_heliocentric_ecliptic_m(jd_tdb, day_fraction=0.0) -> np.ndarray:
 
     jd, frac = np.broadcast_arrays(np.asarray(jd_tdb, float), np.asarray(day_fraction, float))
     pvh, _ = erfa.epv00(jd, frac)
-    p = np.asarray(pvh["p"]) * AU_M  # epv00's pv-vector: fields p [AU], v [AU/d]
-    c, s = math.cos(OBLIQUITY_J2000_RAD), math.sin(OBLIQUITY_J2000_RAD)
-    out = np.empty_like(p)
-    out[..., 0] = p[..., 0]
-    out[..., 1] = c * p[..., 1] + s * p[..., 2]
-    out[..., 2] = -s * p[..., 1] + c * p[..., 2]
-    return out
+    return equatorial_to_ecliptic(np.asarray(pvh["p"]) * AU_M)  # p [AU], v [AU/d]
 
 
 def earth_from_body_m(t_s, ephemeris: SunEphemeris, epoch_jd_tdb: float) -> np.ndarray:
@@ -576,6 +591,7 @@ __all__ = [
     "OBLIQUITY_J2000_RAD",
     "earth_from_body_m",
     "earth_heliocentric_ecliptic_m",
+    "equatorial_to_ecliptic",
     "MU_SUN_M3_S2",
     "P1_N_M2",
     "SOLAR_FLUX_1AU_W_M2",
