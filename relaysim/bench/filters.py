@@ -21,9 +21,9 @@ import numpy as np
 
 from ..estimation.dynamics_propagator import DynamicsPropagator
 from ..estimation.ekf import ExtendedKalmanFilter
-from ..estimation.models import Observation
 from ..estimation.observables import PositionObservable
 from ..estimation.process_noise import WhiteNoiseAcceleration
+from ..estimation.simulation import simulate_observations, simulate_truth
 from ..estimation.state import Parameter, StateLayout
 from ..estimation.ukf import UnscentedKalmanFilter
 from ..physics.dynamics import Dynamics
@@ -54,20 +54,21 @@ def _case(n_states: int):
     x0 = np.concatenate([[RADIUS_M, 0.0, 0.0], [0.0, -w * RADIUS_M, v], values])
     p0 = np.diag([100.0**2] * 3 + [0.1**2] * 3 + [p.sigma**2 for p in params])
     model = PositionObservable(10.0, "rotating", w)
-    return DynamicsPropagator(dyn, layout), x0, p0, model
+    truth = simulate_truth(body, dyn, x0[:6], 86400.0 * 10.0 + STEP_S, layout, values)
+    return DynamicsPropagator(dyn, layout), x0, p0, model, truth
 
 
-def _observations(x0, model, n_steps, seed=0):
-    rng = np.random.default_rng(seed)
-    return [Observation(STEP_S * (k + 1), x0[:3] + 10.0 * rng.standard_normal(3), model)
-            for k in range(n_steps)]  # fmt: skip
+def _observations(truth, model, n_steps, seed=0):
+    """Position measurements of the true orbit every STEP_S (sigma 10 m)."""
+    times = STEP_S * np.arange(1, n_steps + 1)
+    return simulate_observations(truth, [(t, model) for t in times], np.random.default_rng(seed))
 
 
 def _steps_per_s(kind: str, n_states: int, n_steps: int) -> float:
-    prop, x0, p0, model = _case(n_states)
+    prop, x0, p0, model, truth = _case(n_states)
     filt = FILTERS[kind](prop, WhiteNoiseAcceleration(1e-12, len(x0)))
-    filt.run(0.0, x0, p0, _observations(x0, model, 2))  # compile the kernels outside
-    obs = _observations(x0, model, n_steps)
+    filt.run(0.0, x0, p0, _observations(truth, model, 2))  # compile the kernels outside
+    obs = _observations(truth, model, n_steps)
     t = time.perf_counter()
     res = filt.run(0.0, x0, p0, obs)
     dt = time.perf_counter() - t
@@ -112,7 +113,7 @@ def sigma_point_propagation(repeats: int = 3) -> dict:
         Points, seconds of the vectorised call and of the loop, their ratio and the
         largest difference of the results [m].
     """
-    prop, x0, p0, _ = _case(83)
+    prop, x0, p0, _, _ = _case(83)
     z = np.random.default_rng(3).standard_normal((83, 167))
     pts = (x0[:, None] + np.linalg.cholesky(p0) @ z).T
     prop.propagate_points(0.0, STEP_S, pts[:2])  # compile outside the timing
