@@ -141,3 +141,51 @@ def test_cramer_rao_names_the_unobservable_states():
     assert full.status == "ok" and np.isfinite(full.condition)
     # the batch covariance is the bound with the a priori on this linear problem
     assert np.allclose(fit.covariance, crb.covariance_with_apriori, rtol=1e-10, atol=0.0)
+
+
+def test_the_iterated_update_is_the_map_estimate_of_one_range():
+    # One range to a probe 100 m off a priori (a curved h; the prior's errors correlated,
+    # so the update does not move along the line of sight, where the range is linear):
+    # the iterated EKF's update is the minimiser of (x - x-)^T P^-1 (x - x-) +
+    # (z - h(x))^2 / R (scipy, independent); the plain EKF's one linearisation is not.
+    # For a linear h both are the same update.
+    from scipy.optimize import minimize
+
+    from relaysim.estimation.observables import RelayRange
+
+    model = RelayRange(probe_index=6, sigma_m=0.3, frame="rotating", omega_rad_s=0.0)
+    x_true = np.array([3000.0, 1000.0, -500.0, 0.0, 0.0, 0.0, 40.0, -80.0, 30.0])
+    prior = x_true + np.array([30.0, -20.0, 10.0, 0, 0, 0, -100.0, 100.0, -50.0])
+    a = np.random.default_rng(4).normal(size=(9, 9)) * np.array(
+        [50.0] * 3 + [1e-3] * 3 + [100.0] * 3
+    )
+    p0 = a @ a.T / 9.0 + np.diag([1.0] * 3 + [1e-8] * 3 + [1.0] * 3)
+    z = model.predict(0.0, x_true)
+    prop = LinearPropagator(np.zeros((9, 9)))
+    got = {}
+    for iters in (1, 8):
+        f = ExtendedKalmanFilter(prop, gate_probability=None, iterations=iters)
+        got[iters] = f.run(0.0, prior, p0, [Observation(0.0, z, model)]).x
+    info = np.linalg.inv(p0)
+
+    def cost(x):
+        return (x - prior) @ info @ (x - prior) + ((z[0] - model.predict(0.0, x)[0]) / 0.3) ** 2
+
+    ref = minimize(cost, got[1], method="BFGS", options={"gtol": 1e-10}).x
+    assert cost(got[8]) <= cost(ref) + 1e-9  # at least as low as scipy's minimum
+    step = np.array([1e-3] * 3 + [1e-6] * 3 + [1e-3] * 3)
+    grad = [(cost(got[8] + e) - cost(got[8] - e)) / 2 for e in np.diag(step)]
+    assert np.max(np.abs(grad)) < 1e-6  # stationary: the cost's change over each step
+    # one linearisation misses the curvature: measured cost 0.530 against 0.436, 0.65 m
+    assert cost(got[1]) > cost(got[8]) + 0.05
+    lin = PositionMeasurement(9, sigma_m=10.0)
+    one = ExtendedKalmanFilter(prop, iterations=1).run(
+        0.0, prior, p0, [Observation(0.0, x_true[:3], lin)]
+    )
+    many = ExtendedKalmanFilter(prop, iterations=5).run(
+        0.0, prior, p0, [Observation(0.0, x_true[:3], lin)]
+    )
+    np.testing.assert_allclose(many.x, one.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(many.covariance, one.covariance, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="iterations must be >= 1"):
+        ExtendedKalmanFilter(prop, iterations=0)

@@ -220,6 +220,16 @@ def test_joint_orbiter_and_probes_converge(joint):
     assert (ukf.t_s - joint["ukf"].records[0].t_s) / 3600.0 < 24.0
 
 
+def test_the_iterated_ekf_brings_the_probes_below_a_metre(scenario, round_robin):
+    # The same joint case with the iterated EKF (3 linearisations per range): measured
+    # final probe errors 0.62 0.52 0.48 0.62 m (the plain EKF: 1.36 1.12 1.12 1.29 m);
+    # NEES in band at 54 % of epochs (43 %), still above it early: not yet consistent.
+    opts = dict(estimate=("probe_positions",), a_priori_probe_sigma_m=100.0, ekf_iterations=3)
+    out = _filter(scenario, round_robin, filter="ekf", **opts).run(_ranges(round_robin))
+    assert out.status == "ok" and out.n_edited == 0
+    assert np.all(_probe_errors(out.records[-1]) < 1.0)
+
+
 def test_joint_nees_the_ukf_is_never_overconfident(joint):
     lo, hi = chi2_band(18)  # one run, 95 %: [8.23, 31.5]
     nees = _column(joint["ukf"], "nees")

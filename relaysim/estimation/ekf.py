@@ -41,6 +41,16 @@ class ExtendedKalmanFilter(SequentialFilter):
         Keep the full P in every record.
     sequential : bool, default True
         Scalar sequential updates (whitened); False for one vector update.
+    iterations : int, default 1
+        Linearisations of h per update: 1 is the EKF; more is the iterated EKF (Gauss-
+        Newton on the update's cost: h relinearised at each new estimate, one vector
+        update from the prior with the last H, stopping early when the step is below
+        1e-9 of the state's sigma), for ranges far from linear over the prior's spread.
+
+    Raises
+    ------
+    ValueError
+        If ``iterations`` < 1.
     """
 
     name = "ekf"
@@ -53,9 +63,13 @@ class ExtendedKalmanFilter(SequentialFilter):
         recovery="floor",
         store_covariance=True,
         sequential=True,
+        iterations=1,
     ):
         super().__init__(propagator, process_noise, gate_probability, recovery, store_covariance)
         self.sequential = bool(sequential)
+        if int(iterations) < 1:
+            raise ValueError(f"ekf: iterations must be >= 1, got {iterations!r}")
+        self.iterations = int(iterations)
 
     def _predict_impl(self, t0_s, t1_s):
         x1, phi = self.propagator.propagate(t0_s, t1_s, self.x)
@@ -65,10 +79,12 @@ class ExtendedKalmanFilter(SequentialFilter):
         h = np.asarray(model.jacobian(t_s, self.x), dtype=float)
         r = np.asarray(model.noise_covariance(), dtype=float)
         y = np.asarray(model.residual(z, model.predict(t_s, self.x)), dtype=float)
-        return y, h @ self.P @ h.T + r, (h, r)
+        return y, h @ self.P @ h.T + r, (h, r, z)
 
     def _update_impl(self, t_s, y, s, model, context):
-        h, r = context
+        h, r, z = context
+        if self.iterations > 1:
+            return self._iterated(t_s, z, model, h, r)
         if not self.sequential:
             k = np.linalg.solve(s, h @ self.P).T
             return self.x + k @ y, joseph_update(self.P, k, h, r)
@@ -82,3 +98,18 @@ class ExtendedKalmanFilter(SequentialFilter):
             dx = dx + k[:, 0] * (yw[i] - hi[0] @ dx)
             p = joseph_update(p, k, hi, _ONE)
         return self.x + dx, p
+
+    def _iterated(self, t_s, z, model, h, r):
+        """The iterated update: x_i+1 = x⁻ + K_i (z ⊖ h(x_i) − H_i (x⁻ − x_i))."""
+        prior, p = self.x, self.P
+        x_i, h_i = prior, h
+        floor = 1e-9 * np.sqrt(np.diag(p))
+        for it in range(self.iterations):
+            y_i = np.asarray(model.residual(z, model.predict(t_s, x_i)), dtype=float)
+            y_i = y_i - h_i @ (prior - x_i)
+            k = np.linalg.solve(h_i @ p @ h_i.T + r, h_i @ p).T
+            x_new = prior + k @ y_i
+            if it == self.iterations - 1 or np.all(np.abs(x_new - x_i) <= floor):
+                break
+            x_i, h_i = x_new, np.asarray(model.jacobian(t_s, x_new), dtype=float)
+        return x_new, joseph_update(p, k, h_i, r)

@@ -145,6 +145,7 @@ class NavigationFilter:
             process_noise=WhiteNoiseAcceleration(config.process_noise_psd_m2_s3, n),
             gate_probability=config.gate_probability,
             store_covariance=False,
+            **({"iterations": config.ekf_iterations} if config.filter == "ekf" else {}),
         )
         self.t0_s = float(t0_s)
         self.p0 = self.layout.a_priori_covariance(

@@ -51,6 +51,8 @@ class NavigationConfig:
         A-priori sigma of the range bias [m].
     gate_probability : float or None, default 0.9999
         Chi-square probability of the innovation gate; None: no gate.
+    ekf_iterations : int, default 1
+        Linearisations per EKF update (more than 1: the iterated EKF); the UKF ignores it.
     seed : int, default 0
         Seed of the a-priori draw (the filter starts at the truth plus a draw from its
         a-priori covariance).
@@ -67,6 +69,7 @@ class NavigationConfig:
     a_priori_delay_sigma_s: float = 1e-6
     a_priori_bias_sigma_m: float = 1.0
     gate_probability: float | None = 0.9999
+    ekf_iterations: int = 1
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -86,6 +89,8 @@ class NavigationConfig:
                      "a_priori_bias_sigma_m"):  # fmt: skip
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
+        if not 1 <= self.ekf_iterations <= 20:
+            raise ValueError(f"ekf_iterations must be in 1..20 (got {self.ekf_iterations})")
         p = self.gate_probability
         if p is not None and not 0.0 < p < 1.0:
             raise ValueError(f"gate_probability must be in (0, 1) (got {p})")

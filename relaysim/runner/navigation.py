@@ -87,13 +87,15 @@ def navigation_outputs(state, navigators: dict) -> None:
     for name, res in results.items():
         r = vs[vs.orbiter == name]
         fixes = r.fixes_rms_error_m.iloc[0] if len(r) else np.nan
+        flagged = int(r.fixes_flagged.iloc[0]) if len(r) else 0
+        versus = (f"{fixes:.3g} m for the run's snapshot fixes" if np.isfinite(fixes)
+                  else f"no ok snapshot fix ({flagged} flagged)")  # fmt: skip
         state.notes.append(
             f"navigation ({cfg.filter}, {cfg.frame} frame, estimating r, v"
             + "".join(f", {e}" for e in cfg.estimate)
             + f") of {name!r}: {res.status}; {len(res.records)} ranges, "
             f"{sum(x.edited for x in res.records)} edited; RMS position error "
-            f"{r.filter_rms_position_error_m.iloc[0]:.3g} m against {fixes:.3g} m for the "
-            f"run's snapshot fixes; observability: "
+            f"{r.filter_rms_position_error_m.iloc[0]:.3g} m against {versus}; observability: "
             f"{res.observability.message if res.observability is not None else 'n/a'}"
         )
     if state.make_plots:

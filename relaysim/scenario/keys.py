@@ -544,6 +544,14 @@ NAVIGATION = {
         special=(0.0,),
         why="below 0.5 the gate would edit most good ranges; 1 would be no gate, written 0",
     ),
+    "ekf_iterations": Key(
+        "int",
+        1,
+        "linearisations of the range per EKF update: 1 is the EKF, more the iterated EKF "
+        "(relinearised at each new estimate; for probe positions far off a priori)",
+        (1, 20),
+        why="Gauss-Newton on one range converges in a few steps; 20 bounds the cost",
+    ),
 }
 
 TABLES: dict[str, dict[str, Key]] = {

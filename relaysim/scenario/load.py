@@ -263,6 +263,7 @@ def _navigation(raw, nv, seed, problems: Problems) -> NavigationConfig | None:
         a_priori_delay_sigma_s=nv["a_priori_delay_sigma_us"] * 1e-6,
         a_priori_bias_sigma_m=nv["a_priori_bias_sigma_m"],
         gate_probability=nv["gate_probability"] or None,  # 0: no gate
+        ekf_iterations=nv["ekf_iterations"],
         seed=seed,
     )
 
