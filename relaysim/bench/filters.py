@@ -7,6 +7,8 @@
   vectorised ODE against a loop of single-state propagations (the naive baseline).
 - :func:`ukf_ten_days`: the 10-day, 60-s-cadence UKF at L = 83, timed on one day and
   scaled by ten (target: under 2 minutes on one core).
+- :func:`navigation_cost`: a one-day navigation run at 60-s exchanges beside the same run
+  without navigation (issue 14's target: under 2x).
 
 The field is Eros' degree-8 ellipsoid field (closed form; the filter's cost depends on
 the degree and the number of states, not on where the coefficients come from).
@@ -149,4 +151,40 @@ def ukf_ten_days(days_timed: float = 1.0) -> dict:
             "ten_days_estimated_s": 14_400 / rate, "target_s": 120.0}  # fmt: skip
 
 
-__all__ = ["filter_rates", "sigma_point_propagation", "ukf_ten_days"]
+def navigation_cost(scenario_path: str, days: float = 1.0) -> dict:
+    """A navigation run beside the same run without its [navigation] table.
+
+    Parameters
+    ----------
+    scenario_path : str
+        A scenario with [ranging] and [navigation] (``scenarios/navigation-gaspra.toml``).
+    days : float, default 1
+        Run length [days].
+
+    Returns
+    -------
+    dict
+        Ranges, the wall time of both runs [s], their ratio (issue 14's target: < 2) and
+        the filter's time per range [ms].
+    """
+    import dataclasses
+
+    from ..runner.run import run_scenario
+    from ..scenario.load import load_scenario_path
+
+    sc = load_scenario_path(scenario_path, [f"duration_days={days}"])
+    run_scenario(dataclasses.replace(sc, navigation=None), plots=False)  # warm the caches
+    t = time.perf_counter()
+    plain = run_scenario(dataclasses.replace(sc, navigation=None), plots=False)
+    t_plain = time.perf_counter() - t
+    t = time.perf_counter()
+    nav = run_scenario(sc, plots=False)
+    t_nav = time.perf_counter() - t
+    n = len(nav.tables["navigation"])
+    return {"ranges": n, "without_navigation_s": t_plain, "with_navigation_s": t_nav,
+            "ratio": t_nav / t_plain, "target_ratio": 2.0,
+            "filter_ms_per_range": 1e3 * (t_nav - t_plain) / max(n, 1),
+            "ranges_without": len(plain.tables["ranges"])}  # fmt: skip
+
+
+__all__ = ["filter_rates", "navigation_cost", "sigma_point_propagation", "ukf_ten_days"]

@@ -21,7 +21,7 @@ from ..physics.surface import site_from_latlon
 from ..physics.windows import find_windows_many
 from ..runner.run import propagate_all, run_scenario
 from ..scenario.load import load_scenario_path
-from .filters import filter_rates, sigma_point_propagation, ukf_ten_days
+from .filters import filter_rates, navigation_cost, sigma_point_propagation, ukf_ten_days
 from .forces import eros_orbit, harmonics_rates, polyhedron_rates
 from .network import benchmark_network
 from .propagation import benchmark_propagation
@@ -92,7 +92,7 @@ def run_benchmarks(
     sections += _network(trajs, progress)
     sections += _scale(progress)
     sections += _forces(progress)
-    sections += _filters(progress)
+    sections += _filters(sdir, progress)
     sections += _trilateration(progress)
     if full_reproduce:
         sections += _reproduce(sdir, progress)
@@ -286,7 +286,7 @@ def _forces(progress) -> list[str]:
     ]
 
 
-def _filters(progress) -> list[str]:
+def _filters(sdir: Path, progress) -> list[str]:
     progress("filters ...")
     ten = ukf_ten_days()
     return [
@@ -308,6 +308,13 @@ def _filters(progress) -> list[str]:
             "The 10-day, 60-s-cadence UKF at L = 83: one day run, ten days by scaling "
             "(target: under 120 s on one core)",
             pd.DataFrame([ten]),
+        ),
+        _section(
+            "Navigation in a run: scenarios/navigation-gaspra.toml over one day (ranges every "
+            "60 s, the iterated EKF on the orbiter and four probes' positions, 18 states) "
+            "beside the same run without its [navigation] table (issue 14's target: ratio "
+            "under 2); the network's outputs are the same either way",
+            pd.DataFrame([navigation_cost(str(sdir / "navigation-gaspra.toml"))]),
         ),
     ]
 
