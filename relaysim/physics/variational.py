@@ -108,9 +108,9 @@ def propagate_stm(
     atol = rtol * np.concatenate([scale, (scale[:, None] / col_scale[None, :]).ravel()])
     if values is None:
 
-        def step(t, y):
+        def step(t, y):  # y' by the scalar fast path (the integrator's), A by numpy
             partials = dynamics.parameter_partials(t, y[:3], names)[0] if n_p else None
-            return dynamics.derivative(t, y)[0], dynamics.jacobian(t, y)[0], partials
+            return np.array(dynamics.rhs(t, y)), dynamics.jacobian(t, y)[0], partials
 
     else:
         values = dynamics.values_array(names, values, 1)
@@ -129,13 +129,17 @@ def propagate_stm(
     m0 = np.zeros((6, ncol))
     m0[:, :6] = np.eye(6)
     z0 = np.concatenate([y0, m0.ravel()])
-    sol = solve_ivp(rhs, (float(t0_s), float(t_s[-1])), z0, method="DOP853", t_eval=t_s,
-                    rtol=rtol, atol=atol, first_step=first_step_s)  # fmt: skip
+    # one output time (a filter's step): the integrator's own end point, no dense output
+    # (DOP853's interpolant costs 3 evaluations a step)
+    single = len(t_s) == 1
+    sol = solve_ivp(rhs, (float(t0_s), float(t_s[-1])), z0, method="DOP853",
+                    t_eval=None if single else t_s, rtol=rtol, atol=atol,
+                    first_step=first_step_s)  # fmt: skip
     if sol.status < 0:
         raise RuntimeError(f"variational integration failed: {sol.message}")
-    z = sol.y.T
+    t_out, z = (sol.t[-1:], sol.y.T[-1:]) if single else (sol.t, sol.y.T)
     m = z[:, 6:].reshape(-1, 6, ncol)
-    return StmSolution(sol.t, z[:, :6], m[:, :, :6], m[:, :, 6:], names, sol.nfev)
+    return StmSolution(t_out, z[:, :6], m[:, :, :6], m[:, :, 6:], names, sol.nfev)
 
 
 def _parameter_scales(
