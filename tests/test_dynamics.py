@@ -303,3 +303,22 @@ def test_stm_solution_fields():
     np.testing.assert_array_equal(sol.t_s, t)
     assert sol.y.shape == (3, 6) and sol.phi.shape == (3, 6, 6)
     assert sol.sensitivity.shape == (3, 6, 1) and sol.nfev > 0
+
+
+def test_the_one_state_jacobian_equals_the_batched_one():
+    # jacobian_one (the variational path: c20c22's plain-float gradient, else numpy)
+    # equals jacobian() in the rotating and the inertial frame
+    from relaysim.physics.body import CATALOGUE
+    from relaysim.physics.forces import BodyFixedForce, GravityForce
+    from relaysim.physics.gravity import gravity_model
+
+    body = CATALOGUE["gaspra"]
+    w = body.omega_rad_s
+    y = np.array([2.0e4, 3.0e3, 5.0e3, 1.0, 2.0, -0.5])
+    for name in ("c20c22", "ellipsoid"):
+        field = gravity_model(name, body)
+        for dyn in (Dynamics([GravityForce(field)], w),
+                    Dynamics([BodyFixedForce(GravityForce(field), w)], 0.0)):  # fmt: skip
+            ref = dyn.jacobian(123.0, y)[0]
+            np.testing.assert_allclose(dyn.jacobian_one(123.0, y), ref, rtol=0,
+                                       atol=1e-13 * np.abs(ref[3:, :3]).max())  # fmt: skip

@@ -329,3 +329,17 @@ def test_exact_ellipsoid_field_matches_quadrature_inside_and_outside(body):
         np.testing.assert_allclose(acc[k], a_ref, rtol=1e-9, atol=1e-12 * np.abs(a_ref).max())
         assert lam[k] == pytest.approx(lam_ref, rel=1e-9, abs=1e-12 * a[0] ** 2), k
     assert np.all(lam[:4] == 0.0) and np.all(lam[4:] > 0.0)
+
+
+@pytest.mark.parametrize("model", ["point", "c20c22", "ellipsoid"])
+def test_the_one_point_gradient_equals_the_numpy_gradient(model):
+    # gradient_xyz (plain floats for c20c22; the numpy path with one point otherwise)
+    # against gradient() on many points, and symmetric with trace 0 outside the body
+    field = gravity_model(model, GASPRA)
+    u = np.random.default_rng(8).normal(size=(30, 3))
+    pts = u / np.linalg.norm(u, axis=1)[:, None] * np.linspace(1.5, 20.0, 30)[:, None] * 9.5e3
+    ref = field.gradient(pts)
+    one = np.array([field.gradient_xyz(*p) for p in pts]).reshape(-1, 3, 3)
+    np.testing.assert_allclose(one, ref, rtol=1e-12, atol=1e-15 * np.abs(ref).max())
+    np.testing.assert_allclose(one, np.swapaxes(one, 1, 2), rtol=0, atol=1e-15 * np.abs(ref).max())
+    assert np.abs(np.trace(one, axis1=1, axis2=2)).max() < 1e-12 * np.abs(ref).max()

@@ -32,6 +32,7 @@ import numpy as np
 
 from . import parametric
 from .forces import ForceModel
+from .gravity import GravityModel
 from .parameters import describe_parameters
 
 # re-exported: propagate_stm lived here (and tests/test_dynamics.py reads _parameter_scales)
@@ -154,6 +155,33 @@ class Dynamics:
         """
         y = np.atleast_2d(np.asarray(y, dtype=float))
         return self._frame_jacobian(sum(f.gradient(t_s, y[:, :3]) for f in self.forces))
+
+    def jacobian_one(self, t_s: float, y: np.ndarray) -> np.ndarray:
+        """A = d y' / d y (6, 6) at one state: :meth:`jacobian` for the variational path.
+
+        One time-independent gravity force whose field has a plain-float gradient
+        (``gradient_xyz``) is evaluated without numpy's per-call cost; anything else
+        takes :meth:`jacobian`. Both give the same matrix to rounding.
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+        y : array_like (6,)
+            The state (position [m], velocity [m/s]) in the dynamics' frame.
+
+        Returns
+        -------
+        ndarray (6, 6)
+            A.
+        """
+        f = self.forces[0]
+        field = getattr(f, "field", None)
+        fast = len(self.forces) == 1 and not f.time_dependent and field is not None
+        if not fast or type(field).gradient_xyz is GravityModel.gradient_xyz:
+            return self.jacobian(t_s, y)[0]
+        g = np.array(field.gradient_xyz(float(y[0]), float(y[1]), float(y[2]))).reshape(1, 3, 3)
+        return self._frame_jacobian(g)[0]
 
     def parameter_partials(self, t_s: float, r_m: np.ndarray, names: Sequence[str]) -> np.ndarray:
         """d v' / d p (N, 3, P) for the parameters ``names`` of the force models.

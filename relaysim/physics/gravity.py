@@ -106,6 +106,24 @@ class GravityModel:
         a = self._acceleration_impl(np.array([[x, y, z]]))[0]
         return float(a[0]), float(a[1]), float(a[2])
 
+    def gradient_xyz(self, x: float, y: float, z: float) -> tuple:
+        """d^2U/dr dr at one position given as floats [m]: 9 floats, row-major [1/s^2].
+
+        The variational equations' path for one state; models with a plain-float form
+        override it, the others take their numpy path with one point.
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame.
+
+        Returns
+        -------
+        tuple of float
+            (g_xx, g_xy, g_xz, g_yx, ..., g_zz) [1/s^2].
+        """
+        return tuple(self._gradient_impl(np.array([[x, y, z]]))[0].ravel().tolist())
+
     def _potential_impl(self, r: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
 
@@ -210,6 +228,41 @@ class C20C22(GravityModel):
             Acceleration (ax, ay, az) [m/s^2].
         """
         return self._grad(x, y, z, math.sqrt)
+
+    def gradient_xyz(self, x, y, z):
+        """The gradient at one position as plain floats (the same terms as the numpy path).
+
+        Parameters
+        ----------
+        x, y, z : float
+            Position [m], body frame (not the origin).
+
+        Returns
+        -------
+        tuple of float
+            9 floats, row-major [1/s^2].
+        """
+        mu = self.mu_m3_s2
+        k20 = 0.5 * mu * self.c20r2_m2
+        k22 = 3.0 * mu * self.c22r2_m2
+        q = (-k20 + k22, -k20 - k22, 2.0 * k20)
+        r = (x, y, z)
+        r2 = x * x + y * y + z * z
+        ir2 = 1.0 / r2
+        ir3 = ir2 / math.sqrt(r2)
+        ir5 = ir3 * ir2
+        ir7 = ir5 * ir2
+        ir9 = ir7 * ir2
+        p = q[0] * x * x + q[1] * y * y + q[2] * z * z
+        out = []
+        for i in range(3):
+            for j in range(3):
+                rij = r[i] * r[j]
+                g = 3.0 * mu * rij * ir5 - 10.0 * (q[i] + q[j]) * rij * ir7 + 35.0 * p * rij * ir9
+                if i == j:
+                    g += -mu * ir3 + 2.0 * q[i] * ir5 - 5.0 * p * ir7
+                out.append(g)
+        return tuple(out)
 
     def _gradient_impl(self, r):
         # the degree-2 term is P(r) / |r|^5 with the quadratic form P = r^T Q r

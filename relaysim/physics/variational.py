@@ -108,9 +108,9 @@ def propagate_stm(
     atol = rtol * np.concatenate([scale, (scale[:, None] / col_scale[None, :]).ravel()])
     if values is None:
 
-        def step(t, y):  # y' by the scalar fast path (the integrator's), A by numpy
+        def step(t, y):  # y' by the scalar fast path (the integrator's), A by jacobian_one
             partials = dynamics.parameter_partials(t, y[:3], names)[0] if n_p else None
-            return np.array(dynamics.rhs(t, y)), dynamics.jacobian(t, y)[0], partials
+            return np.array(dynamics.rhs(t, y)), dynamics.jacobian_one(t, y), partials
 
     else:
         values = dynamics.values_array(names, values, 1)
