@@ -40,8 +40,8 @@ RADIUS_M = 35e3
 FILTERS = {"ekf": ExtendedKalmanFilter, "ukf": UnscentedKalmanFilter}
 
 
-def _case(n_states: int):
-    """(propagator, x0, P0, measurement model) of the benchmark at L = 7 or 83."""
+def _case(n_states: int, duration_s: float = 2 * STEP_S):
+    """(propagator, x0, P0, measurement model, truth over duration_s) at L = 7 or 83."""
     body = REAL_BODIES["eros-near"].body
     c, s = ellipsoid_coefficients(body.semi_axes_m, 8, body.a_m)
     field = SphericalHarmonics(body.mu_m3_s2, body.a_m, c, s, 8, body=body)
@@ -56,7 +56,7 @@ def _case(n_states: int):
     x0 = np.concatenate([[RADIUS_M, 0.0, 0.0], [0.0, -w * RADIUS_M, v], values])
     p0 = np.diag([100.0**2] * 3 + [0.1**2] * 3 + [p.sigma**2 for p in params])
     model = PositionObservable(10.0, "rotating", w)
-    truth = simulate_truth(body, dyn, x0[:6], 86400.0 * 10.0 + STEP_S, layout, values)
+    truth = simulate_truth(body, dyn, x0[:6], duration_s + STEP_S, layout, values)
     return DynamicsPropagator(dyn, layout), x0, p0, model, truth
 
 
@@ -67,7 +67,7 @@ def _observations(truth, model, n_steps, seed=0):
 
 
 def _steps_per_s(kind: str, n_states: int, n_steps: int) -> float:
-    prop, x0, p0, model, truth = _case(n_states)
+    prop, x0, p0, model, truth = _case(n_states, STEP_S * max(n_steps, 2))
     filt = FILTERS[kind](prop, WhiteNoiseAcceleration(1e-12, len(x0)))
     filt.run(0.0, x0, p0, _observations(truth, model, 2))  # compile the kernels outside
     obs = _observations(truth, model, n_steps)

@@ -83,11 +83,9 @@ def navigation_summary(results: dict) -> pd.DataFrame:
                 "within_3_sigma": float(np.mean(np.abs(err) <= 3 * sig[:, k])),
                 "n_updates": len(res.records), "n_edited": n_edit,
             })  # fmt: skip
-        for what, unit in (("position", "m"), ("velocity", "m/s")):
-            e = np.array([getattr(r, f"{what}_error_{unit.replace('/', '_')}")
-                          for r in res.records])  # fmt: skip
-            s = np.array([getattr(r, f"{what}_sigma_{unit.replace('/', '_')}")
-                          for r in res.records])  # fmt: skip
+        for what, unit, suffix in (("position", "m", "m"), ("velocity", "m/s", "m_s")):
+            e = np.array([getattr(r, f"{what}_error_{suffix}") for r in res.records])
+            s = np.array([getattr(r, f"{what}_sigma_{suffix}") for r in res.records])
             rows.append({
                 "orbiter": orbiter, "state": what, "unit": unit, "final_error": e[-1],
                 "final_sigma": s[-1], "rms_error": float(np.sqrt(np.mean(e**2))),
