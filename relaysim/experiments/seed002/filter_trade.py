@@ -87,6 +87,7 @@ def filter_trade(
     step_s: float = 10.0,
     sigma_m: float = 10.0,
     seed: int = 2,
+    filter_field=None,
 ) -> TradeResult:
     """Run the EKF (inertial) and the UKF (rotating) on one truth and one measurement set.
 
@@ -106,6 +107,9 @@ def filter_trade(
         Position noise per axis [m].
     seed : int, default 2
         The measurement noise's seed.
+    filter_field : GravityModel, optional
+        The filters' field (default: ``field``, the truth's); e.g. the truth cut at a
+        lower degree, whose gradient costs less (the EKF evaluates it at every stage).
 
     Returns
     -------
@@ -118,6 +122,7 @@ def filter_trade(
     state0 = np.concatenate([r0, v_in - np.cross([0.0, 0.0, w], r0)])  # rotating frame
     truth_dyn = Dynamics([GravityForce(field)], w)
     times = np.arange(step_s, duration_s + 0.5 * step_s, step_s)
+    own = field if filter_field is None else filter_field
     mu_p = Parameter("mu", "m^3/s^2", mu + DMU0_M3_S2, DMU0_M3_S2)
     q = WhiteNoiseAcceleration(1e-14, 7)
     runs = {}
@@ -127,11 +132,11 @@ def filter_trade(
         model = PositionObservable(sigma_m, frame, w)
         obs = simulate_observations(truth, [(t, model) for t in times], np.random.default_rng(seed))
         if frame == "inertial":
-            dyn = Dynamics([BodyFixedForce(GravityForce(field), w)], 0.0)
+            dyn = Dynamics([BodyFixedForce(GravityForce(own), w)], 0.0)
             y0 = body_to_inertial(state0[None], np.array([0.0]), w)[0]
             filt = ExtendedKalmanFilter(DynamicsPropagator(dyn, layout), q)
         else:
-            dyn, y0 = truth_dyn, state0
+            dyn, y0 = Dynamics([GravityForce(own)], w), state0
             filt = UnscentedKalmanFilter(DynamicsPropagator(dyn, layout), q)
         x0 = np.concatenate([y0[:3] + DR0_M, y0[3:] + DV0_M_S, [mu + DMU0_M3_S2]])
         p0 = np.diag([100.0**2] * 3 + [1.0] * 3 + [DMU0_M3_S2**2])
