@@ -11,10 +11,11 @@ with covariance P_f. This is the paper's "perturbations introduced by sampling t
 a-priori covariance and the addition of process noise", the draw put on the filter's
 side so that the truth stays on the designed orbit.
 
-The EKF (:class:`relaysim.estimation.ekf.ExtendedKalmanFilter`, q_filter, no gate)
+The iterated EKF (:class:`relaysim.estimation.ekf.ExtendedKalmanFilter`, q_filter, no
+gate, :data:`ITERATIONS`)
 takes every datum in time order: DSN data simulated exactly from the truth (light time,
 :func:`~.tracking.dsn_values`) and predicted by :class:`~.tracking.LinearisedMeasurement`,
-OpNav angles by :class:`~relaysim.estimation.observables.OpticalAngles` both ways; a
+OpNav angles by :class:`~.tracking.CameraAngles` both ways; a
 burn is :meth:`~relaysim.estimation.kalman.SequentialFilter.maneuver` (nominal delta-v,
 execution covariance added). The member reports its error and covariance at the arc's
 report epochs (the hourly grid, the images and the burns) as a
@@ -31,11 +32,19 @@ from ...estimation.ekf import ExtendedKalmanFilter
 from ...estimation.ensemble import CaseRun
 from ...estimation.lincov import maneuver_covariance
 from ...estimation.models import Observation
-from ...estimation.observables import OpticalAngles
 from ...estimation.process_noise import WhiteNoiseAcceleration
 from .reference import Reference, propagator
 from .setup import STATE_NAMES, Seed001Setup
-from .tracking import LinearisedMeasurement, Tracking, dsn_values, geometry
+from .tracking import CameraAngles, LinearisedMeasurement, Tracking, dsn_values, geometry
+
+ITERATIONS = 5
+"""Linearisations per update (the iterated EKF): at 500 m a prior 20-50 m off bends the
+OpNav angle by ~|d|^2 / r ~ 1 m, 80 times its 1.25 cm noise; the DSN data are linear
+(their iterations stop at once)."""
+
+
+DIVERGED_SIGMAS = 20.0
+"""A member whose position error exceeds this many of its filter's sigmas has diverged."""
 
 
 @dataclass(frozen=True)
@@ -101,12 +110,12 @@ def _observations(inp: MemberInput, truth: np.ndarray, rng):
             z[rows] = dsn_values(g, kind, key, tr.t_s[rows], x[:, :3], x[:, 3:6],
                                  setup.doppler_count_s, gradient=False)[0]  # fmt: skip
     z = z + tr.sigma * rng.standard_normal(len(z))
-    optical = OpticalAngles(setup.opnav_sigma_rad)
     per_epoch: dict[int, list] = {}
     j = 0
     while j < len(tr.t_s):
         k, kind = int(k_of[j]), tr.kind[j]
         if kind == "optical":
+            optical = CameraAngles(tr.states[k, :3], setup.opnav_sigma_rad)
             zz = optical.simulate(tr.t_s[j], truth[k], rng)
             per_epoch.setdefault(k, []).append(Observation(tr.t_s[j], zz, optical))
             j += 2
@@ -130,9 +139,11 @@ def run_member(inp: MemberInput, seed: int) -> tuple[CaseRun, dict]:
     Returns
     -------
     run : CaseRun
-        Errors and covariances at ``inp.report_s`` (NIS not per report epoch: NaN).
-    nis : dict of str to (float, int)
-        Per measurement kind, the sum of NIS and the number of data.
+        Errors and covariances at ``inp.report_s`` (NIS not per report epoch: NaN; the
+        true states in ``message``-free form are returned beside).
+    nis : dict
+        Per measurement kind, (sum of NIS, number of data); and "truth": the true
+        states (R, 8) at the report epochs.
     """
     rng = np.random.default_rng(seed)
     tr, setup = inp.tracking, inp.setup
@@ -141,12 +152,13 @@ def run_member(inp: MemberInput, seed: int) -> tuple[CaseRun, dict]:
     x0 = inp.x_start + np.linalg.cholesky(inp.p_true) @ rng.standard_normal(8)
     filt = ExtendedKalmanFilter(propagator(setup),
                                 WhiteNoiseAcceleration(setup.q_filter_m2_s3, 8),
-                                gate_probability=None, store_covariance=False)  # fmt: skip
+                                gate_probability=None, store_covariance=False,
+                                iterations=ITERATIONS)  # fmt: skip
     filt.reset(tr.t0_s, x0, inp.p_formal)
     burns = {tb: dv for _, tb, dv in inp.ref.burns}
     m = maneuver_covariance(8, setup.maneuver_sigma_m_s)
     report = set(np.asarray(inp.report_s).tolist())
-    t_out, err, cov = [], [], []
+    t_out, err, cov, true_out = [], [], [], []
     nis: dict[str, list] = {}
     for k, t_k in enumerate(tr.epochs):
         if t_k in burns:
@@ -161,11 +173,25 @@ def run_member(inp: MemberInput, seed: int) -> tuple[CaseRun, dict]:
             t_out.append(t_k)
             err.append(filt.x - truth[k])
             cov.append(filt.P.copy())
+            true_out.append(truth[k])
     n = len(t_out)
-    run = CaseRun(np.array(t_out), STATE_NAMES, np.array(err).reshape(n, 8),
-                  np.array(cov).reshape(n, 8, 8), np.full(n, np.nan), np.ones(n),
-                  np.zeros(n, dtype=bool), "ok", "ok", seed)  # fmt: skip
-    return run, {k: (v[0], v[1]) for k, v in nis.items()}
+    err_a, cov_a = np.array(err).reshape(n, 8), np.array(cov).reshape(n, 8, 8)
+    status, message = "ok", "ok"
+    pos = np.linalg.norm(err_a[:, :3], axis=1)
+    lost = np.nonzero(
+        pos > DIVERGED_SIGMAS * np.sqrt(np.trace(cov_a[:, :3, :3], axis1=1, axis2=2))
+    )[0]
+    if len(lost):  # kept out of the ensemble statistics, listed with its epoch
+        status = "diverged"
+        message = (
+            f"position error {pos[lost[0]]:.3g} m > {DIVERGED_SIGMAS:g} sigma at day "
+            f"{t_out[lost[0]] / 86400:.3f}"
+        )
+    run = CaseRun(np.array(t_out), STATE_NAMES, err_a, cov_a, np.full(n, np.nan), np.ones(n),
+                  np.zeros(n, dtype=bool), status, message, seed)  # fmt: skip
+    nis_out = {k: (v[0], v[1]) for k, v in nis.items()}
+    nis_out["truth"] = np.array(true_out)
+    return run, nis_out
 
 
 __all__ = ["MemberInput", "run_member"]

@@ -1,0 +1,176 @@
+"""Seed 001 reproduction (issue 15), reduced: the direction-of-effect claims that hold.
+
+The kernel is cross-checked against the existing Dynamics (an independent integrator),
+the epoch-vectorised DSN values against the per-epoch models, and the DSN linearisation
+about the reference against the exact values. Then one quick run of
+:func:`run_seed001` (Doppler every 600 s, 4 members) checks the paper's claims in
+physical units: GM below 0.2 % after the week in orbit; the reduced DSN schedule raises
+the position uncertainty; a filter with 10x the truth's process noise carries more
+process noise in its formal than in its true variance; the Monte Carlo NEES follows the
+LinCov expectation tr(P_f^-1 P_t); no sigma below the Cramér-Rao bound.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from relaysim.estimation.dsn import DsnDoppler, DsnRange
+from relaysim.estimation.dynamics_propagator import DynamicsPropagator
+from relaysim.estimation.state import Parameter, StateLayout
+from relaysim.experiments.seed001.reference import design_reference, reference_grid
+from relaysim.experiments.seed001.reproduce001 import run_seed001
+from relaysim.experiments.seed001.setup import Seed001Setup
+from relaysim.experiments.seed001.tracking import CameraAngles, dsn_values, geometry
+from relaysim.physics.body import Ellipsoid
+from relaysim.physics.dynamics import Dynamics
+from relaysim.physics.forces import GravityForce
+from relaysim.physics.gravity import PointMass
+from relaysim.physics.sun import SolarRadiationPressure, SunThirdBody
+
+SETUP = Seed001Setup(doppler_interval_s=600.0)
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("seed001")
+    return out, run_seed001(out, quick=True, executor=2)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return design_reference(SETUP)
+
+
+def test_kernel_matches_dynamics_over_a_day_in_orbit(reference):
+    """The compiled kernel against Dynamics + DynamicsPropagator (scipy DOP853, 1e-12)."""
+    eph = SETUP.ephemeris()
+    rho = SETUP.gm_m3_s2 / (6.6743e-11 * 4 / 3 * math.pi * SETUP.radius_m**3)
+    body = Ellipsoid("nereus", 165.0, 165.0, 165.0, rho, 1e5)
+    srp = SolarRadiationPressure(eph, SETUP.area_m2, SETUP.mass_kg, SETUP.cr)
+    dyn = Dynamics([GravityForce(PointMass(body)), SunThirdBody(eph), srp])
+    layout = StateLayout("inertial", (Parameter("mu", "m^3/s^2", 1.78, 1.0),
+                                      Parameter("srp_scale", "-", 1.5, 0.1)))  # fmt: skip
+    t0 = SETUP.event_s("oim")
+    x0 = reference_grid(SETUP, reference, [t0])[0][0]
+    x_ref, phi_ref = DynamicsPropagator(dyn, layout, rtol=1e-12).propagate(t0, t0 + 86400, x0)
+    from relaysim.experiments.seed001.reference import propagator
+
+    x_k, phi_k = propagator(SETUP).propagate(t0, t0 + 86400, x0)
+    assert np.linalg.norm(x_k[:3] - x_ref[:3]) < 1e-3  # m, over 1.6 orbits of 500 m
+    assert np.linalg.norm(x_k[3:6] - x_ref[3:6]) < 1e-7  # m/s
+    assert np.max(np.abs(phi_k - phi_ref)) < 1e-5 * np.max(np.abs(phi_ref))
+
+
+def test_reference_design(reference):
+    """560 m/s at acquisition and Table 3's FBM 1 by construction; ~2e6 km; 10 km flyby."""
+    assert abs(reference.acquisition_speed_m_s - 560.0) < 1e-3
+    assert abs(reference.burn_dv()["fbm1"] - 517.0) < 1e-9
+    assert 1.9e9 < reference.acquisition_range_m < 2.2e9
+    assert abs(reference.flyby_min_range_m - 10e3) < 50.0
+    t = np.linspace(SETUP.event_s("oim") + 600, SETUP.event_s("end"), 200)
+    r = np.linalg.norm(reference_grid(SETUP, reference, t)[0][:, :3], axis=1)
+    assert np.all(np.abs(r - 500.0) < 10.0)  # the terminator orbit stays within 10 m
+
+
+def test_dsn_vectorised_equals_the_models(reference):
+    """dsn_values over epochs = DsnRange / DsnDoppler one epoch at a time."""
+    g = geometry(SETUP)
+    t = np.array([SETUP.event_s("oim") + 3600.0, SETUP.event_s("oim") + 7200.0])
+    x = reference_grid(SETUP, reference, t)[0]
+    for kind, model in (("dsn_range", DsnRange(g, "canberra")),
+                        ("dsn_doppler", DsnDoppler(g, "canberra"))):  # fmt: skip
+        z, hr, hv = dsn_values(g, kind, "canberra", t, x[:, :3], x[:, 3:6])
+        for k in range(2):
+            tol = 1e-6 if kind == "dsn_range" else 1e-5 * SETUP.doppler_sigma_m_s
+            assert abs(model.predict(t[k], x[k])[0] - z[k]) < max(
+                tol, 2e-2 * SETUP.doppler_sigma_m_s
+            )
+            jac = model.jacobian(t[k], x[k])[0]
+            assert np.max(np.abs(jac[:6] - np.concatenate([hr[k], hv[k]]))) < 1e-9
+
+
+def test_linearisation_error_is_far_below_the_noise(reference):
+    """h(x_ref + d) - [h(x_ref) + H d] for d = 1 km and 10 mm/s: below 1 % of sigma."""
+    g = geometry(SETUP)
+    t = np.array([SETUP.event_s("fbm1") - 3600.0])
+    x = reference_grid(SETUP, reference, t)[0]
+    d = np.array([[700.0, -500.0, 500.0, 0.006, -0.006, 0.005]])
+    for kind, sigma in (("dsn_range", SETUP.range_sigma_m),
+                        ("dsn_doppler", SETUP.doppler_sigma_m_s)):  # fmt: skip
+        z0, hr, hv = dsn_values(g, kind, "canberra", t, x[:, :3], x[:, 3:6])
+        z1 = dsn_values(g, kind, "canberra", t, x[:, :3] + d[:, :3], x[:, 3:6] + d[:, 3:],
+                        gradient=False)[0]  # fmt: skip
+        lin = z0 + hr @ d[0, :3] + hv @ d[0, 3:]
+        assert abs(z1[0] - lin[0]) < 0.01 * sigma
+
+
+def test_camera_angles_jacobian_is_the_finite_difference():
+    cam = CameraAngles(np.array([300.0, -200.0, -350.0]))
+    x = np.array([310.0, -190.0, -340.0, 0.01, 0.02, 0.0, 1.78, 1.5])
+    jac = cam.jacobian(0.0, x)
+    fd = np.column_stack([(cam.predict(0.0, x + e) - cam.predict(0.0, x - e)) / 2e-3
+                          for e in 1e-3 * np.eye(8)])  # fmt: skip
+    assert np.max(np.abs(jac - fd)) < 1e-9  # rad/m
+
+
+def _headline(res, text):
+    h = res["tables"]["seed001_headlines"]
+    row = h[h.quantity.str.contains(text, regex=False)]
+    assert len(row) == 1, text
+    return row.iloc[0]
+
+
+def test_gm_below_two_tenths_of_a_percent_after_the_stable_orbit(quick):
+    _, res = quick
+    assert _headline(res, "GM 1 sigma after 7 days").value < 0.2  # %
+    survey = _headline(res, "GM 1 sigma at OIM").value
+    assert survey < 25.0  # % (the paper's flyby claim)
+    assert _headline(res, "GM 1 sigma after 7 days").value < survey / 10
+
+
+def test_reduced_schedule_raises_the_position_uncertainty(quick):
+    _, res = quick
+    sweep = res["tables"]["seed001_sweep"]
+    sched = sweep[sweep.sweep == "DSN schedule"].set_index("schedule")
+    reduced, cont = sched.mean_position_rss_days4to7_m
+    assert reduced > cont + 0.05  # m
+
+
+def test_larger_filter_process_noise_shows_in_the_formal_variance(quick):
+    _, res = quick
+    assert _headline(res, "process-noise variance along V").value > 2.0
+    hist = res["tables"]["seed001_lincov"]
+    orbit = hist[hist.t_days > 46.0]
+    assert np.all(orbit.position_rss_formal_m >= orbit.position_rss_true_m - 1e-9)
+
+
+def test_monte_carlo_nees_follows_lincov(quick):
+    _, res = quick
+    mc = res["tables"]["seed001_montecarlo"]
+    orbit = mc[mc.phase == "orbit"]
+    ratio = orbit.mc_mean_nees.mean() / orbit.lincov_expected_nees.mean()
+    assert 0.6 < ratio < 1.6
+    assert orbit.lincov_expected_nees.mean() < 8.0  # the filter is conservative
+    nis = res["tables"]["seed001_nis"].set_index("measurement")
+    assert abs(nis.mean_nis["dsn_doppler"] - 1.0) < 0.15
+    assert abs(nis.mean_nis["dsn_range"] - 1.0) < 0.15
+
+
+def test_no_sigma_below_the_bound(quick):
+    _, res = quick
+    b = res["tables"]["seed001_bounds"]
+    assert np.all(b.lincov_true_sigma >= b.crlb_with_apriori * (1 - 1e-6))
+    assert np.all(b.lincov_formal_sigma >= b.crlb_with_apriori * (1 - 1e-6))
+
+
+def test_outputs_written(quick):
+    out, res = quick
+    for name in res["tables"]:
+        assert (out / f"{name}.csv").stat().st_size > 0
+    for f in res["figures"]:
+        assert (out / f).stat().st_size > 1000
+    assert "paper_value" in res["tables"]["seed001_headlines"]
+    assert "verdict" in res["tables"]["seed001_maneuvers"]
+    assert "Choices the paper leaves open" in res["readme"]
+    assert res["timings_s"]["total"] < 60.0  # s, the quick budget
