@@ -82,10 +82,10 @@ def test_dsn_vectorised_equals_the_models(reference):
                         ("dsn_doppler", DsnDoppler(g, "canberra"))):  # fmt: skip
         z, hr, hv = dsn_values(g, kind, "canberra", t, x[:, :3], x[:, 3:6])
         for k in range(2):
-            tol = 1e-6 if kind == "dsn_range" else 1e-5 * SETUP.doppler_sigma_m_s
-            assert abs(model.predict(t[k], x[k])[0] - z[k]) < max(
-                tol, 2e-2 * SETUP.doppler_sigma_m_s
-            )
+            # range to 1 mm (one ulp of 3.7e11 m is 6e-5 m); Doppler to 2 % of its sigma
+            # (the rounding of t split into a base and an offset)
+            tol = 1e-3 if kind == "dsn_range" else 2e-2 * SETUP.doppler_sigma_m_s
+            assert abs(model.predict(t[k], x[k])[0] - z[k]) < tol
             jac = model.jacobian(t[k], x[k])[0]
             assert np.max(np.abs(jac[:6] - np.concatenate([hr[k], hv[k]]))) < 1e-9
 
