@@ -142,9 +142,13 @@ def cmd_sweep(args) -> int:
     out = Path(args.out) if args.out else Path("reports") / f"{sc.name}-sweep"
     if args.out is None:
         check_output_dir(out, "--out")
+    series = out / "navigation" if sc.navigation is not None else None  # a Monte Carlo
     res = run_sweep(
         points,
-        functools.partial(sweep_point, text, str(args.scenario), sets),
+        functools.partial(
+            sweep_point, text, str(args.scenario), sets,
+            series_dir=None if series is None else str(series),
+        ),  # fmt: skip
         out / "sweep.csv",
         workers=args.workers,
         scheduler=args.scheduler,
@@ -154,6 +158,8 @@ def cmd_sweep(args) -> int:
         fingerprint=sweep_fingerprint(text, sets, args.seed, args.samples, list(vary)),
     )
     df = read_sweep_csv(res.csv_path)
+    if series is not None:
+        _navigation_ensemble(df, series, list(vary), out, args.quiet)
     y = args.plot or "orbiter_probe_visible_fraction_mean"
     if vary and y in df.columns:
         from matplotlib.figure import Figure
@@ -174,6 +180,22 @@ def cmd_sweep(args) -> int:
         for pid, msg in res.failures:
             print(f"  point {pid} failed: {msg}")
     return 0 if res.status == "ok" else 1
+
+
+def _navigation_ensemble(df, series: Path, vary: list[str], out: Path, quiet: bool) -> None:
+    """navigation_ensemble.csv and .png of a sweep of a navigation scenario."""
+    from .batch.nav_ensemble import navigation_ensemble
+    from .output.navigation_tables import plot_nees_band
+    from .output.tables import write_csv
+
+    ens, notes = navigation_ensemble(df, series, vary)
+    if not ens.empty:
+        write_csv(ens, out / "navigation_ensemble.csv")
+        fig = plot_nees_band(ens)
+        fig.savefig(out / "navigation_ensemble.png", dpi=110, bbox_inches="tight")
+    if not quiet:
+        for note in notes:
+            print(note)
 
 
 def cmd_reproduce(args) -> int:

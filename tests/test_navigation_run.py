@@ -46,7 +46,7 @@ def test_navigation_csv_has_the_contract_columns_and_one_row_per_range(runs):
     assert set(summary.state) >= {"position", "velocity", "p1_x"}
     vs = res.tables["navigation_vs_fixes"]
     assert vs.filter_updates.iloc[0] == len(nav)
-    assert any(n.startswith("navigation (ekf, rotating frame") for n in res.notes)
+    assert any(n.startswith("navigation (ukf, rotating frame") for n in res.notes)
 
 
 def test_the_cli_writes_the_navigation_files(tmp_path):

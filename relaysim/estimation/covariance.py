@@ -10,6 +10,7 @@ epoch.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -85,6 +86,12 @@ def gate_threshold(dim: int, probability: float | None = DEFAULT_GATE_PROBABILIT
     """
     if probability is None:
         return math.inf
+    return _chi2_quantile(int(dim), float(probability))
+
+
+@functools.lru_cache(maxsize=256)
+def _chi2_quantile(dim: int, probability: float) -> float:
+    """chi2.ppf, cached: a filter asks for the same gate at every update (0.3 ms a call)."""
     return float(chi2.ppf(probability, dim))
 
 

@@ -12,6 +12,13 @@ residual, so angles wrap), S = H P⁻ Hᵀ + R, and the gate tests yᵀ S⁻¹ y
 - ``sequential=False``: one vector update with K = P⁻ Hᵀ S⁻¹.
 
 Every covariance update is the Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, symmetrised.
+
+With ``second_order=True``, a model that has a ``hessian`` (the relay range's
+curvature, h_xx) is taken to second order, as the Gaussian second-order filter does: the
+predicted measurement gains ½ tr(h_xx P) and R gains ½ tr(h_xx P h_xx P), the spread of
+the curvature over the prior. A range 12 km long whose end is uncertain by 100 m bends
+by |δ|² / 2ρ ≈ 0.4 m across the prior; the first-order EKF takes that bend for
+information and becomes overconfident (tests/test_navigation_ensemble.py measures it).
 """
 
 from __future__ import annotations
@@ -64,9 +71,11 @@ class ExtendedKalmanFilter(SequentialFilter):
         store_covariance=True,
         sequential=True,
         iterations=1,
+        second_order=False,
     ):
         super().__init__(propagator, process_noise, gate_probability, recovery, store_covariance)
         self.sequential = bool(sequential)
+        self.second_order = bool(second_order)
         if int(iterations) < 1:
             raise ValueError(f"ekf: iterations must be >= 1, got {iterations!r}")
         self.iterations = int(iterations)
@@ -79,12 +88,18 @@ class ExtendedKalmanFilter(SequentialFilter):
         h = np.asarray(model.jacobian(t_s, self.x), dtype=float)
         r = np.asarray(model.noise_covariance(), dtype=float)
         y = np.asarray(model.residual(z, model.predict(t_s, self.x)), dtype=float)
-        return y, h @ self.P @ h.T + r, (h, r, z)
+        bias = None
+        if self.second_order and hasattr(model, "hessian"):
+            hp = np.asarray(model.hessian(t_s, self.x), dtype=float) @ self.P  # (m, n, n)
+            bias = 0.5 * np.trace(hp, axis1=1, axis2=2)
+            y = y - bias
+            r = r + np.diag(0.5 * np.einsum("kij,kji->k", hp, hp))
+        return y, h @ self.P @ h.T + r, (h, r, z, bias)
 
     def _update_impl(self, t_s, y, s, model, context):
-        h, r, z = context
+        h, r, z, bias = context
         if self.iterations > 1:
-            return self._iterated(t_s, z, model, h, r)
+            return self._iterated(t_s, z, model, h, r, bias)
         if not self.sequential:
             k = np.linalg.solve(s, h @ self.P).T
             return self.x + k @ y, joseph_update(self.P, k, h, r)
@@ -99,14 +114,15 @@ class ExtendedKalmanFilter(SequentialFilter):
             p = joseph_update(p, k, hi, _ONE)
         return self.x + dx, p
 
-    def _iterated(self, t_s, z, model, h, r):
-        """The iterated update: x_i+1 = x⁻ + K_i (z ⊖ h(x_i) − H_i (x⁻ − x_i))."""
+    def _iterated(self, t_s, z, model, h, r, bias=None):
+        """The iterated update: x_i+1 = x⁻ + K_i (z ⊖ h(x_i) − H_i (x⁻ − x_i)) (less the
+        second-order bias of the prior, when there is one)."""
         prior, p = self.x, self.P
         x_i, h_i = prior, h
         floor = 1e-9 * np.sqrt(np.diag(p))
         for it in range(self.iterations):
             y_i = np.asarray(model.residual(z, model.predict(t_s, x_i)), dtype=float)
-            y_i = y_i - h_i @ (prior - x_i)
+            y_i = y_i - h_i @ (prior - x_i) - (0.0 if bias is None else bias)
             k = np.linalg.solve(h_i @ p @ h_i.T + r, h_i @ p).T
             x_new = prior + k @ y_i
             if it == self.iterations - 1 or np.all(np.abs(x_new - x_i) <= floor):

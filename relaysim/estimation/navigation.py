@@ -32,6 +32,7 @@ caller to fold in). The data's information mapped to t0 is accumulated alongside
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
@@ -41,7 +42,7 @@ from ..physics.dynamics import Dynamics
 from ..physics.parametric import nominal_value
 from ..physics.trajectory import body_to_inertial
 from . import make_filter
-from .consistency import normalized_squared
+from .consistency import chi2_band, normalized_squared
 from .covariance import CovarianceError
 from .dynamics_propagator import DynamicsPropagator
 from .measurements import RangeRecord
@@ -76,6 +77,55 @@ def _dynamics_mu(dynamics: Dynamics) -> float:
         if "mu" in force.parameters:
             return nominal_value(force, "mu")
     raise ValueError("navigation: estimate lists 'mu' but no force model of the dynamics has it")
+
+
+EDITED_FRACTION_DOUBT = 0.05
+"""A run whose gate edited more than this fraction of the ranges is flagged "doubtful":
+a consistent filter's gate at probability P edits a fraction 1 - P of good ranges."""
+
+NIS_WINDOW = 100
+"""The last ranges whose mean NIS is tested against its chi-square band."""
+
+
+def consistency_doubt(records, gate_probability: float | None) -> str:
+    """Why a navigation run's own statistics doubt it ("" when they do not).
+
+    What the filter can tell without the truth: the fraction of ranges its gate edited
+    (above :data:`EDITED_FRACTION_DOUBT`: it has lost the orbit, the classic divergence
+    in which every later range looks like an outlier), and the mean NIS of its last
+    :data:`NIS_WINDOW` accepted ranges outside the two-sided 99.9 % band of a mean of
+    chi-square(1) variables (its covariance disagrees with its residuals).
+
+    Parameters
+    ----------
+    records : sequence of NavRecord
+        The run's records.
+    gate_probability : float or None
+        The gate's probability (None: no gate).
+
+    Returns
+    -------
+    str
+        "" or the reasons.
+    """
+    n = len(records)
+    if n == 0:
+        return ""
+    why = []
+    edited = sum(r.edited for r in records)
+    expected = 0.0 if gate_probability is None else 1.0 - gate_probability
+    if edited > max(EDITED_FRACTION_DOUBT, expected) * n:
+        why.append(f"the gate edited {edited} of {n} ranges ({100.0 * edited / n:.1f} %)")
+    nis = [r.nis for r in records if not r.edited][-NIS_WINDOW:]
+    if len(nis) >= 10:
+        lo, hi = chi2_band(1, len(nis), 0.999)  # innovations are white: independent
+        mean = float(np.mean(nis))
+        if not lo <= mean <= hi:
+            why.append(
+                f"the mean NIS of the last {len(nis)} accepted ranges is {mean:.3g}, outside "
+                f"its 99.9 % band [{lo:.3g}, {hi:.3g}]"
+            )
+    return "; ".join(why)
 
 
 class NavigationFilter:
@@ -145,7 +195,11 @@ class NavigationFilter:
             process_noise=WhiteNoiseAcceleration(config.process_noise_psd_m2_s3, n),
             gate_probability=config.gate_probability,
             store_covariance=False,
-            **({"iterations": config.ekf_iterations} if config.filter == "ekf" else {}),
+            **(
+                {"iterations": config.ekf_iterations, "second_order": config.ekf_second_order}
+                if config.filter == "ekf"
+                else {"alpha": config.ukf_alpha}
+            ),
         )
         self.t0_s = float(t0_s)
         self.p0 = self.layout.a_priori_covariance(
@@ -158,7 +212,9 @@ class NavigationFilter:
                 x0[self.layout.index(name)] = 0.0  # the nominal: the orbiter's assumption
         self.x0 = x0
         """The a-priori mean at t0."""
-        self.filter.reset(self.t0_s, x0, self.p0)
+        with warnings.catch_warnings():  # W0 < 0 at ukf_alpha < 1 is chosen (the config
+            warnings.simplefilter("ignore", RuntimeWarning)  # says why); any covariance
+            self.filter.reset(self.t0_s, x0, self.p0)  # mended is counted in the result
         self._information = np.zeros((n, n))
         self._records: list[NavRecord] = []
         self._failure = ""
@@ -329,13 +385,18 @@ class NavigationFilter:
         Returns
         -------
         NavigationResult
-            Status "ok", "no-data" or "not-positive-definite".
+            Status "ok", "no-data", "not-positive-definite" or "doubtful" (its own
+            statistics doubt it: :func:`consistency_doubt`; the records are kept).
         """
         status, message = "ok", "ok"
         if self._failure:
             status, message = "not-positive-definite", self._failure
         elif not self._records:
             status, message = "no-data", f"no range of orbiter {self.orbiter!r} was processed"
+        else:
+            doubt = consistency_doubt(self._records, self.config.gate_probability)
+            if doubt:
+                status, message = "doubtful", doubt
         return NavigationResult(
             status=status,
             message=message,
@@ -355,4 +416,5 @@ class NavigationFilter:
         )
 
 
-__all__ = ["NavigationFilter", "effective_range_sigma_m"]
+__all__ = ["EDITED_FRACTION_DOUBT", "NIS_WINDOW", "NavigationFilter", "consistency_doubt",
+           "effective_range_sigma_m"]  # fmt: skip

@@ -35,8 +35,11 @@ class NavigationConfig:
         The state's frame, "rotating" (body-fixed) or "inertial".
     estimate : tuple of str, default ()
         Extra states, names of :data:`ESTIMABLE`.
-    process_noise_psd_m2_s3 : float, default 1e-12
-        White-noise acceleration PSD q of the filter [m^2/s^3], >= 0.
+    process_noise_psd_m2_s3 : float, default 0.0
+        White-noise acceleration PSD q of the filter [m^2/s^3], >= 0. The filter flies
+        the run's own dynamics, which is the truth's, so none is needed; any q inflates
+        P in the best-determined directions and the filter turns conservative (1e-15
+        took the ensemble's NEES from 6 to 3.3; tests/test_navigation_ensemble.py).
     a_priori_position_sigma_m : float, default 100.0
         A-priori sigma of the orbiter's position per axis [m], > 0.
     a_priori_velocity_sigma_m_s : float, default 0.1
@@ -53,6 +56,14 @@ class NavigationConfig:
         Chi-square probability of the innovation gate; None: no gate.
     ekf_iterations : int, default 1
         Linearisations per EKF update (more than 1: the iterated EKF); the UKF ignores it.
+    ekf_second_order : bool, default True
+        The EKF takes the range's curvature to second order
+        (:class:`~relaysim.estimation.ekf.ExtendedKalmanFilter`); the UKF ignores it.
+    ukf_alpha : float, default 0.5
+        The UKF's sigma-point spread alpha (beta 2, kappa 0): the points lie at
+        alpha sqrt(L) sigma. 1 spreads them over 4.2 sigma at L = 18 and the range's
+        curvature there makes the filter conservative; 0.5 (W0 < 0) kept the ensemble's
+        NEES in its band (measured in tests/test_navigation_ensemble.py).
     seed : int, default 0
         Seed of the a-priori draw (the filter starts at the truth plus a draw from its
         a-priori covariance).
@@ -61,7 +72,7 @@ class NavigationConfig:
     filter: str = "ekf"
     frame: str = "rotating"
     estimate: tuple[str, ...] = ()
-    process_noise_psd_m2_s3: float = 1e-12
+    process_noise_psd_m2_s3: float = 0.0
     a_priori_position_sigma_m: float = 100.0
     a_priori_velocity_sigma_m_s: float = 0.1
     a_priori_probe_sigma_m: float = 100.0
@@ -70,6 +81,8 @@ class NavigationConfig:
     a_priori_bias_sigma_m: float = 1.0
     gate_probability: float | None = 0.9999
     ekf_iterations: int = 1
+    ekf_second_order: bool = True
+    ukf_alpha: float = 0.5
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -91,6 +104,8 @@ class NavigationConfig:
                 raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
         if not 1 <= self.ekf_iterations <= 20:
             raise ValueError(f"ekf_iterations must be in 1..20 (got {self.ekf_iterations})")
+        if not 1e-3 <= self.ukf_alpha <= 1.0:
+            raise ValueError(f"ukf_alpha must be in [1e-3, 1] (got {self.ukf_alpha})")
         p = self.gate_probability
         if p is not None and not 0.0 < p < 1.0:
             raise ValueError(f"gate_probability must be in (0, 1) (got {p})")

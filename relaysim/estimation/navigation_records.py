@@ -131,8 +131,9 @@ class NavigationResult:
     Parameters
     ----------
     status : str
-        "ok", "no-data" (no range was processed) or "not-positive-definite" (the
-        covariance could not be mended; the run stopped there).
+        "ok", "no-data" (no range was processed), "not-positive-definite" (the
+        covariance could not be mended; the run stopped there) or "doubtful" (the
+        filter's own statistics doubt it: many ranges edited, or NIS out of its band).
     message : str
         Why the status is not "ok" ("ok" otherwise).
     orbiter : str

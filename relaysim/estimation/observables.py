@@ -194,6 +194,47 @@ class RelayRange(Observable):
             params.append((self.bias_index, np.ones((1, 1))))
         return (u_b @ rot.T)[None, :], np.zeros((1, 3)), params
 
+    def hessian(self, t_s: float, x: np.ndarray) -> np.ndarray:
+        """d^2 h / dx^2 (1, n, n) at one state: the range's curvature (the second-order EKF).
+
+        With d = R^T r - p (R the body's rotation for an inertial state, I for a rotating
+        one), u = d / |d| and M = (I - u u^T) / |d|: the (r, r) block is R M R^T, the
+        (p, p) block M and the (r, p) blocks -R M when the probe is estimated. Velocity,
+        delay and bias enter linearly (zero blocks); the light-time terms are neglected.
+
+        Parameters
+        ----------
+        t_s : float
+            Epoch [s].
+        x : ndarray (n,)
+            The state.
+
+        Returns
+        -------
+        ndarray (1, n, n)
+            The Hessian [1/m].
+        """
+        x = np.asarray(x, dtype=float)
+        k = self.probe_index
+        p = self.probe_b_m if k is None else x[k : k + 3]
+        rot = (
+            rotation_z(self.frames.omega_rad_s * t_s)
+            if self.frames.frame == "inertial"
+            else np.eye(3)
+        )
+        d = x[:3] @ rot - p
+        rho = float(np.linalg.norm(d))
+        u = d / rho
+        m = (np.eye(3) - np.outer(u, u)) / rho
+        out = np.zeros((1, x.shape[0], x.shape[0]))
+        rm = rot @ m
+        out[0, :3, :3] = rm @ rot.T
+        if k is not None:
+            out[0, k : k + 3, k : k + 3] = m
+            out[0, :3, k : k + 3] = -rm
+            out[0, k : k + 3, :3] = -rm.T
+        return out
+
 
 class OpticalAngles(Observable):
     """Line of sight from the spacecraft to the body's centre: ecliptic (lon, lat) [rad].

@@ -15,8 +15,13 @@ it loads the scenario text with the point's overrides, runs it and returns the f
 
 from __future__ import annotations
 
+import hashlib
 import io
 import math
+import os
+from pathlib import Path
+
+import numpy as np
 
 from ..scenario.load import load_scenario
 from .run import RunResult, run_scenario
@@ -55,12 +60,15 @@ HEADLINE_FIGURES: dict[str, str] = {
     "navigation_within_3_sigma_min": "smallest fraction of updates with the position error "
     "within 3 sigma, over the orbiters",
     "navigation_nees_mean": "mean NEES of the navigation filters over every update",
+    "navigation_final_probe_error_max_m": "largest final 3D position error of a probe "
+    "estimated by a navigation filter [m]",
+    "navigation_status": "every navigation filter's status (ok, doubtful, ...), ';'-joined",
 }
 """Every headline figure (a sweep CSV column) and what it aggregates. NaN where the
 stage that makes it did not run (no network, no relay matrix, no ranging)."""
 
 HEADLINE_COLUMNS = tuple(HEADLINE_FIGURES)
-HEADLINE_TEXT_COLUMNS = ("orbiters_status",)
+HEADLINE_TEXT_COLUMNS = ("orbiters_status", "navigation_status")
 """The headline figures that are not numbers (not plottable)."""
 
 
@@ -113,8 +121,15 @@ def _navigation_figures(result: RunResult) -> dict[str, float]:
     nav = result.tables.get("navigation")
     keys = [k for k in HEADLINE_COLUMNS if k.startswith("navigation_")]
     if nav is None or nav.empty:
-        return dict.fromkeys(keys, math.nan)
+        return {**dict.fromkeys(keys, math.nan), "navigation_status": ""}
     last = nav.groupby("orbiter").tail(1)
+    summary = result.tables.get("navigation_summary")
+    status = summary.groupby("orbiter", sort=False).status.first() if summary is not None else []
+    probes = sorted({c[: -len("_x_error")] for c in nav.columns if c.endswith("_x_error")})
+    probe_err = [
+        float(np.linalg.norm(last[[f"{p}_{a}_error" for a in "xyz"]].to_numpy(), axis=1).max())
+        for p in probes
+    ]
     within = (nav.position_error_m <= 3 * nav.position_sigma_m).groupby(nav.orbiter).mean()
     return {
         "navigation_rms_position_error_m": math.sqrt(float((nav.position_error_m**2).mean())),
@@ -122,6 +137,8 @@ def _navigation_figures(result: RunResult) -> dict[str, float]:
         "navigation_final_position_sigma_max_m": float(last.position_sigma_m.max()),
         "navigation_within_3_sigma_min": float(within.min()),
         "navigation_nees_mean": float(nav.nees.mean()),
+        "navigation_final_probe_error_max_m": max(probe_err) if probe_err else math.nan,
+        "navigation_status": ";".join(status),
     }
 
 
@@ -159,15 +176,61 @@ def headline(result: RunResult) -> dict[str, float | str]:
     return {k: out[k] for k in HEADLINE_COLUMNS}
 
 
+NAVIGATION_SERIES_COLUMNS = ("t_s", "orbiter", "probe", "nees", "nees_dim", "nis", "edited",
+                             "position_error_m", "position_sigma_m")  # fmt: skip
+"""The columns of navigation.csv a sweep keeps per point (the ensemble's per-epoch NEES)."""
+
+
+def series_file_name(overrides: dict[str, object], seed: int | None) -> str:
+    """The file of one sweep point's navigation series: unique per (overrides, seed).
+
+    Parameters
+    ----------
+    overrides : dict of str to object
+        The point's key path -> value.
+    seed : int or None
+        The point's seed.
+
+    Returns
+    -------
+    str
+        ``seed-<seed>-<8 hex of the overrides>.csv``.
+    """
+    text = "\n".join(f"{k}={overrides[k]!r}" for k in sorted(overrides))
+    return f"seed-{seed}-{hashlib.sha256(text.encode()).hexdigest()[:8]}.csv"
+
+
+def write_series(nav, path: Path) -> None:
+    """Write a run's navigation series atomically (a temporary file, then a rename).
+
+    Parameters
+    ----------
+    nav : pandas.DataFrame
+        The run's navigation.csv.
+    path : pathlib.Path
+        The series file (its directory is created).
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    nav[list(NAVIGATION_SERIES_COLUMNS)].to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
 def sweep_point(
     scenario_text: bytes,
     scenario_path: str,
     sets: list[str],
     overrides: dict[str, object],
     seed: int | None,
+    series_dir: str | None = None,
 ) -> dict[str, float | str]:
     """Run one sweep point: the scenario file's bytes with the command's ``--set`` strings,
     then the point's ``overrides`` (and ``seed``).
+
+    With ``series_dir``, a run with navigation also writes its per-update series
+    (:data:`NAVIGATION_SERIES_COLUMNS`) to ``series_dir/`` (:func:`series_file_name`)
+    and names the file in the row's ``navigation_series``: the sweep's Monte Carlo of
+    the filter (:mod:`relaysim.batch.nav_ensemble`).
 
     Parameters
     ----------
@@ -181,11 +244,14 @@ def sweep_point(
         The point's key path -> value, applied after ``sets``.
     seed : int or None
         The point's seed (replaces the scenario's), or None to keep it.
+    series_dir : str, optional
+        Where to keep the navigation series (None: nowhere).
 
     Returns
     -------
     dict of str to float or str
-        The run's :func:`headline` figures (the run makes no plots).
+        The run's :func:`headline` figures (the run makes no plots), and
+        ``navigation_series`` with ``series_dir``.
 
     Raises
     ------
@@ -196,7 +262,16 @@ def sweep_point(
     if seed is not None:
         values["seed"] = seed
     sc = load_scenario(io.BytesIO(scenario_text), scenario_path, sets, values=values)
-    return headline(run_scenario(sc, plots=False))
+    result = run_scenario(sc, plots=False)
+    row = headline(result)
+    nav = result.tables.get("navigation")
+    if series_dir is not None:
+        name = ""
+        if nav is not None and not nav.empty:
+            name = series_file_name(overrides, seed)
+            write_series(nav, Path(series_dir) / name)
+        row["navigation_series"] = name
+    return row
 
 
 def point_problems(

@@ -489,8 +489,9 @@ NAVIGATION = {
     ),
     "process_noise_psd_m2_s3": Key(
         "float",
-        1e-12,
-        "white-noise acceleration PSD of the filter [m^2/s^3] (0: none)",
+        0.0,
+        "white-noise acceleration PSD of the filter [m^2/s^3] (0: none; the filter flies the "
+        "run's own dynamics, so none is needed)",
         (0.0, 1.0),
         why="1 m^2/s^3 is a random 1 m/s^2 each second, beyond any unmodelled force",
     ),
@@ -551,6 +552,19 @@ NAVIGATION = {
         "(relinearised at each new estimate; for probe positions far off a priori)",
         (1, 20),
         why="Gauss-Newton on one range converges in a few steps; 20 bounds the cost",
+    ),
+    "ekf_second_order": Key(
+        "bool",
+        True,
+        "the EKF takes the range's curvature over its prior to second order (the Gaussian "
+        "second-order filter); false: first order",
+    ),
+    "ukf_alpha": Key(
+        "float",
+        0.5,
+        "the UKF's sigma-point spread alpha (points at alpha sqrt(L) sigma; beta 2, kappa 0)",
+        (1e-3, 1.0),
+        why="alpha above 1 spreads the points beyond sqrt(L) sigma; 1e-3 is seed 002's value",
     ),
 }
 

@@ -264,6 +264,8 @@ def _navigation(raw, nv, seed, problems: Problems) -> NavigationConfig | None:
         a_priori_bias_sigma_m=nv["a_priori_bias_sigma_m"],
         gate_probability=nv["gate_probability"] or None,  # 0: no gate
         ekf_iterations=nv["ekf_iterations"],
+        ekf_second_order=nv["ekf_second_order"],
+        ukf_alpha=nv["ukf_alpha"],
         seed=seed,
     )
 
