@@ -84,6 +84,9 @@ class RunSpec:
         Measurement noise seed.
     information : str, default "auto"
         "stm", "fd", "none" or "auto" (stm up to 10 states, else fd).
+    truth_degree : int, optional
+        Cut the truth at this degree (default: the full degree 16), e.g. to measure a
+        filter's truncation bias as the difference of two runs on the same noise.
     """
 
     name: str
@@ -107,6 +110,7 @@ class RunSpec:
     q_m2_s3: float = 1e-14
     seed: int = 2
     information: str = "auto"
+    truth_degree: int | None = None
 
     @property
     def frame(self) -> str:
@@ -212,6 +216,9 @@ def run_spec(spec: RunSpec, truth: SphericalHarmonics) -> RunSummary:
     """
     body = eros_body()
     w = OMEGA_RAD_S
+    if spec.truth_degree is not None:
+        truth = SphericalHarmonics(truth.mu_m3_s2, truth.radius_m, truth.cbar, truth.sbar,
+                                   spec.truth_degree, body=truth.body)  # fmt: skip
     walls = {}
     t0 = time.perf_counter()
     names = tuple(spec.estimate)
