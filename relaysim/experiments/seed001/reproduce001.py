@@ -466,7 +466,7 @@ def _headlines(c, hist, mc, bounds, sweep, man) -> pd.DataFrame:
         np.nan,
         "matches (measurement)" if dom_a == "measurement" else f"differs: {dom_a}",
     )
-    surv = hist[hist.phase == "survey"]
+    surv = hist[(hist.phase == "survey") & (hist.t_days > setup.events_days["fbm1"] + 0.02)]
     dom_s = max(("apriori", "measurement", "process", "maneuver"),
                 key=lambda p: float(surv[f"position_var_{p}_m2"].mean()))  # fmt: skip
     add(
