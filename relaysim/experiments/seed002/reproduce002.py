@@ -50,7 +50,7 @@ def _tasks(quick: bool) -> list[tuple[str, str, object]]:
     rate_coef = replace(coef["fig6"][-1], name="rate_fig6_sigma_10m")
     rate_mu = replace(mu["fig3"][1], name="rate_fig3_sun_modelled_150km")
     out += [("rate", "rate", (rate_coef, 0.25 * 86400 if quick else 0.5 * 86400))]
-    out += [("rate", "rate", (rate_mu, 0.25 * 86400 if quick else 86400))]
+    out += [("rate", "rate", (rate_mu, 86400.0))]
     return out
 
 
