@@ -161,7 +161,11 @@ class CsvJournal:
 
     def _text(self, rows: list[dict[str, str]], header: bool) -> str:
         buf = io.StringIO()
-        w = csv.DictWriter(buf, self.columns, restval="", extrasaction="raise", lineterminator="\n")
+        # a key outside the columns is empty in every row (_columns keeps each key that
+        # is not): an empty text figure (navigation_status of a run without navigation)
+        w = csv.DictWriter(
+            buf, self.columns, restval="", extrasaction="ignore", lineterminator="\n"
+        )
         if header:
             w.writeheader()
         w.writerows(rows)
