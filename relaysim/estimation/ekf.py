@@ -53,7 +53,6 @@ class ExtendedKalmanFilter(SequentialFilter):
         Newton on the update's cost: h relinearised at each new estimate, one vector
         update from the prior with the last H, stopping early when the step is below
         1e-9 of the state's sigma), for ranges far from linear over the prior's spread.
-
     second_order : bool, default False
         Add the second-order terms of models that have a ``hessian`` (see the module).
 
