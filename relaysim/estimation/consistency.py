@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_triangular
 from scipy.stats import chi2
 
 DEFAULT_BAND_PROBABILITY = 0.95
@@ -41,6 +42,9 @@ def normalized_squared(errors, covariances) -> np.ndarray:
     """
     e = np.asarray(errors, dtype=float)
     p = np.asarray(covariances, dtype=float)
+    if e.ndim == 1 and p.ndim == 2:  # one pair (a filter's record): no broadcasting
+        w = solve_triangular(np.linalg.cholesky(p), e, lower=True, check_finite=False)
+        return np.float64(w @ w)
     d = e.shape[-1]
     batch = np.broadcast_shapes(e.shape[:-1], p.shape[:-2])
     chol = np.broadcast_to(np.linalg.cholesky(p), batch + (d, d))

@@ -102,6 +102,62 @@ class DynamicsPropagator:
             phi[:6, self.indices] = sol.sensitivity[-1]
         return x1, phi
 
+    def transitions(self, t0_s: float, x0: np.ndarray, t_s: np.ndarray):
+        """States and Phi(t_k, t0) at many increasing times, in one integration.
+
+        Parameters
+        ----------
+        t0_s : float
+            Start [s].
+        x0 : ndarray (n,)
+            The state at t0.
+        t_s : ndarray (K,)
+            Increasing times >= t0_s [s].
+
+        Returns
+        -------
+        x : ndarray (K, n)
+            The states (the parameters unchanged).
+        phi : ndarray (K, n, n)
+            d x(t_k) / d x(t0).
+        """
+        x0 = np.asarray(x0, dtype=float)
+        t_s = np.asarray(t_s, dtype=float)
+        values = x0[self.indices] if self.names else None
+        sol = propagate_stm(self.dynamics, x0[:6], t_s, self.names, self.rtol, t0_s=t0_s,
+                            values=values)  # fmt: skip
+        k = len(t_s)
+        x = np.repeat(x0[None, :], k, axis=0)
+        x[:, :6] = sol.y
+        phi = np.repeat(np.eye(self.n)[None], k, axis=0)
+        phi[:, :6, :6] = sol.phi
+        if self.names:
+            phi[:, :6, self.indices] = sol.sensitivity
+        return x, phi
+
+    def propagate_back(self, t0_s: float, t1_s: float, x: np.ndarray) -> np.ndarray:
+        """One state from t0 back (or on) to t1, without its Phi.
+
+        Parameters
+        ----------
+        t0_s, t1_s : float
+            Start and end [s], in either order.
+        x : ndarray (n,)
+            The state at t0.
+
+        Returns
+        -------
+        ndarray (n,)
+            The state at t1.
+        """
+        out = np.array(x, dtype=float)
+        if t1_s == t0_s:
+            return out
+        values = out[None, self.indices] if self.names else None
+        out[:6] = propagate_points(self.dynamics, t0_s, t1_s, out[None, :6], self.names,
+                                   values, rtol=self.rtol)[0]  # fmt: skip
+        return out
+
     def propagate_points(self, t0_s: float, t1_s: float, points: np.ndarray) -> np.ndarray:
         """Many states from t0 to t1, each with its own parameter values, in one ODE.
 

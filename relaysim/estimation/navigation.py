@@ -48,7 +48,7 @@ from .dynamics_propagator import DynamicsPropagator
 from .measurements import RangeRecord
 from .models import Observation
 from .navigation_config import NavigationConfig
-from .navigation_records import LegRecorder, NavigationResult, NavRecord, observability_report
+from .navigation_records import NavigationResult, NavRecord, observability_report
 from .observables import RelayRange
 from .process_noise import WhiteNoiseAcceleration
 from .state import Parameter, StateLayout
@@ -187,11 +187,11 @@ class NavigationFilter:
         self._truth_parameters = np.array(truth, dtype=float)
         self.models = self._models(float(range_sigma_m))
         """The range model of each probe."""
-        self._legs = LegRecorder(DynamicsPropagator(dynamics, self.layout))
+        self._propagator = DynamicsPropagator(dynamics, self.layout)
         n = self.layout.n
         self.filter = make_filter(
             config.filter,
-            self._legs,
+            self._propagator,
             process_noise=WhiteNoiseAcceleration(config.process_noise_psd_m2_s3, n),
             gate_probability=config.gate_probability,
             store_covariance=False,
@@ -215,7 +215,8 @@ class NavigationFilter:
         with warnings.catch_warnings():  # W0 < 0 at ukf_alpha < 1 is chosen (the config
             warnings.simplefilter("ignore", RuntimeWarning)  # says why); any covariance
             self.filter.reset(self.t0_s, x0, self.p0)  # mended is counted in the result
-        self._information = np.zeros((n, n))
+        self._accepted: list[tuple[float, str]] = []
+        self._information: tuple[int, np.ndarray] | None = None
         self._records: list[NavRecord] = []
         self._failure = ""
 
@@ -326,13 +327,12 @@ class NavigationFilter:
         model = self.models[record.probe]
         try:
             self.filter.predict(t)
-            h = model.jacobian(t, self.filter.x) @ self._legs.phi_total
             out = self.filter.update(Observation(t, np.array([record.measured_range_m]), model))
         except CovarianceError as exc:
             self._failure = str(exc)
             raise
         if not out.edited:
-            self._information += h.T @ h / model.sigma[0] ** 2
+            self._accepted.append((t, record.probe))
         self._records.append(self._record(record, out))
         return self._records[-1]
 
@@ -357,6 +357,40 @@ class NavigationFilter:
             recovery=out.recovery,
             parameter_errors={nm: float(v) for nm, v in zip(names[6:], e[6:], strict=True)},
         )
+
+    def information(self) -> np.ndarray:
+        """The accepted ranges' information about the state at t0, J = sum (H Phi)^T R^-1 H Phi.
+
+        Linearised along the current estimate's trajectory: the estimate is carried back
+        to t0 and forward through every accepted range's epoch in one integration with
+        its state-transition matrix (a filter's estimate at the end is its best
+        trajectory; the legs it flew before converging are not). Cached per update.
+
+        Returns
+        -------
+        ndarray (n, n)
+            J at t0 (zeros without data, or when the estimate's trajectory cannot be
+            integrated back: a diverged filter, flagged by its status).
+        """
+        n = self.layout.n
+        if self._information is not None and self._information[0] == len(self._accepted):
+            return self._information[1]
+        j = np.zeros((n, n))
+        if self._accepted:
+            t = np.array([a[0] for a in self._accepted])
+            epochs, where = np.unique(t, return_inverse=True)
+            try:
+                x0 = self._propagator.propagate_back(self.filter.t_s, self.t0_s, self.filter.x)
+                xs, phis = self._propagator.transitions(self.t0_s, x0, epochs)
+            except RuntimeError:
+                xs = None
+            if xs is not None:
+                for (tk, probe), k in zip(self._accepted, where, strict=True):
+                    model = self.models[probe]
+                    h = model.jacobian(tk, xs[k]) @ phis[k]
+                    j += h.T @ h / model.sigma[0] ** 2
+        self._information = (len(self._accepted), j)
+        return j
 
     def run(self, records: Iterable[RangeRecord]) -> NavigationResult:
         """Filter a run's ranges (this orbiter's; the others are skipped) and report.
@@ -410,7 +444,7 @@ class NavigationFilter:
             x_true=self.true_state(self.filter.t_s),
             names=self.layout.names,
             units=self.layout.units,
-            observability=observability_report(self._information, self.p0, self.layout.names),
+            observability=observability_report(self.information(), self.p0, self.layout.names),
             n_edited=sum(r.edited for r in self._records),
             n_recovered=sum(bool(r.recovery) for r in self._records),
         )

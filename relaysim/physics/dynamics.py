@@ -30,9 +30,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import parametric
+from . import degree2_kernel, parametric
 from .forces import ForceModel
-from .gravity import GravityModel
+from .gravity import C20C22, GravityModel, PointMass
 from .parameters import describe_parameters
 
 # re-exported: propagate_stm lived here (and tests/test_dynamics.py reads _parameter_scales)
@@ -60,6 +60,9 @@ class Dynamics:
         if not self.forces:
             raise ValueError("Dynamics needs at least one force model")
         self.omega_rad_s = float(omega_rad_s)
+        self.degree2 = _degree2_constants(self.forces, self.omega_rad_s)
+        """(mu, k20, k22, omega) when the dynamics are one time-independent point-mass or
+        c20c22 field (the compiled kernels of :mod:`.degree2_kernel` apply), else None."""
         self.rhs = _scalar_rhs(self.forces, self.omega_rad_s)
         """Scalar fast path: y' (list of 6 floats) for one state y (6,) [m, m/s] at t [s]."""
         self._owners: dict[str, list[int]] = {}
@@ -135,7 +138,39 @@ class Dynamics:
             (v [m/s], v' [m/s^2]) per state.
         """
         y = np.atleast_2d(np.asarray(y, dtype=float))
+        kernel = self.flat_derivative()
+        if kernel is not None:
+            return kernel(np.ascontiguousarray(y).ravel()).reshape(-1, 6)
         return np.concatenate([y[:, 3:], self.acceleration(t_s, y)], axis=1)
+
+    def flat_derivative(self):
+        """The compiled y' of K states stacked flat, when it applies (:attr:`degree2`).
+
+        Returns
+        -------
+        callable or None
+            zf (K * 6,) -> y' (K * 6,) (time-independent), or None (no such kernel for
+            these forces, or no numba).
+        """
+        kernels = degree2_kernel.compiled() if self.degree2 is not None else None
+        if kernels is None:
+            return None
+        fn, c = kernels[0], self.degree2
+        return lambda zf: fn(zf, c[0], c[1], c[2], c[3])
+
+    def flat_stm_derivative(self):
+        """The compiled [y', vec(A Phi)] of one state with its Phi (42), when it applies.
+
+        Returns
+        -------
+        callable or None
+            zf (42,) -> its derivative (time-independent), or None.
+        """
+        kernels = degree2_kernel.compiled() if self.degree2 is not None else None
+        if kernels is None:
+            return None
+        fn, c = kernels[1], self.degree2
+        return lambda zf: fn(zf, c[0], c[1], c[2], c[3])
 
     def jacobian(self, t_s: float, y: np.ndarray) -> np.ndarray:
         """A = d y' / d y (N, 6, 6) at states y (N, 6).
@@ -409,3 +444,16 @@ def _scalar_rhs(forces: tuple[ForceModel, ...], w: float):
 
 
 __all__ = ["Dynamics", "StmSolution", "propagate_points", "propagate_stm"]
+
+
+def _degree2_constants(forces, omega_rad_s: float):
+    """(mu, k20, k22, omega) of one time-independent point-mass or c20c22 field, else None."""
+    if len(forces) != 1 or forces[0].time_dependent:
+        return None
+    field = getattr(forces[0], "field", None)
+    if type(field) is PointMass:
+        return (float(field.mu_m3_s2), 0.0, 0.0, float(omega_rad_s))
+    if type(field) is C20C22:
+        mu = float(field.mu_m3_s2)
+        return (mu, 0.5 * mu * field.c20r2_m2, 3.0 * mu * field.c22r2_m2, float(omega_rad_s))
+    return None

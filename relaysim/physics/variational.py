@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import degree2_kernel
+
 if TYPE_CHECKING:  # pragma: no cover
     from .dynamics import Dynamics
 
@@ -126,12 +128,26 @@ def propagate_stm(
             dm[3:, 6:] += partials
         return np.concatenate([derivative, dm.ravel()])
 
+    compiled = dynamics.flat_stm_derivative() if (values is None and not n_p) else None
+    if compiled is not None:  # the same equations, compiled (degree2_kernel)
+
+        def rhs(t, z):  # noqa: F811
+            return compiled(z)
+
     m0 = np.zeros((6, ncol))
     m0[:, :6] = np.eye(6)
     z0 = np.concatenate([y0, m0.ravel()])
     # one output time (a filter's step): the integrator's own end point, no dense output
     # (DOP853's interpolant costs 3 evaluations a step)
     single = len(t_s) == 1
+    leg = None
+    if compiled is not None and single:  # one state and its 6 x 6 Phi: the kernel's 42
+        leg = _compiled_leg(dynamics, 1, z0, float(t0_s), float(t_s[-1]), rtol, atol,
+                            first_step_s)  # fmt: skip
+    if leg is not None:
+        m = leg[0][6:].reshape(1, 6, ncol)
+        return StmSolution(t_s[-1:].copy(), leg[0][None, :6], m[:, :, :6], m[:, :, 6:], names,
+                           leg[1])  # fmt: skip
     sol = solve_ivp(rhs, (float(t0_s), float(t_s[-1])), z0, method="DOP853",
                     t_eval=None if single else t_s, rtol=rtol, atol=atol,
                     first_step=first_step_s)  # fmt: skip
@@ -140,6 +156,30 @@ def propagate_stm(
     t_out, z = (sol.t[-1:], sol.y.T[-1:]) if single else (sol.t, sol.y.T)
     m = z[:, 6:].reshape(-1, 6, ncol)
     return StmSolution(t_out, z[:, :6], m[:, :, :6], m[:, :, 6:], names, sol.nfev)
+
+
+_TABLEAU: list = []
+
+
+def _compiled_leg(dynamics, kind, z0, t0_s, t1_s, rtol, atol, first_step_s):
+    """DOP853 on a compiled degree-2 kernel (:func:`.degree2_kernel.integrate`), or None
+    when it does not apply (other forces, no numba, backwards, no first step given).
+    RuntimeError as solve_ivp's failure would be."""
+    c = dynamics.degree2
+    if c is None or first_step_s is None or not t1_s > t0_s or not first_step_s > 0.0:
+        return None
+    kernels = degree2_kernel.compiled()
+    if kernels is None:
+        return None
+    if not _TABLEAU:
+        _TABLEAU.extend(degree2_kernel.tableau())
+    h0 = min(float(first_step_s), t1_s - t0_s)
+    atol = np.ascontiguousarray(np.broadcast_to(atol, z0.shape), dtype=float)
+    z0 = np.ascontiguousarray(z0, dtype=float)
+    z1, nfev, status = kernels[2](kind, z0, t0_s, t1_s, float(rtol), atol, h0, *c, *_TABLEAU)
+    if status < 0:
+        raise RuntimeError(f"integration failed: the step fell below its floor before {t1_s} s")
+    return z1, int(nfev)
 
 
 def _parameter_scales(
@@ -228,7 +268,11 @@ def propagate_points(
         return y.copy()
     values = dynamics.values_array(names, values, k) if names else None
 
+    flat = None if names else dynamics.flat_derivative()
+
     def rhs(t, z):
+        if flat is not None:  # compiled (degree2_kernel)
+            return flat(z)
         z = z.reshape(k, 6)
         if names:
             return dynamics.derivative_with(t, z, names, values).ravel()
@@ -236,6 +280,11 @@ def propagate_points(
 
     tol = max(rtol / np.sqrt(k), 100.0 * np.finfo(float).eps)  # DOP853's floor
     atol = tol * state_scales(y).ravel()
+    if flat is not None:
+        leg = _compiled_leg(dynamics, 0, y.ravel(), float(t0_s), float(t1_s), tol, atol,
+                            first_step_s)  # fmt: skip
+        if leg is not None:
+            return leg[0].reshape(k, 6)
     sol = solve_ivp(rhs, (float(t0_s), float(t1_s)), y.ravel(), "DOP853", rtol=tol, atol=atol,
                     first_step=first_step_s)  # fmt: skip
     if sol.status < 0:
