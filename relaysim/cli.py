@@ -199,14 +199,16 @@ def _navigation_ensemble(df, series: Path, vary: list[str], out: Path, quiet: bo
 
 
 def cmd_reproduce(args) -> int:
-    from .experiments.reproduce import reproduce
+    from .experiments.index import check_index_files
+    from .experiments.reproduce import parse_seeds, reproduce
     from .runner.outdir import OutputDirError, check_output_dir
 
-    problems = []
+    seeds, problems = parse_seeds(args.only)
     if args.workers is not None and args.workers < 1:
         problems.append(f"--workers: must be >= 1 (processes), got {args.workers}")
     try:
         check_output_dir(args.out, "--out")
+        check_index_files(Path(args.out))
     except OutputDirError as exc:
         problems += exc.problems
     if problems:
@@ -216,11 +218,13 @@ def cmd_reproduce(args) -> int:
         Path(args.scenarios) if args.scenarios else None,
         workers=args.workers,
         progress=not args.quiet,
+        seeds=seeds,
+        command=["relaysim", *(sys.argv[1:] if args.argv is None else args.argv)],
     )
     if not args.quiet:
         print(
-            f"wrote {rep.out_dir}/README.md and {len(rep.tables)} tables in "
-            f"{rep.timings_s['seed003_and_000_wall']:.1f} s"
+            f"wrote {rep.out_dir}/README.md and {len(rep.tables)} tables of seed(s) "
+            f"{', '.join(rep.seeds)} in {rep.timings_s['total_wall']:.1f} s"
         )
     return 0
 
@@ -323,6 +327,13 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default="reports/paper", help="output directory (reports/paper/)")
     rp.add_argument("--scenarios", help="directory of the seed scenarios (default scenarios/)")
     rp.add_argument("--workers", type=int, help="processes for the scenarios (>= 1; default cores)")
+    rp.add_argument(
+        "--only",
+        action="append",
+        metavar="SEED[,SEED]",
+        help="run only these seeds (003, 000, 002, 001; repeatable); the index keeps the "
+        "others' sections only if their files are unchanged since the run that wrote them",
+    )
     rp.add_argument("--quiet", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
 

@@ -1,6 +1,12 @@
 """`relaysim reproduce` end to end: every experiment's table exists, names its scenario and
-carries the paper's numbers beside ours; the paper's own arithmetic checks out."""
+carries the paper's numbers beside ours; the paper's own arithmetic checks out.
 
+Seeds 003 and 000 only (``--only 003,000``, about 40 s on two cores): seeds 002 and 001 take
+minutes and are tested by test_seed002_reproduction.py and test_seed001_reproduction.py, their
+wiring by test_reproduce_seeds.py.
+"""
+
+import json
 from pathlib import Path
 
 import numpy as np
@@ -8,6 +14,7 @@ import pandas as pd
 import pytest
 
 from relaysim.experiments import paper_data
+from relaysim.experiments.index import RECORD, SEED_TITLES
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLES = {  # file -> a column of ours that must exist
@@ -23,6 +30,39 @@ TABLES = {  # file -> a column of ours that must exist
     "tempel2_ensemble_members.csv": "visible_fraction",
     "relay_loss_whatif.csv": "t_acq_fit_s",
 }
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    """The output directory of one `relaysim reproduce --only 003,000` (this module's)."""
+    from relaysim.cli import main
+
+    out = tmp_path_factory.mktemp("paper")
+    rc = main(["reproduce", "--out", str(out), "--scenarios", str(ROOT / "scenarios"),
+               "--only", "003", "--only", "000", "--quiet"])  # fmt: skip
+    assert rc == 0
+    return out
+
+
+def test_the_index_has_a_section_per_seed_and_names_the_seeds_it_covers(paper):
+    readme = (paper / "README.md").read_text()
+    heads = [ln for ln in readme.splitlines() if ln.startswith("## Seed ")]
+    assert heads == [f"## Seed {s}: {SEED_TITLES[s]}" for s in ("003", "000", "002", "001")]
+    assert "This run covered seeds 003, 000." in readme
+    assert "Kept: none; not covered: 002, 001." in readme
+    s002 = readme[readme.index("## Seed 002") :]
+    assert s002.count("*Not covered by this index:*") == 2  # 002 and 001, nothing else
+    rec = json.loads((paper / RECORD).read_text())["seeds"]
+    assert set(rec) == {"003", "000"}
+    assert (
+        "orbit_statistics.csv" in rec["003"]["files"] and "vesta1/run.json" in rec["003"]["files"]
+    )
+    assert "delay_analysis.csv" in rec["000"]["files"]
+    assert rec["000"]["inputs"] == {
+        "orbit_statistics.csv": rec["003"]["files"]["orbit_statistics.csv"]
+    }
+    for seed in ("003", "000"):
+        assert rec[seed]["section"].rstrip() in readme
 
 
 def test_every_table_names_its_scenario_and_has_paper_values(paper):

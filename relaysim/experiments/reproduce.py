@@ -1,13 +1,18 @@
-"""``relaysim reproduce``: every experiment of seeds 003 and 000 beside the papers' numbers.
+"""``relaysim reproduce``: every experiment of seeds 003, 000, 002 and 001 beside the papers'.
 
 Seed 003: the six Table 1 scenarios are run in full (each into ``<out>/<scenario>/``, as
 ``relaysim run`` would), then their tables are gathered with the paper's values. Seed 000:
-the ranging experiments of :mod:`relaysim.experiments.seed000.ranging`. The index
-``<out>/README.md`` is written last.
+the ranging experiments of :mod:`relaysim.experiments.seed000.ranging`. Seed 002:
+:func:`~relaysim.experiments.seed002.reproduce002.run_seed002` (gravity-field estimation
+at Eros); seed 001: :func:`~relaysim.experiments.seed001.reproduce001.run_seed001` (the
+Nereus navigation strategy). ``seeds`` selects some of them (``--only``). The index
+``<out>/README.md`` and its record ``<out>/reproduce.json`` are written last
+(:mod:`relaysim.experiments.index`).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -19,10 +24,20 @@ from tqdm import tqdm
 
 from ..output.ranging_plots import save_ranging_figures
 from ..output.tables import markdown, write_csv
+from ..runner.outdir import OutputDirError
 from ..runner.run import run_scenario, write_result
 from ..scenario.load import load_scenario_path
 from . import paper_data
 from .bundled import default_scenarios_dir
+from .index import (
+    SEEDS,
+    check_index_files,
+    load_record,
+    seed000_section,
+    seed003_section,
+    seed_files,
+    write_index,
+)
 from .seed000.delay import delay_experiment, range_visible_summary
 from .seed000.ranging import run_ranging_experiments
 from .seed003.ensemble import ensemble_tables, submit_ensemble
@@ -47,13 +62,25 @@ class Reproduction:
     timings_s : dict of str to float
         Scenario or experiment -> wall time [s].
     figures : list of str
-        File names of the figures in ``out_dir``.
+        File names of seed 000's figures in ``out_dir``.
+    seeds : tuple of str
+        The seeds this run covered, in :data:`SEEDS` order.
+    sections : dict of str to str
+        Seed -> its README section (Markdown) from this run.
+    seed_figures : dict of str to list of str
+        Seed 002 / 001 -> the file names of its figures.
+    files : dict of str to list of str
+        Seed -> the files it wrote, relative to ``out_dir``.
     """
 
     out_dir: Path
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
     figures: list[str] = field(default_factory=list)
+    seeds: tuple[str, ...] = ()
+    sections: dict[str, str] = field(default_factory=dict)
+    seed_figures: dict[str, list[str]] = field(default_factory=dict)
+    files: dict[str, list[str]] = field(default_factory=dict)
 
 
 def _run_one(path: str, out_dir: str) -> tuple[str, dict[str, pd.DataFrame], dict[str, float]]:
@@ -185,6 +212,32 @@ def seed003_tables(runs: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.Dat
     return out
 
 
+def parse_seeds(values) -> tuple[tuple[str, ...], list[str]]:
+    """The seeds of ``--only`` (repeatable, each a comma list), in :data:`SEEDS` order.
+
+    Parameters
+    ----------
+    values : list of str or None
+        The ``--only`` strings; None or empty selects every seed.
+
+    Returns
+    -------
+    seeds : tuple of str
+        The selected seeds (all of :data:`SEEDS` when none is given).
+    problems : list of str
+        One message per value that is not a seed ([] if every value is).
+    """
+    given = [v.strip() for item in (values or []) for v in item.split(",")]
+    bad = [v for v in given if v not in SEEDS]
+    problems = [
+        f"--only: {v!r} is not a seed; valid: {', '.join(SEEDS)} (repeat --only or "
+        "separate by commas)"
+        for v in bad
+    ]
+    seeds = tuple(s for s in SEEDS if s in given) if given else SEEDS
+    return seeds, problems
+
+
 def reproduce(
     out_dir: Path,
     scenarios_dir: Path | None = None,
@@ -192,8 +245,18 @@ def reproduce(
     n_runs: int = 100,
     progress: bool = False,
     ensemble_members: int = 20,
+    seeds: tuple[str, ...] = SEEDS,
+    command: list[str] | None = None,
 ) -> Reproduction:
-    """Run every experiment; write CSVs, Markdown, figures and the index into ``out_dir``.
+    """Run the seeds' experiments; write CSVs, figures, the index and its record.
+
+    Seeds 003 and 000 share one process pool (the six scenarios, regression, ensemble and
+    site fits on it, the ranging experiments meanwhile); seed 002 then runs its filter
+    runs on a pool, seed 001 its Monte Carlo members. The index ``README.md`` gets a
+    section per seed: this run's, or, for a seed not selected, the section recorded in
+    ``reproduce.json`` by the run that made it if every file that section describes is
+    still there unchanged (SHA-256), else a line that says the seed is not covered
+    (:func:`~relaysim.experiments.index.index_markdown`). Nothing is deleted.
 
     Parameters
     ----------
@@ -202,37 +265,79 @@ def reproduce(
     scenarios_dir : pathlib.Path, optional
         Directory of the seed scenarios (default :func:`default_scenarios_dir`).
     workers : int, optional
-        Processes of the pool for the scenarios, regression, ensemble and site fits
-        (None: the cores).
+        Processes of the pools (None: the cores; seed 001's Monte Carlo at most 2).
     n_runs : int, default 100
         Monte Carlo runs of each ranging experiment.
     progress : bool, default False
-        A tqdm bar.
+        A tqdm bar for seeds 003 and 000, one line per seed 002 / 001 on stderr.
     ensemble_members : int, default 20
         Members of the Tempel 2 ensemble.
+    seeds : tuple of str, default :data:`SEEDS`
+        The seeds to run (a subset of :data:`SEEDS`).
+    command : list of str, optional
+        The command line, kept in ``reproduce.json``.
 
     Returns
     -------
     Reproduction
         The tables, timings and figures written.
+
+    Raises
+    ------
+    OutputDirError
+        Before any work, when ``README.md`` or ``reproduce.json`` in ``out_dir`` exists and
+        was not written by ``relaysim reproduce``, or a seed is unknown.
     """
+    bad = [s for s in seeds if s not in SEEDS]
+    if bad:
+        raise OutputDirError([f"unknown seed(s) {', '.join(bad)}; valid: {', '.join(SEEDS)}"])
     out_dir = Path(out_dir)
+    check_index_files(out_dir)
+    old = load_record(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    rep = Reproduction(out_dir)
+    rep = Reproduction(out_dir, seeds=tuple(s for s in SEEDS if s in seeds))
+    t_all = time.perf_counter()
+    runs: dict[str, dict[str, pd.DataFrame]] = {}
+    if "003" in seeds or "000" in seeds:
+        runs = _seeds_003_000(rep, scenarios_dir, workers, n_runs, progress, ensemble_members)
+    for seed, run in (("002", _seed002), ("001", _seed001)):
+        if seed in seeds:
+            if progress:
+                print(f"reproduce: seed {seed} ...", file=sys.stderr)
+            run(rep, workers)
+    rep.timings_s["total_wall"] = time.perf_counter() - t_all
+    if "003" in seeds:
+        rep.sections["003"] = seed003_section(rep, runs)
+    if "000" in seeds:
+        rep.sections["000"] = seed000_section(rep)
+    rep.files = seed_files(rep, runs)
+    write_index(rep, old, command)
+    return rep
+
+
+def _seeds_003_000(rep, scenarios_dir, workers, n_runs, progress, ensemble_members) -> dict:
+    """Seeds 003 and/or 000 (as ``rep.seeds`` says): run, fill ``rep``, write the CSVs."""
+    out_dir = rep.out_dir
+    do003, do000 = "003" in rep.seeds, "000" in rep.seeds
     sdir = Path(scenarios_dir) if scenarios_dir else default_scenarios_dir()
-    paths = [str(sdir / f"{n}.toml") for n in SEED_003_SCENARIOS]
+    paths = [str(sdir / f"{n}.toml") for n in SEED_003_SCENARIOS] if do003 else []
     t0 = time.perf_counter()
     runs: dict[str, dict[str, pd.DataFrame]] = {}
+    ranging = None
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_one, p, str(out_dir)) for p in paths]
-        regression = submit_regression(pool, paths)  # fixed sites, 100 orbits
-        ensemble = submit_ensemble(pool, str(sdir / "tempel2.toml"), ensemble_members)
+        regression = submit_regression(pool, paths) if do003 else []  # fixed sites, 100 orbits
+        ensemble = (
+            submit_ensemble(pool, str(sdir / "tempel2.toml"), ensemble_members) if do003 else []
+        )
         site_fits = [pool.submit(fit_scenario, p) for p in paths]  # sites fitted to Table 2
-        with tqdm(total=len(paths) + 1, desc="reproduce", unit="exp", disable=not progress) as bar:
-            ranging = run_ranging_experiments(
-                n_runs=n_runs, delay=False, scenarios_dir=sdir
-            )  # meanwhile
-            bar.update()
+        n_bar = len(paths) + int(do000)
+        with tqdm(total=n_bar, desc="reproduce", unit="exp", disable=not progress) as bar:
+            if do000:
+                ranging = run_ranging_experiments(
+                    n_runs=n_runs, delay=False, scenarios_dir=sdir
+                )  # meanwhile
+                bar.update()
             for f in futures:
                 name, tables, timings = f.result()
                 runs[name] = tables
@@ -241,35 +346,68 @@ def reproduce(
             regression_rows = [r for f in regression for r in f.result()]
             ensemble_rows = [r for f in ensemble for r in f.result()]
             fits = [f.result() for f in site_fits]
-    rep.timings_s["seed003_and_000_wall"] = time.perf_counter() - t0
-    rep.tables.update(seed003_tables(runs))
-    rep.tables.update(site_fit_tables(fits, rep.tables))
-    rep.timings_s["site_fit_workers"] = sum(f["wall_s"] for f in fits)
-    rep.tables["visibility_regression"] = pd.DataFrame(regression_rows)
-    members, summary = ensemble_tables(ensemble_rows)
-    rep.tables["tempel2_ensemble_members"] = members
-    rep.tables["tempel2_ensemble"] = summary
-    if "networking_rates" in rep.tables:
-        rep.tables["relay_loss_whatif"] = relay_loss_whatif(runs, rep.tables["networking_rates"])
-    ranging["delay"] = delay_experiment(
-        orbit_statistics=rep.tables["orbit_statistics"], scenarios_dir=sdir
-    )
-    rep.tables["orbiter_fix_error"] = ranging["orbiter_pass_summary"]
-    rep.tables["orbiter_fix_error_by_sample"] = ranging["orbiter_pass"]
-    rep.tables["noise_level_fix_error"] = ranging["noise_levels_summary"]
-    rep.tables["surface_fix_error"] = ranging["probe_pass"]
-    rep.tables["delay_analysis"] = ranging["delay"]
-    for name, df in rep.tables.items():
+    tables: dict[str, pd.DataFrame] = {}
+    if do003:
+        tables.update(seed003_tables(runs))
+        tables.update(site_fit_tables(fits, tables))
+        rep.timings_s["site_fit_workers"] = sum(f["wall_s"] for f in fits)
+        tables["visibility_regression"] = pd.DataFrame(regression_rows)
+        members, summary = ensemble_tables(ensemble_rows)
+        tables["tempel2_ensemble_members"] = members
+        tables["tempel2_ensemble"] = summary
+        if "networking_rates" in tables:
+            tables["relay_loss_whatif"] = relay_loss_whatif(runs, tables["networking_rates"])
+    if do000:
+        # on this run's seed 003 orbit table; alone, on the scenarios' own runs (the same
+        # functions)
+        ranging["delay"] = delay_experiment(
+            orbit_statistics=tables.get("orbit_statistics"), scenarios_dir=sdir
+        )
+        tables["orbiter_fix_error"] = ranging["orbiter_pass_summary"]
+        tables["orbiter_fix_error_by_sample"] = ranging["orbiter_pass"]
+        tables["noise_level_fix_error"] = ranging["noise_levels_summary"]
+        tables["surface_fix_error"] = ranging["probe_pass"]
+        tables["delay_analysis"] = ranging["delay"]
+    for name, df in tables.items():
         write_csv(df, out_dir / f"{name}.csv")
-    rep.figures = [Path(p).name for p in save_ranging_figures(ranging, out_dir)]
-    (out_dir / "README.md").write_text(render_index(rep, runs))
-    return rep
+    rep.tables.update(tables)
+    if do000:
+        rep.figures = [Path(p).name for p in save_ranging_figures(ranging, out_dir)]
+    rep.timings_s["seed003_and_000_wall"] = time.perf_counter() - t0  # with tables, figures
+    return runs
 
 
-def render_index(rep: Reproduction, runs: dict) -> str:
-    from .index import index_markdown
+def _seed002(rep: Reproduction, workers: int | None) -> None:
+    """Seed 002 on a process pool; its tables (as ``seed002_<name>``), figures, section."""
+    from .seed002.reproduce002 import run_seed002
 
-    return index_markdown(rep, runs)
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        res = run_seed002(rep.out_dir, executor=pool)
+    rep.timings_s["seed002_wall"] = time.perf_counter() - t0
+    rep.tables.update({f"seed002_{k}": v for k, v in res["tables"].items()})
+    rep.seed_figures["002"] = list(res["figures"])
+    rep.sections["002"] = res["readme"]
 
 
-__all__ = ["reproduce", "seed003_tables", "SEED_003_SCENARIOS", "Reproduction", "markdown"]
+def _seed001(rep: Reproduction, workers: int | None) -> None:
+    """Seed 001, its Monte Carlo on (at most) 2 processes; tables, figures, section."""
+    from .seed001.reproduce001 import run_seed001
+
+    t0 = time.perf_counter()
+    res = run_seed001(rep.out_dir, executor=min(workers, 2) if workers else None)
+    rep.timings_s["seed001_wall"] = time.perf_counter() - t0
+    rep.tables.update(res["tables"])  # already named seed001_<name>
+    rep.seed_figures["001"] = list(res["figures"])
+    rep.sections["001"] = res["readme"]
+
+
+__all__ = [
+    "reproduce",
+    "parse_seeds",
+    "seed003_tables",
+    "SEEDS",
+    "SEED_003_SCENARIOS",
+    "Reproduction",
+    "markdown",
+]

@@ -247,15 +247,16 @@ def regression_section(reg: pd.DataFrame, vis: pd.DataFrame | None = None) -> li
     ]
 
 
-def delay_claim(delay: pd.DataFrame, orbit: pd.DataFrame) -> list[str]:
+def delay_claim(delay: pd.DataFrame, orbit: pd.DataFrame | None) -> list[str]:
     """The delay table's distance is the orbit table's range while visible; the 100 ms row.
 
     Parameters
     ----------
     delay : pandas.DataFrame
         The delay_analysis table (body, quantity, statistic, delay_ms, value, paper_value).
-    orbit : pandas.DataFrame
-        The orbit_statistics table, with a vesta2 row.
+    orbit : pandas.DataFrame or None
+        The orbit_statistics table, with a vesta2 row; None when seed 003 did not run
+        (the delay table then took its ranges from the scenarios' own runs).
 
     Returns
     -------
@@ -265,17 +266,27 @@ def delay_claim(delay: pd.DataFrame, orbit: pd.DataFrame) -> list[str]:
     v = delay[(delay.body == "vesta") & (delay.quantity == "distance_moved_paper_m")]
     row = v[(v.delay_ms == 100.0) & (v.statistic == "mean")].iloc[0]
     dist = delay[(delay.quantity == "distance_to_surface_m") & (delay.body == "vesta")]
-    o = orbit.set_index("scenario").loc["vesta2"]
-    same = all(
-        dist[dist.statistic == s].value.iloc[0] == o[f"{s}_range_visible_m"]
-        for s in ("mean", "min", "max")
-    )
+    if orbit is None:
+        source = (
+            "the mean / min / max range while visible of Vesta (2) and Gaspra from the "
+            "scenarios' own runs (seed 003 not in this run; the same functions as its orbit "
+            "table)"
+        )
+    else:
+        o = orbit.set_index("scenario").loc["vesta2"]
+        same = all(
+            dist[dist.statistic == s].value.iloc[0] == o[f"{s}_range_visible_m"]
+            for s in ("mean", "min", "max")
+        )
+        source = (
+            "the orbit table's mean / min / max range while visible of Vesta (2) and Gaspra "
+            f"({'the same numbers' if same else 'NOT the same numbers'}: one definition, "
+            "computed once)"
+        )
     rel = row.value / row.paper_value - 1.0
     return [
         "The paper's 'distance to surface' is the orbiter-probe range while visible: "
-        "`distance_to_surface_m` is the orbit table's mean / min / max range while visible "
-        f"of Vesta (2) and Gaspra ({'the same numbers' if same else 'NOT the same numbers'}"
-        ": one definition, computed once), `radial_altitude_m` the radial altitude for "
+        f"`distance_to_surface_m` is {source}, `radial_altitude_m` the radial altitude for "
         "comparison. The paper's 'round trip time' is distance/c, a one-way time; the true "
         "round trip is 2 distance/c + d, over every (epoch, probe) pair in view. Its Table 2 "
         "is mean speed × (distance/c + d): at 100 ms, Vesta's mean row is "
