@@ -230,16 +230,28 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench.report import run_benchmarks
-    from .runner.outdir import check_output_dir
+    from .bench.report import SECTIONS, run_benchmarks
+    from .runner.outdir import OutputDirError, check_output_dir
 
-    check_output_dir(args.out, "--out")
+    only = [v.strip() for item in (args.only or []) for v in item.split(",")]
+    problems = [
+        f"--only: {v!r} is not a section; valid: {', '.join(SECTIONS)}"
+        for v in only
+        if v not in SECTIONS
+    ]
+    try:
+        check_output_dir(args.out, "--out")
+    except OutputDirError as exc:
+        problems += exc.problems
+    if problems:
+        raise _BadInput(problems)
     say = (lambda *_: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
     path = run_benchmarks(
         Path(args.out),
         Path(args.scenarios) if args.scenarios else None,
         full_reproduce=not args.no_reproduce,
         progress=say,
+        sections=tuple(only) if only else None,
     )
     if not args.quiet:
         print(f"wrote {path}")
@@ -340,7 +352,19 @@ def build_parser() -> argparse.ArgumentParser:
     bn = sub.add_parser("bench", help="benchmarks against naive baselines -> benchmarks.md")
     bn.add_argument("--out", default="reports", help="output directory (default reports/)")
     bn.add_argument("--scenarios", help="directory of the seed scenarios (default scenarios/)")
-    bn.add_argument("--no-reproduce", action="store_true", help="skip the full reproduce")
+    bn.add_argument(
+        "--no-reproduce",
+        action="store_true",
+        help="skip the reproductions (sections reproduce and seeds)",
+    )
+    bn.add_argument(
+        "--only",
+        action="append",
+        metavar="SECTION[,SECTION]",
+        help="run only these sections (propagation, windows, network, scale, forces, "
+        "filters, trilateration, reproduce, seeds; repeatable); writes "
+        "benchmarks-<sections>.md, never benchmarks.md",
+    )
     bn.add_argument("--quiet", action="store_true")
     bn.set_defaults(func=cmd_bench)
     return p

@@ -114,3 +114,20 @@ def test_an_index_or_record_relaysim_did_not_write_is_not_replaced(tmp_path, cap
         assert "not written by relaysim reproduce; not replacing it" in line
         assert (out / name).read_text() == text and sorted(p.name for p in out.iterdir()) == [name]
     assert fake_seeds == []
+
+
+def test_bench_only_seeds_times_each_reproduction_alone(tmp_path, capsys, fake_seeds):
+    """`relaysim bench --only seeds`: one `reproduce --only` per seed against its target,
+    written beside (never over) benchmarks.md; a bad section is exit 2."""
+    assert main(["bench", "--out", str(tmp_path), "--only", "seeds,nope", "--quiet"]) == 2
+    (line,) = _errors(capsys)
+    assert line.startswith("error: --only: 'nope' is not a section; valid: propagation")
+    assert main(["bench", "--out", str(tmp_path), "--only", "seeds", "--quiet"]) == 0
+    assert [c[0] for c in fake_seeds] == ["002", "001"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["benchmarks-seeds.md"]
+    text = (tmp_path / "benchmarks-seeds.md").read_text()
+    assert "Partial run: sections seeds only" in text
+    assert "## Full seed 002 and seed 001 reproductions" in text
+    rows = [ln for ln in text.splitlines() if ln.startswith("| seed 00")]
+    assert [r.split("|")[1].strip() for r in rows] == ["seed 002", "seed 001"]
+    assert "300" in rows[0] and "120" in rows[1]
