@@ -33,7 +33,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -44,12 +45,13 @@ from ..physics.trajectory import body_to_inertial
 from . import make_filter
 from .consistency import chi2_band, normalized_squared
 from .covariance import CovarianceError
+from .dsn import DsnDoppler, DsnRange
 from .dynamics_propagator import DynamicsPropagator
 from .measurements import RangeRecord
 from .models import Observation
 from .navigation_config import NavigationConfig
 from .navigation_records import NavigationResult, NavRecord, observability_report
-from .observables import RelayRange
+from .observables import CameraAngles, RelayRange
 from .process_noise import WhiteNoiseAcceleration
 from .state import Parameter, StateLayout
 
@@ -77,6 +79,33 @@ def _dynamics_mu(dynamics: Dynamics) -> float:
         if "mu" in force.parameters:
             return nominal_value(force, "mu")
     raise ValueError("navigation: estimate lists 'mu' but no force model of the dynamics has it")
+
+
+DSN_STATIONS = ("goldstone", "canberra", "madrid")
+"""The complexes a DSN point is taken from: the first that sees the orbiter above 10 deg."""
+
+TRACKING_KINDS = ("dsn_range", "dsn_doppler", "camera")
+"""Kinds of scheduled tracking beside the relay's ranges."""
+
+
+@dataclass(frozen=True)
+class TrackingItem:
+    """One scheduled measurement of the orbiter beside the relay's ranges.
+
+    Parameters
+    ----------
+    t_s : float
+        Its epoch [s].
+    kind : str
+        One of :data:`TRACKING_KINDS`.
+    """
+
+    t_s: float
+    kind: str
+
+    def __post_init__(self) -> None:
+        if self.kind not in TRACKING_KINDS:
+            raise ValueError(f"tracking kind {self.kind!r}: valid {', '.join(TRACKING_KINDS)}")
 
 
 EDITED_FRACTION_DOUBT = 0.05
@@ -154,6 +183,12 @@ class NavigationFilter:
         The true range bias [m].
     t0_s : float, default 0.0
         Epoch of the a priori [s], not after the first range.
+    tracking : sequence of TrackingItem, default ()
+        Scheduled DSN points and images of the orbiter (``config``'s sigmas), made from
+        the truth with their own noise and taken in time order between the ranges
+        (:meth:`update` first takes those before the range, :meth:`finish` the rest).
+    dsn_geometry : DsnGeometry, optional
+        Stations and Earth; needed when ``tracking`` has DSN points.
     """
 
     def __init__(
@@ -168,6 +203,8 @@ class NavigationFilter:
         true_delay_offset_s: float = 0.0,
         true_range_bias_m: float = 0.0,
         t0_s: float = 0.0,
+        tracking: Sequence[TrackingItem] = (),
+        dsn_geometry=None,
     ):
         if not probes:
             raise ValueError(f"navigation {orbiter!r}: no probes to range")
@@ -215,7 +252,14 @@ class NavigationFilter:
         with warnings.catch_warnings():  # W0 < 0 at ukf_alpha < 1 is chosen (the config
             warnings.simplefilter("ignore", RuntimeWarning)  # says why); any covariance
             self.filter.reset(self.t0_s, x0, self.p0)  # mended is counted in the result
-        self._accepted: list[tuple[float, str]] = []
+        self._accepted: list[tuple[float, object]] = []
+        self._tracking = sorted(tracking, key=lambda item: item.t_s)
+        self._next_track = 0
+        if any(i.kind != "camera" for i in self._tracking) and dsn_geometry is None:
+            raise ValueError(f"navigation {orbiter!r}: DSN tracking needs a dsn_geometry")
+        self._dsn_geometry = dsn_geometry
+        self._dsn_models: dict[tuple[str, str], object] = {}
+        self._track_rng = np.random.default_rng([int(config.seed), 1])
         self._information: tuple[int, np.ndarray] | None = None
         self._records: list[NavRecord] = []
         self._failure = ""
@@ -324,26 +368,86 @@ class NavigationFilter:
                 f"{where} is before the filter's epoch {self.filter.t_s} s (ranges must come "
                 "in time order)"
             )
+        self._track_until(t, inclusive=False)
         model = self.models[record.probe]
+        z = np.array([record.measured_range_m])
+        return self._update(Observation(t, z, model), record.probe, "range")
+
+    def _update(self, observation, probe: str, measurement: str) -> NavRecord:
         try:
-            self.filter.predict(t)
-            out = self.filter.update(Observation(t, np.array([record.measured_range_m]), model))
+            self.filter.predict(observation.t_s)
+            out = self.filter.update(observation)
         except CovarianceError as exc:
             self._failure = str(exc)
             raise
         if not out.edited:
-            self._accepted.append((t, record.probe))
-        self._records.append(self._record(record, out))
+            self._accepted.append((out.t_s, observation.model))
+        self._records.append(self._record(probe, measurement, out))
         return self._records[-1]
 
-    def _record(self, record, out) -> NavRecord:
+    def _track_until(self, t_s: float, inclusive: bool) -> None:
+        """Take the scheduled tracking before t_s (or at it, if ``inclusive``)."""
+        while self._next_track < len(self._tracking) and not self._failure:
+            item = self._tracking[self._next_track]
+            if item.t_s > t_s or (item.t_s == t_s and not inclusive):
+                return
+            self._next_track += 1
+            if item.t_s >= self.filter.t_s:
+                self._track(item)
+
+    def _track(self, item: TrackingItem) -> None:
+        """One scheduled measurement from the truth (skipped when no station sees it)."""
+        t, cfg = item.t_s, self.config
+        x_true = self.true_state(t)
+        if item.kind == "camera":
+            self.filter.predict(t)
+            y = self.filter.x[:6]
+            if cfg.frame == "rotating":
+                y = body_to_inertial(y, t, self.omega_rad_s)
+            model = CameraAngles(-y[:3], cfg.optical_sigma_rad, cfg.frame, self.omega_rad_s)
+        else:
+            model = next((m for m in (self._dsn(item.kind, st) for st in DSN_STATIONS)
+                          if m.visible(t, x_true)), None)  # fmt: skip
+            if model is None:
+                return
+        z = model.simulate(t, x_true, self._track_rng)
+        self._update(Observation(t, z, model), "", model.name)
+
+    def _dsn(self, kind: str, station: str):
+        key = (kind, station)
+        if key not in self._dsn_models:
+            cfg, common = self.config, {"frame": self.config.frame, "omega_rad_s": self.omega_rad_s}
+            self._dsn_models[key] = (
+                DsnRange(self._dsn_geometry, station, cfg.dsn_range_sigma_m,
+                         name=f"dsn_range_{station}", **common)
+                if kind == "dsn_range"
+                else DsnDoppler(self._dsn_geometry, station, 60.0, cfg.dsn_doppler_sigma_m_s,
+                                name=f"dsn_doppler_{station}", **common)
+            )  # fmt: skip
+        return self._dsn_models[key]
+
+    def finish(self, t_end_s: float) -> None:
+        """Take the scheduled tracking up to the end of the run (after the last range).
+
+        Parameters
+        ----------
+        t_end_s : float
+            The run's end [s].
+        """
+        try:
+            self._track_until(float(t_end_s), inclusive=True)
+        except CovarianceError:
+            pass  # the result says so
+
+    def _record(self, probe: str, measurement: str, out) -> NavRecord:
         p, x = self.filter.P, self.filter.x
         e = x - self.true_state(out.t_s)
         names = self.layout.names
         return NavRecord(
             t_s=out.t_s,
             orbiter=self.orbiter,
-            probe=record.probe,
+            probe=probe,
+            measurement=measurement,
             x=x.copy(),
             sigma=out.sigma,
             position_error_m=float(np.linalg.norm(e[:3])),
@@ -385,20 +489,21 @@ class NavigationFilter:
             except RuntimeError:
                 xs = None
             if xs is not None:
-                for (tk, probe), k in zip(self._accepted, where, strict=True):
-                    model = self.models[probe]
-                    h = model.jacobian(tk, xs[k]) @ phis[k]
-                    j += h.T @ h / model.sigma[0] ** 2
+                for (tk, model), k in zip(self._accepted, where, strict=True):
+                    h = (model.jacobian(tk, xs[k]) @ phis[k]) / model.sigma[:, None]
+                    j += h.T @ h
         self._information = (len(self._accepted), j)
         return j
 
-    def run(self, records: Iterable[RangeRecord]) -> NavigationResult:
+    def run(self, records: Iterable[RangeRecord], end_s: float | None = None) -> NavigationResult:
         """Filter a run's ranges (this orbiter's; the others are skipped) and report.
 
         Parameters
         ----------
         records : iterable of RangeRecord
             In time order.
+        end_s : float, optional
+            The run's end, to take the tracking scheduled after the last range [s].
 
         Returns
         -------
@@ -411,6 +516,8 @@ class NavigationFilter:
                     self.update(rec)
         except CovarianceError:
             pass
+        if end_s is not None:
+            self.finish(end_s)
         return self.result()
 
     def result(self) -> NavigationResult:
@@ -450,5 +557,6 @@ class NavigationFilter:
         )
 
 
-__all__ = ["EDITED_FRACTION_DOUBT", "NIS_WINDOW", "NavigationFilter", "consistency_doubt",
+__all__ = ["DSN_STATIONS", "EDITED_FRACTION_DOUBT", "NIS_WINDOW", "TRACKING_KINDS",
+           "NavigationFilter", "TrackingItem", "consistency_doubt",
            "effective_range_sigma_m"]  # fmt: skip

@@ -64,9 +64,26 @@ class NavigationConfig:
         alpha sqrt(L) sigma. 1 spreads them over 4.2 sigma at L = 18 and the range's
         curvature there makes the filter conservative; 0.5 (W0 < 0) kept the ensemble's
         NEES in its band (measured in tests/test_navigation_ensemble.py).
+    dsn_range_sigma_m : float, default 0.0
+        DSN two-way range of the orbiter [m] (0: none).
+    dsn_doppler_sigma_m_s : float, default 0.0
+        DSN two-way Doppler, 60-s count [m/s] (0: none).
+    dsn_interval_s : float, default 600.0
+        One DSN point (range and/or Doppler) per interval while tracked [s].
+    dsn_pass_h : float, default 8.0
+        Hours of DSN tracking a day, from the start of each day (24: continuous); each
+        point from the first of Goldstone, Canberra, Madrid that sees the orbiter above
+        10 deg.
+    epoch_jd_tdb : float, default 2460000.5
+        Julian date (TDB) of t = 0, for Earth's position and rotation (DSN).
+    optical_sigma_rad : float, default 0.0
+        Optical line-of-sight angles to the body's centre, per angle [rad] (0: none); the
+        camera is pointed along the filter's own estimate.
+    optical_interval_s : float, default 25200.0
+        Time between images [s] (seed 001: 7 h).
     seed : int, default 0
         Seed of the a-priori draw (the filter starts at the truth plus a draw from its
-        a-priori covariance).
+        a-priori covariance) and of the tracking's noise.
     """
 
     filter: str = "ekf"
@@ -83,7 +100,25 @@ class NavigationConfig:
     ekf_iterations: int = 1
     ekf_second_order: bool = True
     ukf_alpha: float = 0.5
+    dsn_range_sigma_m: float = 0.0
+    dsn_doppler_sigma_m_s: float = 0.0
+    dsn_interval_s: float = 600.0
+    dsn_pass_h: float = 8.0
+    epoch_jd_tdb: float = 2460000.5
+    optical_sigma_rad: float = 0.0
+    optical_interval_s: float = 25200.0
     seed: int = 0
+
+    @property
+    def dsn(self) -> bool:
+        """Whether the filter takes DSN tracking.
+
+        Returns
+        -------
+        bool
+            A DSN range or Doppler sigma is > 0.
+        """
+        return self.dsn_range_sigma_m > 0.0 or self.dsn_doppler_sigma_m_s > 0.0
 
     def __post_init__(self) -> None:
         if self.filter not in FILTER_NAMES:
@@ -104,6 +139,13 @@ class NavigationConfig:
                 raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
         if not 1 <= self.ekf_iterations <= 20:
             raise ValueError(f"ekf_iterations must be in 1..20 (got {self.ekf_iterations})")
+        for name in ("dsn_range_sigma_m", "dsn_doppler_sigma_m_s", "optical_sigma_rad"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} must be >= 0, 0 for none (got {getattr(self, name)})")
+        if not (self.dsn_interval_s > 0.0 and self.optical_interval_s > 0.0):
+            raise ValueError("dsn_interval_s and optical_interval_s must be > 0")
+        if not 0.0 < self.dsn_pass_h <= 24.0:
+            raise ValueError(f"dsn_pass_h must be in (0, 24] (got {self.dsn_pass_h})")
         if not 1e-3 <= self.ukf_alpha <= 1.0:
             raise ValueError(f"ukf_alpha must be in [1e-3, 1] (got {self.ukf_alpha})")
         p = self.gate_probability

@@ -25,14 +25,14 @@ from .information import CramerRaoResult, cramer_rao_bound
 
 @dataclass(frozen=True)
 class NavRecord:
-    """The navigation filter after one relay range.
+    """The navigation filter after one measurement: a relay range, or scheduled tracking.
 
     Parameters
     ----------
     t_s : float
-        The range's tag epoch [s].
+        The measurement's epoch (a range's tag epoch) [s].
     orbiter, probe : str
-        The two ends of the exchange.
+        The two ends of the exchange ("" for the probe of DSN tracking or an image).
     x : ndarray (n,)
         State estimate after the update (the prior when edited) [state units].
     sigma : ndarray (n,)
@@ -48,15 +48,19 @@ class NavRecord:
     nees : float
         (x̂ − x)ᵀ P⁻¹ (x̂ − x) of the full state, parameters included [-] (chi2(n)).
     nis : float
-        The range's normalised innovation squared [-] (chi2(1)).
+        The measurement's normalised innovation squared [-] (chi2 of its dimension).
     innovation_m : float
-        z − h(x⁻), the range residual before the update [m].
+        z − h(x⁻) before the update, its first component [m; m/s for Doppler, rad for
+        an image].
     edited : bool
-        Whether the gate refused the range.
+        Whether the gate refused the measurement.
     recovery : str
         "" or what the positive-definiteness recovery did in this update.
     parameter_errors : dict of str to float
         x̂ − truth of each estimated parameter, by state name [its unit].
+    measurement : str, default "range"
+        "range" (the relay's), or the tracking model's name (``dsn_range_<station>``,
+        ``dsn_doppler_<station>``, ``camera``).
     """
 
     t_s: float
@@ -74,6 +78,7 @@ class NavRecord:
     edited: bool
     recovery: str
     parameter_errors: dict
+    measurement: str = "range"
 
 
 @dataclass(frozen=True)

@@ -274,6 +274,61 @@ class OpticalAngles(Observable):
         return -np.vstack([d_lon, d_lat]), np.zeros((2, 3)), []  # d/dr = -d/du
 
 
+class CameraAngles(Observable):
+    """Line of sight to the body's centre as two angles in an inertially pointed camera.
+
+    The camera's boresight e3 is a given inertial direction (where the spacecraft points
+    it: at the body, from its own estimate), e1 and e2 complete a right-handed frame, and
+    z = (atan2(u . e1, u . e3), atan2(u . e2, u . e3)) with u = -r_I, the direction to the
+    body's centre. The same datum as :class:`OpticalAngles`, without its ecliptic
+    longitude, which is singular where the line of sight passes the frame's poles (a
+    polar orbit does twice a revolution).
+
+    Parameters
+    ----------
+    boresight_i : array_like (3,)
+        The camera's boresight, inertial (normalised here; any length > 0).
+    sigma_rad : float, default 25e-6
+        Noise per angle [rad] (seed 001: 25 urad).
+    frame : str, default "inertial"
+        The state's frame.
+    omega_rad_s : float, default 0.0
+        The body's spin rate [rad/s].
+    name : str, default "camera"
+        Name in the records.
+    """
+
+    dim = 2
+    angle_components = (0, 1)
+
+    def __init__(self, boresight_i, sigma_rad=25e-6, frame="inertial", omega_rad_s=0.0,
+                 name="camera"):  # fmt: skip
+        super().__init__(np.full(2, float(sigma_rad)), frame, omega_rad_s, name)
+        e3 = np.asarray(boresight_i, dtype=float).reshape(3)
+        norm = float(np.linalg.norm(e3))
+        if not norm > 0.0:
+            raise ValueError("CameraAngles: the boresight must not be zero")
+        e3 = e3 / norm
+        helper = np.array([0.0, 0.0, 1.0]) if abs(e3[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        e1 = np.cross(helper, e3)
+        e1 /= np.linalg.norm(e1)
+        self.axes = np.vstack([e1, np.cross(e3, e1), e3])
+        """Rows e1, e2, e3 (inertial)."""
+
+    def _h(self, t_s, r_i, v_i, X):
+        c = -r_i @ self.axes.T
+        return np.column_stack([np.arctan2(c[:, 0], c[:, 2]), np.arctan2(c[:, 1], c[:, 2])])
+
+    def _partials(self, t_s, r_i, v_i, x):
+        e1, e2, e3 = self.axes
+        c = -np.asarray(r_i, dtype=float).reshape(3) @ self.axes.T  # r_i of one state (3,)
+        rows = []
+        for e, p in ((e1, c[0]), (e2, c[1])):
+            q = c[2]
+            rows.append(-(q * e - p * e3) / (p * p + q * q))  # d/dr = -d/du
+        return np.vstack(rows), np.zeros((2, 3)), []
+
+
 OBSERVABLES: dict[str, type[Observable]] = {
     "position": PositionObservable,
     "relay_range": RelayRange,
@@ -281,6 +336,7 @@ OBSERVABLES: dict[str, type[Observable]] = {
     "dsn_doppler": DsnDoppler,
     "ddor": Ddor,
     "optical": OpticalAngles,
+    "camera": CameraAngles,
 }
 """Measurement type -> model class, by the names users type."""
 
@@ -305,6 +361,7 @@ def make_observable(kind: str, **kwargs) -> Observable:
 
 __all__ = [
     "OBSERVABLES",
+    "CameraAngles",
     "OpticalAngles",
     "PositionObservable",
     "RelayRange",

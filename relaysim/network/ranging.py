@@ -297,6 +297,10 @@ def simulate_ranging(
         if config.probe_fixes:
             run.env.process(run.probe_estimator(orbiter))
     run.env.run(until=duration_s + 2.0 * config.reply_guard_s)
+    for nav in (navigators or {}).values():
+        finish = getattr(nav, "finish", None)
+        if finish is not None:  # the scheduled tracking after the last range
+            finish(duration_s)
     out = run.out
     out.ranges.sort(key=lambda r: (r.t_rx_s, r.orbiter, r.probe))
     out.fixes.sort(key=lambda f: (f.t_s, f.kind, f.target))

@@ -1,6 +1,7 @@
 """Tables and the figure of a run's navigation filters (navigation.csv, its summary).
 
-``navigation.csv``: one row per processed range (orbiter, probe, epoch): the orbiter's
+``navigation.csv``: one row per processed range (orbiter, probe, epoch) or scheduled
+tracking point (``measurement`` names it, probe empty): the orbiter's
 position and velocity errors against the truth with the filter's 1-sigma, NEES and NIS,
 whether the gate edited the range, and each estimated parameter's estimate, sigma and
 error. ``navigation_summary.csv``: per orbiter and state (or parameter), the final and
@@ -13,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-CORE_COLUMNS = ("t_s", "orbiter", "probe", "position_error_m", "position_sigma_m",
-                "velocity_error_m_s", "velocity_sigma_m_s", "nees", "nis", "edited")  # fmt: skip
+CORE_COLUMNS = ("t_s", "orbiter", "probe", "measurement", "position_error_m",
+                "position_sigma_m", "velocity_error_m_s", "velocity_sigma_m_s", "nees", "nis",
+                "edited")  # fmt: skip
 """The fixed leading columns of navigation.csv."""
 
 SETTLED_SIGMA_FRACTION = 0.1

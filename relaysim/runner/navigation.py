@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..estimation.navigation import NavigationFilter
+from ..estimation.dsn_geometry import DsnGeometry
+from ..estimation.navigation import NavigationFilter, TrackingItem
 from ..output.navigation_tables import (
     filter_vs_fixes,
     navigation_frame,
@@ -46,6 +47,10 @@ def build_navigators(scenario, trajectories: dict, sites) -> dict:
     probes = {s.name: np.asarray(s.r_m, dtype=float) for s in sites}
     rg = scenario.ranging
     offset = getattr(rg, "processing_delay_offset_s", 0.0)
+    tracking = tracking_plan(cfg, scenario.duration_s)
+    geometry = None
+    if cfg.dsn:  # the loader has checked that the Sun's ephemeris is heliocentric
+        geometry = DsnGeometry(cfg.epoch_jd_tdb, ephemeris=scenario.sun.ephemeris)
     return {
         name: NavigationFilter(
             cfg,
@@ -56,9 +61,55 @@ def build_navigators(scenario, trajectories: dict, sites) -> dict:
             probes,
             rg.range_sigma_m,
             true_delay_offset_s=offset,
+            tracking=tracking,
+            dsn_geometry=geometry,
         )  # fmt: skip
         for name, tr in trajectories.items()
     }
+
+
+def _updates(records) -> str:
+    """'620 ranges' or '1161 ranges, 290 DSN points, 3 images'."""
+    n_range = sum(r.measurement == "range" for r in records)
+    n_dsn = sum(r.measurement.startswith("dsn_") for r in records)
+    n_img = sum(r.measurement == "camera" for r in records)
+    parts = [f"{n_range} ranges"]
+    parts += [f"{n_dsn} DSN points"] if n_dsn else []
+    parts += [f"{n_img} images"] if n_img else []
+    return ", ".join(parts)
+
+
+def tracking_plan(cfg, duration_s: float) -> list:
+    """The scheduled DSN points and images of a navigation run, in time order.
+
+    DSN: a pass of ``dsn_pass_h`` from the start of each day, one point every
+    ``dsn_interval_s`` in it (a range and/or a Doppler, as their sigmas say); images
+    every ``optical_interval_s`` from that time on.
+
+    Parameters
+    ----------
+    cfg : NavigationConfig
+        The navigation settings.
+    duration_s : float
+        The run's length [s].
+
+    Returns
+    -------
+    list of TrackingItem
+        Sorted by epoch.
+    """
+    items = []
+    kinds = [k for k, s in (("dsn_range", cfg.dsn_range_sigma_m),
+                            ("dsn_doppler", cfg.dsn_doppler_sigma_m_s)) if s > 0.0]  # fmt: skip
+    if kinds:
+        for t in np.arange(0.0, duration_s + 1e-9, cfg.dsn_interval_s):
+            if (t % 86400.0) < cfg.dsn_pass_h * 3600.0:
+                items += [TrackingItem(float(t), k) for k in kinds]
+    if cfg.optical_sigma_rad > 0.0:
+        items += [TrackingItem(float(t), "camera")
+                  for t in np.arange(cfg.optical_interval_s, duration_s + 1e-9,
+                                     cfg.optical_interval_s)]  # fmt: skip
+    return sorted(items, key=lambda i: i.t_s)
 
 
 def navigation_outputs(state, navigators: dict) -> None:
@@ -93,7 +144,7 @@ def navigation_outputs(state, navigators: dict) -> None:
         state.notes.append(
             f"navigation ({cfg.filter}, {cfg.frame} frame, estimating r, v"
             + "".join(f", {e}" for e in cfg.estimate)
-            + f") of {name!r}: {res.status}; {len(res.records)} ranges, "
+            + f") of {name!r}: {res.status}; {_updates(res.records)}, "
             f"{sum(x.edited for x in res.records)} edited; RMS position error "
             f"{r.filter_rms_position_error_m.iloc[0]:.3g} m against {versus}; observability: "
             f"{res.observability.message if res.observability is not None else 'n/a'}"
@@ -102,4 +153,4 @@ def navigation_outputs(state, navigators: dict) -> None:
         state.figures["navigation"] = plot_navigation(nav)
 
 
-__all__ = ["build_navigators", "navigation_outputs"]
+__all__ = ["build_navigators", "navigation_outputs", "tracking_plan"]

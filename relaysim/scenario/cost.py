@@ -128,6 +128,11 @@ NAVIGATION_S_PER_UPDATE_STATE = 6e-4
 """A navigation filter's cost per range update and per state [s]: 8.3 ms for an EKF of
 18 states (the orbiter and four probes) at Gaspra, 9.5 ms for the UKF (measured,
 navigation-gaspra, 1,161 updates); an upper estimate, linear in the states."""
+
+DSN_S_PER_POINT = 0.033
+"""A DSN point's cost in a navigation filter [s]: the stations' visibility, the light-time
+solutions of the truth's and the filter's values, and the partials (measured at Gaspra:
+290 points of range and Doppler in a day added 9.6 s)."""
 """Estimated network-simulation time beyond which a run is refused [s]."""
 BASE_MEMORY_BYTES = 4e8
 """The interpreter, numpy/scipy/pandas/SimPy and the run's tables [B]: 1,000 probes x 10
@@ -408,7 +413,11 @@ def _navigation_s(sc: Scenario, exchanges: float) -> float:
     extra = {"mu": 1, "probe_positions": 3 * len(sc.probes), "transponder_delay": 1,
              "range_bias": 1}  # fmt: skip
     states = 6 + sum(extra[e] for e in nav.estimate)
-    return exchanges * states * NAVIGATION_S_PER_UPDATE_STATE
+    days = sc.duration_s / 86400.0
+    dsn_points = (nav.dsn_range_sigma_m > 0) + (nav.dsn_doppler_sigma_m_s > 0)
+    dsn = dsn_points * days * nav.dsn_pass_h * 3600.0 / nav.dsn_interval_s
+    images = sc.duration_s / nav.optical_interval_s if nav.optical_sigma_rad > 0 else 0.0
+    return (exchanges + images) * states * NAVIGATION_S_PER_UPDATE_STATE + dsn * DSN_S_PER_POINT
 
 
 def _bytes(n: float) -> str:

@@ -566,6 +566,55 @@ NAVIGATION = {
         (1e-3, 1.0),
         why="alpha above 1 spreads the points beyond sqrt(L) sigma; 1e-3 is seed 002's value",
     ),
+    "dsn_range_sigma_m": Key(
+        "float",
+        0.0,
+        "DSN two-way range of the orbiter, 1-sigma [m] (0: none; needs [sun] a_au)",
+        (0.0, 1e4),
+        why="seed 001 takes 50 m; 10 km would carry nothing at a small body",
+    ),
+    "dsn_doppler_sigma_mm_s": Key(
+        "float",
+        0.0,
+        "DSN two-way Doppler of the orbiter (60-s count), 1-sigma [mm/s] (0: none)",
+        (0.0, 1e3),
+        why="seed 001 takes 0.1 mm/s; 1 m/s is beyond any Doppler link",
+    ),
+    "dsn_interval_s": Key(
+        "float",
+        600.0,
+        "one DSN point (range and/or Doppler) per interval while tracked [s]",
+        (1.0, 86400.0),
+    ),
+    "dsn_pass_h": Key(
+        "float",
+        8.0,
+        "hours of DSN tracking a day from the start of each day (24: continuous); each "
+        "point from the first of Goldstone, Canberra, Madrid above 10 deg",
+        (0.0, 24.0),
+        open_lo=True,
+    ),
+    "epoch_jd_tdb": Key(
+        "float",
+        2460000.5,
+        "Julian date (TDB) of t = 0, for Earth's position and rotation (DSN)",
+        (2415020.5, 2488070.5),
+        why="1900 to 2100, the span of erfa.epv00",
+    ),
+    "optical_sigma_urad": Key(
+        "float",
+        0.0,
+        "optical line-of-sight angles to the body's centre, 1-sigma per angle [urad] "
+        "(0: none); the camera points along the filter's estimate",
+        (0.0, 1e5),
+        why="seed 001 takes 25 urad; 0.1 rad would carry nothing",
+    ),
+    "optical_interval_h": Key(
+        "float",
+        7.0,
+        "time between images [h] (seed 001: 7 h)",
+        (1e-3, 1e3),
+    ),
 }
 
 TABLES: dict[str, dict[str, Key]] = {

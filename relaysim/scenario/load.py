@@ -196,6 +196,13 @@ def _build(raw: dict, source: str, problems: Problems) -> Scenario | None:
     _check_delay_offset(raw, rg, problems)
     navigation = _navigation(raw, tables["navigation"], top["seed"], problems)
     sun = _sun(raw, tables, problems)
+    if navigation is not None and navigation.dsn and (sun is None or sun.ephemeris.fixed_m):
+        key = "dsn_range_sigma_m" if navigation.dsn_range_sigma_m > 0 else "dsn_doppler_sigma_mm_s"
+        problems.add(
+            f"navigation.{key}",
+            "DSN tracking needs Earth's position relative to the body: give the body's "
+            "heliocentric orbit, [sun] a_au (not distance_km)",
+        )
     if tables["output"]["format"] == "parquet" and not parquet_available():
         problems.add(
             "output.format",
@@ -266,6 +273,13 @@ def _navigation(raw, nv, seed, problems: Problems) -> NavigationConfig | None:
         ekf_iterations=nv["ekf_iterations"],
         ekf_second_order=nv["ekf_second_order"],
         ukf_alpha=nv["ukf_alpha"],
+        dsn_range_sigma_m=nv["dsn_range_sigma_m"],
+        dsn_doppler_sigma_m_s=nv["dsn_doppler_sigma_mm_s"] * 1e-3,
+        dsn_interval_s=nv["dsn_interval_s"],
+        dsn_pass_h=nv["dsn_pass_h"],
+        epoch_jd_tdb=nv["epoch_jd_tdb"],
+        optical_sigma_rad=nv["optical_sigma_urad"] * 1e-6,
+        optical_interval_s=nv["optical_interval_h"] * 3600.0,
         seed=seed,
     )
 
