@@ -257,7 +257,7 @@ def test_registry_and_validation():
     }
     assert make_observable("optical", sigma_rad=1e-5).sigma[0] == 1e-5
     assert make_observable("camera", boresight_i=[1.0, 0.0, 0.0]).sigma[0] == 25e-6
-    with pytest.raises(UnknownNameError, match="valid: ddor, dsn_doppler"):
+    with pytest.raises(UnknownNameError, match="valid: camera, ddor, dsn_doppler"):
         make_observable("lidar")
     with pytest.raises(ValueError, match="exactly one of probe_b_m, probe_index"):
         RelayRange()
