@@ -146,7 +146,10 @@ def cmd_sweep(args) -> int:
     res = run_sweep(
         points,
         functools.partial(
-            sweep_point, text, str(args.scenario), sets,
+            sweep_point,
+            text,
+            str(args.scenario),
+            sets,
             series_dir=None if series is None else str(series),
         ),  # fmt: skip
         out / "sweep.csv",

@@ -21,12 +21,15 @@ elif os.environ.get("HYPOTHESIS_PROFILE"):
 
 @pytest.fixture(scope="session")
 def paper(tmp_path_factory):
-    """The output directory of one `relaysim reproduce` over the bundled scenarios."""
+    """The output directory of one `relaysim reproduce --only 003,000` over the bundled
+    scenarios (seeds 002 and 001 have their own reduced tests; their full runs take
+    minutes)."""
     from relaysim.cli import main
 
     out = tmp_path_factory.mktemp("paper")
     scenarios = Path(__file__).resolve().parents[1] / "scenarios"
-    rc = main(["reproduce", "--out", str(out), "--scenarios", str(scenarios), "--quiet"])
+    rc = main(["reproduce", "--out", str(out), "--scenarios", str(scenarios), "--quiet",
+               "--only", "003,000"])  # fmt: skip
     assert rc == 0
     return out
 
