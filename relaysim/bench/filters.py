@@ -164,8 +164,8 @@ def navigation_cost(scenario_path: str, days: float = 1.0) -> dict:
     Returns
     -------
     dict
-        Ranges, the wall time of both runs [s], their ratio (issue 14's target: < 2) and
-        the filter's time per range [ms].
+        The filter and its number of states, ranges, the wall time of both runs [s],
+        their ratio (issue 14's target: < 2) and the filter's time per range [ms].
     """
     import dataclasses
 
@@ -181,7 +181,9 @@ def navigation_cost(scenario_path: str, days: float = 1.0) -> dict:
     nav = run_scenario(sc, plots=False)
     t_nav = time.perf_counter() - t
     n = len(nav.tables["navigation"])
-    return {"ranges": n, "without_navigation_s": t_plain, "with_navigation_s": t_nav,
+    states = 6 + sum(c.endswith("_sigma") for c in nav.tables["navigation"].columns)
+    return {"filter": sc.navigation.filter, "states": states,
+            "ranges": n, "without_navigation_s": t_plain, "with_navigation_s": t_nav,
             "ratio": t_nav / t_plain, "target_ratio": 2.0,
             "filter_ms_per_range": 1e3 * (t_nav - t_plain) / max(n, 1),
             "ranges_without": len(plain.tables["ranges"])}  # fmt: skip

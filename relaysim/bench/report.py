@@ -354,9 +354,9 @@ def _filters(sdir: Path, progress) -> list[str]:
         ),
         _section(
             "Navigation in a run: scenarios/navigation-gaspra.toml over one day (ranges every "
-            "60 s, the iterated EKF on the orbiter and four probes' positions, 18 states) "
-            "beside the same run without its [navigation] table (issue 14's target: ratio "
-            "under 2); the network's outputs are the same either way",
+            "60 s; its filter on the orbiter and the four probes' positions, the states "
+            "column) beside the same run without its [navigation] table (issue 14's target: "
+            "ratio under 2); the network's outputs are the same either way",
             pd.DataFrame([navigation_cost(str(sdir / "navigation-gaspra.toml"))]),
         ),
     ]
