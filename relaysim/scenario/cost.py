@@ -125,9 +125,10 @@ MAX_RELAY_S = 600.0
 MAX_NETWORK_S = 3600.0
 MAX_NAVIGATION_S = 3600.0
 NAVIGATION_S_PER_UPDATE_STATE = 6e-4
-"""A navigation filter's cost per range update and per state [s]: 8.3 ms for an EKF of
-18 states (the orbiter and four probes) at Gaspra, 9.5 ms for the UKF (measured,
-navigation-gaspra, 1,161 updates); an upper estimate, linear in the states."""
+"""A navigation filter's cost per range update and per state [s]: an upper estimate,
+linear in the states, from the numpy path (8.3 ms for an EKF of 18 states at Gaspra,
+9.5 ms for the UKF; navigation-gaspra, 1,161 updates). A point-mass or c20c22 field takes
+the compiled kernels (physics/degree2_kernel.py): 1.4 ms for the UKF there."""
 
 DSN_S_PER_POINT = 0.033
 """A DSN point's cost in a navigation filter [s]: the stations' visibility, the light-time
