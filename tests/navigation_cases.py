@@ -58,6 +58,7 @@ time_tag = "midpoint"
 matrix = false
 """
 
+
 def run(sc):
     res = run_scenario(sc, plots=False)
     assert res.trajectories["relay"].status == "ok"
@@ -89,7 +90,6 @@ def make_filter(sc, res, t0_s=None, probes=None, delay_s=0.0, bias_m=0.0, **opti
 
 def column(out, name):
     return np.array([getattr(r, name) for r in out.records])
-
 
 
 def probe_errors(rec):
