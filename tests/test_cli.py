@@ -1,5 +1,6 @@
 """End to end from the command line: every bundled scenario runs; outputs keep the contract."""
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -66,10 +67,10 @@ def test_every_bundled_scenario_runs_to_completion(path, tmp_path):
     assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
     assert (out / "summary.md").exists()
     contract = dict(CONTRACT)
-    text = path.read_text()
-    if "[ranging]" in text:
+    tables = tomllib.loads(path.read_text())  # the tables, not words in the comments
+    if "ranging" in tables:
         contract.update(RANGING_CONTRACT)
-    if "matrix = false" in text:
+    if tables.get("relay", {}).get("matrix", True) is False:
         contract.pop("network.csv")
     for name, cols in contract.items():
         df = pd.read_csv(out / name)
@@ -77,7 +78,7 @@ def test_every_bundled_scenario_runs_to_completion(path, tmp_path):
         assert not missing, f"{name} lacks {missing}"
     orbit = pd.read_csv(out / "orbit.csv")
     assert (orbit.status == "ok").all()
-    if "[sun]" in text:  # not conserved with the Sun's forces: no value to check
+    if "sun" in tables:  # not conserved with the Sun's forces: no value to check
         assert orbit.jacobi_rel_drift.isna().all()
     else:
         assert (orbit.jacobi_rel_drift < 1e-6).all()
