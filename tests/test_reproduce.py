@@ -1,9 +1,10 @@
 """`relaysim reproduce` end to end: every experiment's table exists, names its scenario and
 carries the paper's numbers beside ours; the paper's own arithmetic checks out.
 
-Seeds 003 and 000 only (``--only 003,000``, about 40 s on two cores): seeds 002 and 001 take
-minutes and are tested by test_seed002_reproduction.py and test_seed001_reproduction.py, their
-wiring by test_reproduce_seeds.py.
+Seeds 003 and 000 only: the session's ``paper`` fixture (tests/conftest.py, shared with
+test_golden.py) runs ``reproduce --only 003,000`` once, about 50 s on two cores. Seeds 002 and
+001 take minutes and are tested by test_seed002_reproduction.py and
+test_seed001_reproduction.py, their wiring by test_reproduce_seeds.py.
 """
 
 import json
@@ -30,18 +31,6 @@ TABLES = {  # file -> a column of ours that must exist
     "tempel2_ensemble_members.csv": "visible_fraction",
     "relay_loss_whatif.csv": "t_acq_fit_s",
 }
-
-
-@pytest.fixture(scope="module")
-def paper(tmp_path_factory):
-    """The output directory of one `relaysim reproduce --only 003,000` (this module's)."""
-    from relaysim.cli import main
-
-    out = tmp_path_factory.mktemp("paper")
-    rc = main(["reproduce", "--out", str(out), "--scenarios", str(ROOT / "scenarios"),
-               "--only", "003", "--only", "000", "--quiet"])  # fmt: skip
-    assert rc == 0
-    return out
 
 
 def test_the_index_has_a_section_per_seed_and_names_the_seeds_it_covers(paper):
