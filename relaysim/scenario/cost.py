@@ -407,10 +407,15 @@ def _estimate_one(sc: Scenario) -> CostEstimate:
 
 
 def _navigation_s(sc: Scenario, exchanges: float) -> float:
-    """The navigation filters' time: one update per range, linear in the states."""
+    """The navigation filters' time: the ranges' and images' updates and the DSN points."""
+    return sum(_navigation_parts(sc, exchanges))
+
+
+def _navigation_parts(sc: Scenario, exchanges: float) -> tuple[float, float]:
+    """(the ranges' and images' updates, linear in the states; the DSN points) [s]."""
     nav = sc.navigation
     if nav is None:
-        return 0.0
+        return 0.0, 0.0
     extra = {"mu": 1, "probe_positions": 3 * len(sc.probes), "transponder_delay": 1,
              "range_bias": 1}  # fmt: skip
     states = 6 + sum(extra[e] for e in nav.estimate)
@@ -418,7 +423,7 @@ def _navigation_s(sc: Scenario, exchanges: float) -> float:
     dsn_points = (nav.dsn_range_sigma_m > 0) + (nav.dsn_doppler_sigma_m_s > 0)
     dsn = dsn_points * days * nav.dsn_pass_h * 3600.0 / nav.dsn_interval_s
     images = sc.duration_s / nav.optical_interval_s if nav.optical_sigma_rad > 0 else 0.0
-    return (exchanges + images) * states * NAVIGATION_S_PER_UPDATE_STATE + dsn * DSN_S_PER_POINT
+    return (exchanges + images) * states * NAVIGATION_S_PER_UPDATE_STATE, dsn * DSN_S_PER_POINT
 
 
 def _bytes(n: float) -> str:
@@ -477,6 +482,13 @@ def cost_problems(sc: Scenario, est: CostEstimate | None = None) -> list[tuple[s
     mem_key, mem_hint = _memory_culprit(sc, est)
     step_key = "propagation.sample_step_s" if sc.propagation.sample_step_s else dur
     fluid = 'use fidelity "fluid"'
+    updates_s, dsn_s = _navigation_parts(sc, est.ranging_exchanges)
+    nav_culprit = (
+        ("navigation.dsn_interval_s", f"raise navigation.dsn_interval_s or shorten {dur}")
+        if dsn_s > updates_s
+        else ("ranging.interval_s", f"raise ranging.interval_s, estimate fewer states or "
+              f"shorten {dur}")
+    )  # fmt: skip
     checks = [  # (estimate, limit, unit, key, what to change)
         (est.integrator_steps, MAX_INTEGRATOR_STEPS, "integrator steps", dur,
          f"shorten {dur}{rtol_hint}"),
@@ -498,8 +510,7 @@ def cost_problems(sc: Scenario, est: CostEstimate | None = None) -> list[tuple[s
          f"set relay.matrix = false, use fewer probes or shorten {dur}"),
         (est.ranging_exchanges, MAX_RANGING_EXCHANGES, "ranging exchanges",
          "ranging.interval_s", f"raise ranging.interval_s or shorten {dur}"),
-        (est.navigation_s, MAX_NAVIGATION_S, "s of navigation filtering", "ranging.interval_s",
-         f"raise ranging.interval_s, estimate fewer states or shorten {dur}"),
+        (est.navigation_s, MAX_NAVIGATION_S, "s of navigation filtering", *nav_culprit),
         (float(est.site_pairs), MAX_SITE_PAIRS, "site pairs", "probes", "use fewer probes"),
     ]  # fmt: skip
     out = []
