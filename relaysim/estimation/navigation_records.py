@@ -7,9 +7,9 @@ to the a-priori epoch t0,
 
     J = Σ Φ(t_k, t0)ᵀ H_kᵀ R⁻¹ H_k Φ(t_k, t0),
 
-with the legs' Φ taken along the filter's own estimate (:class:`LegRecorder`, around
-the filter's propagator) and H_k at the prior of each update, reported without and with
-the a priori (:func:`observability_report`). The process noise is left out of J: it
+with Φ and H_k along one trajectory, the filter's final estimate carried back to t0
+(:meth:`relaysim.estimation.navigation.NavigationFilter.information`), reported without
+and with the a priori (:func:`observability_report`). The process noise is left out of J: it
 is the information of the ranges through deterministic dynamics.
 """
 
@@ -186,65 +186,6 @@ class NavigationResult:
     n_recovered: int
 
 
-class LegRecorder:
-    """A propagator that forwards to another and composes Φ(t, t0) of the filter's legs.
-
-    The EKF's own ``propagate`` calls give Φ along its estimate; for the UKF's
-    ``propagate_points`` the leg's Φ is integrated alongside from the first sigma point,
-    which is the mean (:func:`relaysim.estimation.ukf.sigma_points`).
-
-    Parameters
-    ----------
-    inner : Propagator
-        The filter's dynamics (e.g. a DynamicsPropagator).
-    """
-
-    def __init__(self, inner):
-        self.inner = inner
-        self.n = inner.n
-        self.phi_total = np.eye(self.n)
-        """Φ(t, t0): the product of the legs so far."""
-
-    def propagate(self, t0_s: float, t1_s: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Forward to the inner propagator and compose the leg's Φ.
-
-        Parameters
-        ----------
-        t0_s, t1_s : float
-            Start and end [s].
-        x : ndarray (n,)
-            State at t0.
-
-        Returns
-        -------
-        x1 : ndarray (n,)
-            State at t1.
-        phi : ndarray (n, n)
-            The leg's state-transition matrix.
-        """
-        x1, phi = self.inner.propagate(t0_s, t1_s, x)
-        self.phi_total = phi @ self.phi_total
-        return x1, phi
-
-    def propagate_points(self, t0_s: float, t1_s: float, points: np.ndarray) -> np.ndarray:
-        """Forward to the inner propagator; Φ of the leg from the mean (row 0).
-
-        Parameters
-        ----------
-        t0_s, t1_s : float
-            Start and end [s].
-        points : ndarray (k, n)
-            Sigma points at t0, the mean first.
-
-        Returns
-        -------
-        ndarray (k, n)
-            The points at t1.
-        """
-        self.propagate(t0_s, t1_s, np.asarray(points)[0])
-        return self.inner.propagate_points(t0_s, t1_s, points)
-
-
 def observability_report(information, p_apriori, names) -> ObservabilityReport:
     """The Cramér-Rao bound of J without and with the a priori, and its weak directions.
 
@@ -297,7 +238,6 @@ def observability_report(information, p_apriori, names) -> ObservabilityReport:
 
 
 __all__ = [
-    "LegRecorder",
     "NavRecord",
     "NavigationResult",
     "ObservabilityReport",
