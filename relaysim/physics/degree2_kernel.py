@@ -1,4 +1,4 @@
-"""Compiled right-hand sides for the filters in a degree-2 field (numba, the ``fast`` extra).
+"""Compiled integrators for a lone degree-2 field (numba, the ``fast`` extra).
 
 A filter's propagation calls its right-hand side tens of thousands of times a day on a
 handful of states: a UKF's 2L + 1 sigma points stacked in one ODE, or an EKF's state with
@@ -11,7 +11,10 @@ rotating frame's Coriolis and centrifugal terms, term for term, in compiled loop
 - :func:`stm_derivative`: the state with its variational equations, z = [y, vec Phi]
   (6 + 36), Phi' = A Phi with A = [[0, I], [G + w^2 diag(1, 1, 0), -2 [w x]]];
 - :func:`integrate`: DOP853 over a filter's leg on either, without scipy's per-call
-  cost.
+  cost;
+- :func:`trajectory`: a whole orbit by scipy's dop853 (``propagation.method = "dop853"``)
+  step for step, every node kept, for ``propagate`` (30x faster: no Python call per
+  stage; the same nodes bit for bit, tests/test_propagate_compiled.py).
 
 :func:`compiled` returns them compiled, or None without numba (the callers keep their
 numpy paths; the results agree to rounding, tests/test_degree2_kernel.py).
@@ -241,10 +244,217 @@ def integrate(kind, z0, t0, t1, rtol, atol, h0, mu, k20, k22, w, a, b, c, e3, e5
     return y, nfev, 0
 
 
+def _rhs_into(y, out, mu, k20, k22, w, g):
+    """y' of one state (6,) into out (6,), as ``Dynamics.rhs`` forms it, term for term
+    (a point mass by ``PointMass.acceleration_xyz``'s formula, -mu r / (r^2 |r|))."""
+    if k20 == 0.0 and k22 == 0.0:
+        r2 = y[0] * y[0] + y[1] * y[1] + y[2] * y[2]
+        kk = -mu / (r2 * math.sqrt(r2))
+        ax, ay, az = kk * y[0], kk * y[1], kk * y[2]
+    else:
+        ax, ay, az = _acc(y[0], y[1], y[2], mu, k20, k22, False, g)
+    out[0], out[1], out[2] = y[3], y[4], y[5]
+    out[3] = ax + 2.0 * w * y[4] + w * w * y[0]
+    out[4] = ay - 2.0 * w * y[3] + w * w * y[1]
+    out[5] = az
+
+
+def _stage(y, k, a, st, h, out):
+    """out = y + h (sum_j a[st, j] k[j]) over j < st, left to right (Hairer's order; a
+    zero coefficient adds an exact zero); the first stage as he writes it, y + h a21 k1."""
+    if st == 1:
+        for i in range(6):
+            out[i] = y[i] + h * a[1, 0] * k[0, i]
+        return
+    for i in range(6):
+        acc = 0.0
+        for j in range(st):
+            acc += a[st, j] * k[j, i]
+        out[i] = y[i] + h * acc
+
+
+def trajectory(y0, t_end, rtol, atol, mu, k20, k22, w, inv_axes2, r_esc2, a, b, e5):
+    """Hairer's DOP853 (``dop853.f`` as ``scipy.integrate.ode`` runs it), every accepted
+    step recorded, stopped at the first step inside the ellipsoid or beyond the escape
+    sphere; compiled.
+
+    The same algorithm step for step: Hairer's initial step (``hinit``), his error
+    estimate (the 5th- and 3rd-order norms, scalar tolerances) and step rule with
+    scipy's parameters (safety 0.9, 0.3 <= h_new / h <= 6, beta 0, h_max the whole
+    span), the last step stretched to the end when within 1 % of it, the stiffness
+    test every 1,000 accepted steps. The right-hand side is :func:`_rhs_into`.
+
+    Parameters
+    ----------
+    y0 : ndarray (6,)
+        Initial state, rotating frame [m, m/s].
+    t_end : float
+        End time [s] (> 0); the start is 0.
+    rtol, atol : float
+        Scalar tolerances.
+    mu, k20, k22, w : float
+        The field's constants and the frame's spin (as :func:`derivative_points`).
+    inv_axes2 : ndarray (3,)
+        1 / a^2, 1 / b^2, 1 / c^2 of the ellipsoid [1/m^2] (the impact test).
+    r_esc2 : float
+        The escape sphere's radius squared [m^2].
+    a, b, e5 : ndarray
+        DOP853's tableau as :func:`tableau` gives it (12 x 12, 12, 13).
+
+    Returns
+    -------
+    t : ndarray (n,)
+        The nodes [s]: 0, then every accepted step.
+    y : ndarray (n, 6)
+        The states at the nodes.
+    nfev : int
+        Right-hand-side evaluations.
+    status : int
+        1: t_end reached or an event; -3: the step fell below 10 roundings of t (Hairer's
+        IDID -3); -4: the problem looks stiff (IDID -4).
+    event : int
+        0 none, 1 impact (the last node inside the ellipsoid), 2 escape (beyond the
+        sphere).
+    """
+    bhh1 = 0.244094488188976377952755905512
+    bhh2 = 0.733846688281611857341361741547
+    bhh3 = 0.220588235294117647058823529412e-1
+    uround = 2.220446049250313e-16  # scipy's C translation; Hairer's Fortran 2.3e-16
+    safe, facc1, facc2, expo1 = 0.9, 1.0 / 0.3, 1.0 / 6.0, 1.0 / 8.0
+    n = 6
+    cap = 1024
+    ts = np.empty(cap)
+    ys = np.empty((cap, 6))
+    ts[0] = 0.0
+    ys[0] = y0
+    m = 1
+    g = np.empty((3, 3))
+    k = np.empty((12, 6))
+    y = y0.copy()
+    y1 = np.empty(6)
+    k5 = np.empty(6)
+    f_new = np.empty(6)
+    _rhs1(y, k[0], mu, k20, k22, w, g)
+    nfev = 1
+    x = 0.0
+    hmax = t_end
+    # hinit: h such that h^8 max(|f0|, |f'|) = 0.01 in the error norm
+    dnf = 0.0
+    dny = 0.0
+    for i in range(n):
+        sk = atol + rtol * abs(y[i])
+        dnf += (k[0, i] / sk) ** 2
+        dny += (y[i] / sk) ** 2
+    h = 1.0e-6 if (dnf <= 1.0e-10 or dny <= 1.0e-10) else math.sqrt(dny / dnf) * 0.01
+    h = min(h, hmax)
+    for i in range(n):
+        y1[i] = y[i] + h * k[0, i]
+    _rhs1(y1, f_new, mu, k20, k22, w, g)
+    nfev += 1
+    der2 = 0.0
+    for i in range(n):
+        sk = atol + rtol * abs(y[i])
+        der2 += ((f_new[i] - k[0, i]) / sk) ** 2
+    der2 = math.sqrt(der2) / h
+    der12 = max(abs(der2), math.sqrt(dnf))
+    h1 = max(1.0e-6, abs(h) * 1.0e-3) if der12 <= 1.0e-15 else (0.01 / der12) ** (1.0 / 8.0)
+    h = min(100.0 * abs(h), h1, hmax)
+    reject = False  # beta = 0: no Lund stabilisation (facold unused)
+    last = False
+    naccpt = 0
+    iasti = 0
+    nonsti = 0
+    while True:
+        if 0.1 * abs(h) <= abs(x) * uround:
+            return ts[:m].copy(), ys[:m].copy(), nfev, -3, 0
+        if x + 1.01 * h - t_end > 0.0:
+            h = t_end - x
+            last = True
+        for st in range(1, 12):
+            _stage1(y, k, a, st, h, y1)
+            _rhs1(y1, k[st], mu, k20, k22, w, g)
+        nfev += 11
+        xph = x + h
+        err = 0.0
+        err2 = 0.0
+        for i in range(n):
+            inc = 0.0
+            for j in range(12):
+                inc += b[j] * k[j, i]
+            k5[i] = y[i] + h * inc
+            sk = atol + rtol * max(abs(y[i]), abs(k5[i]))
+            e = inc - bhh1 * k[0, i] - bhh2 * k[8, i] - bhh3 * k[11, i]
+            err2 += (e / sk) ** 2
+            e = 0.0
+            for j in range(12):
+                e += e5[j] * k[j, i]
+            err += (e / sk) ** 2
+        deno = err + 0.01 * err2
+        if deno <= 0.0:
+            deno = 1.0
+        err = abs(h) * err * math.sqrt(1.0 / (n * deno))
+        fac11 = err**expo1
+        fac = max(facc2, min(facc1, fac11 / safe))
+        hnew = h / fac
+        if err <= 1.0:
+            naccpt += 1
+            _rhs1(k5, f_new, mu, k20, k22, w, g)
+            nfev += 1
+            if naccpt % 1000 == 0 or iasti > 0:  # Hairer's stiffness test
+                stnum = 0.0
+                stden = 0.0
+                for i in range(n):
+                    stnum += (f_new[i] - k[11, i]) ** 2
+                    stden += (k5[i] - y1[i]) ** 2
+                if stden > 0.0 and h * math.sqrt(stnum / stden) > 6.1:
+                    nonsti = 0
+                    iasti += 1
+                    if iasti == 15:
+                        return ts[:m].copy(), ys[:m].copy(), nfev, -4, 0
+                else:
+                    nonsti += 1
+                    if nonsti == 6:
+                        iasti = 0
+            for i in range(n):
+                k[0, i] = f_new[i]
+                y[i] = k5[i]
+            x = xph
+            if m == cap:
+                cap *= 2
+                t_more = np.empty(cap)
+                y_more = np.empty((cap, 6))
+                t_more[:m] = ts[:m]
+                y_more[:m] = ys[:m]
+                ts, ys = t_more, y_more
+            ts[m] = x
+            ys[m] = y
+            m += 1
+            s = y[0] * y[0] * inv_axes2[0] + y[1] * y[1] * inv_axes2[1]
+            if s + y[2] * y[2] * inv_axes2[2] - 1.0 <= 0.0:
+                return ts[:m].copy(), ys[:m].copy(), nfev, 1, 1
+            if y[0] * y[0] + y[1] * y[1] + y[2] * y[2] - r_esc2 >= 0.0:
+                return ts[:m].copy(), ys[:m].copy(), nfev, 1, 2
+            if last:
+                return ts[:m].copy(), ys[:m].copy(), nfev, 1, 0
+            if abs(hnew) > hmax:
+                hnew = hmax
+            if reject:
+                hnew = min(abs(hnew), abs(h))
+            reject = False
+        else:
+            hnew = h / facc1  # scipy 1.17's C translation; Hairer: min(facc1, fac11/safe)
+            reject = True
+            last = False
+        h = hnew
+
+
 _acc = _acc_grad
 _deriv = derivative_points
 _stm = stm_derivative
+_rhs1 = _rhs_into
+_stage1 = _stage
 _COMPILED: list = []
+_TRAJECTORY: list = []
 
 
 def compiled():
@@ -268,6 +478,25 @@ def compiled():
     return _COMPILED[0]
 
 
+def compiled_trajectory():
+    """:func:`trajectory` compiled by numba (cached), or None without numba.
+
+    Returns
+    -------
+    callable or None
+        The compiled kernel.
+    """
+    global _rhs1, _stage1
+    if not _TRAJECTORY:
+        if compiled() is None:  # binds _acc to its compiled form first
+            _TRAJECTORY.append(None)
+        else:
+            _rhs1 = compile_or_none(_rhs_into, __file__)
+            _stage1 = compile_or_none(_stage, __file__)
+            _TRAJECTORY.append(compile_or_none(trajectory, __file__))
+    return _TRAJECTORY[0]
+
+
 def tableau():
     """DOP853's coefficients as scipy holds them: (a 12 x 12, b 12, c 12, e3 13, e5 13).
 
@@ -284,4 +513,12 @@ def tableau():
     )
 
 
-__all__ = ["compiled", "derivative_points", "integrate", "stm_derivative", "tableau"]
+__all__ = [
+    "compiled",
+    "compiled_trajectory",
+    "derivative_points",
+    "integrate",
+    "stm_derivative",
+    "tableau",
+    "trajectory",
+]

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.integrate import ode, solve_ivp
 from scipy.optimize import brentq
 
+from . import degree2_kernel
 from .body import Ellipsoid
 from .dynamics import Dynamics
 from .forces import GravityForce
@@ -310,8 +311,13 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
 
     The events are monitored at each step (``solout`` stops the run at the first step
     that crosses one) and then root-found on the interpolant to 1 µs. Several times
-    faster than scipy's Python DOP853 for the same steps (its per-step overhead).
+    faster than scipy's Python DOP853 for the same steps (its per-step overhead). A lone
+    point-mass or c20c22 field in the rotating frame takes the same steps compiled
+    (:func:`_compiled_steps`), another ~30x faster.
     """
+    stepped = _compiled_steps(p, y0, t_end, settings)
+    if stepped is not None:
+        return _finish(p, *stepped)
     ts, ys = [0.0], [y0.copy()]
     hit = {}
 
@@ -335,11 +341,44 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
     r.set_solout(solout)
     r.set_initial_value(y0, 0.0)
     r.integrate(t_end)
+    code = r.get_return_code()
     failed = not r.successful() and "event" not in hit
-    t = np.array(ts)
-    y = np.array(ys)
+    msg = f"scipy ode/dop853 return code {code}" if failed else ""
+    return _finish(p, np.array(ts), np.array(ys), p.nfev, hit.get("event"), failed, msg)
+
+
+def _compiled_steps(p: _Problem, y0, t_end, settings):
+    """The Fortran DOP853's steps by the compiled :func:`.degree2_kernel.trajectory`:
+    (t, y, nfev, event, failed, message), or None when it does not apply (not one
+    time-independent degree-2 field in the rotating frame, a polyhedron's surface, no
+    numba). The same algorithm with the same right-hand side: the same nodes to rounding
+    (tests/test_propagate.py), without a Python call per stage."""
+    c = p.dynamics.degree2
+    if c is None or p.spin or p.mesh is not None or not t_end > 0.0:
+        return None
+    kernel = degree2_kernel.compiled_trajectory()
+    if kernel is None:
+        return None
+    if not _TABLEAU:
+        a, b, _, _, e5 = degree2_kernel.tableau()
+        _TABLEAU.extend((a, b, e5))
+    atol = float(np.min(_atol(p.body, settings)))
+    t, y, nfev, code, kind = kernel(
+        np.ascontiguousarray(y0, dtype=float), float(t_end), float(settings.rtol), atol, *c,
+        np.ascontiguousarray(p.inv_axes2, dtype=float), float(p.r_esc2), *_TABLEAU,
+    )  # fmt: skip
+    event = {0: None, 1: "impact", 2: "escape"}[int(kind)]
+    failed = code < 0
+    return t, y, int(nfev), event, failed, f"compiled dop853 return code {code}" if failed else ""
+
+
+_TABLEAU: list = []
+
+
+def _finish(p: _Problem, t, y, nfev, event, failed, msg) -> _Integration:
+    """Nodes to an integration: the quintic Hermite interpolant on them with exact
+    accelerations; a terminal event root-found on it to 1 µs, the last node moved there."""
     interp = QuinticHermite(t, y, p.accelerations(t, y))
-    event = hit.get("event")
     t_event = None
     if event:
         fn = p.impact if event == "impact" else p.escape
@@ -347,8 +386,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
         y_end = interp(np.array([t_event]))
         t, y = np.append(t[:-1], t_event), np.vstack([y[:-1], y_end])
         interp = QuinticHermite(t, y, p.accelerations(t, y))
-    msg = f"scipy ode/dop853 return code {r.get_return_code()}" if failed else ""
-    return _Integration(t, y, interp, p.nfev, event, t_event, failed, msg)
+    return _Integration(t, y, interp, nfev, event, t_event, failed, msg)
 
 
 def _integrate_solve_ivp(p: _Problem, y0, t_end, settings) -> _Integration:

@@ -35,7 +35,8 @@ Calibration (this repository's bundled scenarios, rtol 1e-11, Hairer DOP853):
   by pair, about 2 µs per (pair, window of the two probes, orbiter): 552 pairs at Gaspra
   with 4 orbiters took 7.5 s for about 3.6e6 of them. Each source's first deliveries are
   one Dijkstra on the contact graph.
-- Time: a ``c20c22`` step costs about 20 µs (13 evaluations of ~1 µs plus overhead),
+- Time: a ``c20c22`` step costs about 20 µs (13 evaluations of ~1 µs plus overhead;
+  1 µs compiled, :data:`COMPILED_STEP_S`),
   an ``ellipsoid`` step about 1.3 ms (Carlson integrals, ~95 µs per evaluation); a
   ranging exchange with its fixes about 0.4 ms.
 
@@ -69,6 +70,10 @@ FEV_PER_STEP = {"dop853": 13.0, "dop853-dense": 16.5}
 """Right-hand-side evaluations per step, by integrator."""
 STEP_OVERHEAD_S = {"dop853": 10e-6, "dop853-dense": 90e-6}
 """Integrator bookkeeping per step [s], by integrator."""
+COMPILED_STEP_S = 3e-6
+"""A ``dop853`` step of a lone ``point`` or ``c20c22`` field in the rotating frame with
+numba, whole (the compiled DOP853 of physics/degree2_kernel.py, the nodes' accelerations
+and interpolant after it): measured 1.0 us at Tempel 2 (71,779 steps in 75 ms)."""
 FEV_COST_S = {"point": 0.5e-6, "c20c22": 1.2e-6, "ellipsoid": 120e-6}
 """One gravity evaluation [s], by gravity model (unknown models: the slowest)."""
 HARMONICS_FEV_S_PER_TERM = (2e-8, 3e-6)
@@ -346,11 +351,22 @@ def estimate_cost(sc: Scenario) -> CostEstimate:
     })  # fmt: skip
 
 
+def _compiled_steps(sc: Scenario) -> bool:
+    """Whether ``propagate`` takes the compiled DOP853 (a lone point-mass or c20c22 field in
+    the rotating frame, ``dop853``, numba installed)."""
+    lone = sc.field is None and sc.gravity in ("point", "c20c22")
+    no_sun = sc.sun is None or not sc.sun.forces(sc.body)
+    rotating = sc.propagation.method == "dop853" and sc.propagation.frame == "rotating"
+    return lone and no_sun and rotating and numba_available()
+
+
 def _estimate_one(sc: Scenario) -> CostEstimate:
     d, spin = sc.duration_s, sc.body.spin_period_s
     method, n_probes = sc.propagation.method, len(sc.probes)
     step_cost = STEP_OVERHEAD_S.get(method, max(STEP_OVERHEAD_S.values()))
     step_cost += FEV_PER_STEP.get(method, 20.0) * fev_cost_s(sc)
+    if _compiled_steps(sc):
+        step_cost = COMPILED_STEP_S
     samples = statistics_samples(sc)
     steps = windows = 0.0
     transient = 0.0  # the largest memory used by one orbiter's sampling or windows
