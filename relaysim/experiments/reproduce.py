@@ -325,12 +325,13 @@ def _seeds_003_000(rep, scenarios_dir, workers, n_runs, progress, ensemble_membe
     runs: dict[str, dict[str, pd.DataFrame]] = {}
     ranging = None
     with ProcessPoolExecutor(max_workers=workers) as pool:
+        # the longest tasks first (3-6 s each), so that no worker idles at the end
+        site_fits = [pool.submit(fit_scenario, p) for p in paths]  # sites fitted to Table 2
         futures = [pool.submit(_run_one, p, str(out_dir)) for p in paths]
         regression = submit_regression(pool, paths) if do003 else []  # fixed sites, 100 orbits
         ensemble = (
             submit_ensemble(pool, str(sdir / "tempel2.toml"), ensemble_members) if do003 else []
         )
-        site_fits = [pool.submit(fit_scenario, p) for p in paths]  # sites fitted to Table 2
         n_bar = len(paths) + int(do000)
         with tqdm(total=n_bar, desc="reproduce", unit="exp", disable=not progress) as bar:
             if do000:

@@ -50,14 +50,13 @@ def _angle_gap_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _distinct(layouts: np.ndarray, same_deg: float) -> list[np.ndarray]:
     """Layouts (K, 6) [deg] with near-duplicates (every parameter within same_deg) dropped."""
-    kept: list[np.ndarray] = []
-    for x in layouts:
-        if all(
-            max(np.max(np.abs(x[:3] - y[:3])), np.max(_angle_gap_deg(x[3:], y[3:]))) > same_deg
-            for y in kept
-        ):
-            kept.append(x)
-    return kept
+    kept = np.empty((0, 6))
+    for x in layouts:  # against all kept at once: the same maxima as pair by pair
+        d_lat = np.max(np.abs(x[:3] - kept[:, :3]), axis=1, initial=-np.inf)
+        d_lon = np.max(_angle_gap_deg(x[3:], kept[:, 3:]), axis=1, initial=-np.inf)
+        if np.all(np.maximum(d_lat, d_lon) > same_deg):
+            kept = np.vstack([kept, x])
+    return list(kept)
 
 
 @dataclass(frozen=True)
