@@ -5,6 +5,7 @@ Returns numbers only; ``relaysim bench`` formats them. Never used in tests as ti
 
 from __future__ import annotations
 
+import copy
 import time
 
 import numpy as np
@@ -43,8 +44,10 @@ def benchmark_propagation(
     baseline_orbits: float = 10.0,
     rtol: float = 1e-11,
 ) -> dict[str, float]:
-    """Wall time and RHS evaluations per orbit: the default integrator (Fortran DOP853,
-    scalar RHS) vs scipy solve_ivp's DOP853 (same RHS) and vs RK45 with a numpy RHS.
+    """Wall time and RHS evaluations per orbit: the default integrator (scipy's DOP853
+    steps, compiled for a lone degree-2 field) vs the same steps through
+    ``scipy.integrate.ode`` with a Python right-hand side, vs scipy solve_ivp's DOP853 and
+    vs RK45 with a numpy RHS.
 
     The baseline runs ``baseline_orbits`` and is scaled to ``n_orbits`` (cost is linear in
     time for a bounded orbit); both use the same tolerances. Also reports the two end
@@ -68,14 +71,30 @@ def benchmark_propagation(
     Returns
     -------
     dict of str to float
-        orbits, ours_s, ours_nfev_per_orbit, solve_ivp_dop853_s, solve_ivp_nfev_per_orbit,
+        orbits, ours_s, ours_nfev_per_orbit, scipy_ode_s (the same steps, Python
+        right-hand side), same_nodes (bool: its nodes equal ours bit for bit),
+        solve_ivp_dop853_s, solve_ivp_nfev_per_orbit,
         baseline_s (scaled to ``n_orbits``), baseline_nfev_per_orbit, ratio (baseline /
         ours), end_state_difference_m, status (of our trajectory, a str).
     """
     period = osculating_period_s(y0, body)
+    # warm-up: numba's import and the compiled kernel's load are once per process, not
+    # per propagation
+    propagate("warm-up", body, gravity, y0, 0.01 * period, PropagationSettings(rtol=rtol))
     t0 = time.perf_counter()
     tr = propagate("bench", body, gravity, y0, n_orbits * period, PropagationSettings(rtol=rtol))
     ours_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    # the same steps through scipy.integrate.ode with a Python right-hand side: a subclass
+    # of the field is not the compiled path's exact type
+    twin = copy.copy(gravity)
+    twin.__class__ = type("Uncompiled" + type(gravity).__name__, (type(gravity),), {})
+    t0 = time.perf_counter()
+    slow = propagate("bench", body, twin, y0, n_orbits * period, PropagationSettings(rtol=rtol))
+    callback_s = time.perf_counter() - t0
+    same = bool(
+        np.array_equal(slow.t_nodes_s, tr.t_nodes_s) and np.array_equal(slow.y_nodes, tr.y_nodes)
+    )
     t0 = time.perf_counter()
     dense = propagate("bench", body, gravity, y0, n_orbits * period,
                       PropagationSettings(rtol=rtol, method="dop853-dense"))  # fmt: skip
@@ -89,6 +108,8 @@ def benchmark_propagation(
         "orbits": n_orbits,
         "ours_s": ours_s,
         "ours_nfev_per_orbit": tr.nfev / n_orbits,
+        "scipy_ode_s": callback_s,
+        "same_nodes": same,
         "solve_ivp_dop853_s": dense_s,
         "solve_ivp_nfev_per_orbit": dense.nfev / n_orbits,
         "baseline_s": base_s * scale,

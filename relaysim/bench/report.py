@@ -181,10 +181,12 @@ def _propagation(scen: dict, progress) -> list[str]:
         rows.append({"scenario": name, **b})
     out.append(
         _section(
-            "Propagation: 100 orbits, Hairer's DOP853 (Fortran, via scipy.integrate.ode) with a "
-            "scalar right-hand side vs scipy solve_ivp's DOP853 and vs RK45 with a numpy "
-            "right-hand side (same tolerances; RK45 timed on 10 orbits, 2 for tempel2, and "
-            "scaled; ratio = RK45 / ours; end_state_difference_m: ours vs RK45)",
+            "Propagation: 100 orbits, scipy.integrate.ode's DOP853 steps compiled (a lone "
+            "c20c22 field, physics/degree2_kernel.trajectory) vs the same through scipy's ode "
+            "with a scalar Python right-hand side (scipy_ode_s; same_nodes: bit for bit), "
+            "vs scipy solve_ivp's DOP853 and vs RK45 with a numpy right-hand side (same "
+            "tolerances; RK45 timed on 10 orbits, 2 for tempel2, and scaled; ratio = RK45 / "
+            "ours; end_state_difference_m: ours vs RK45)",
             pd.DataFrame(rows),
         )
     )
