@@ -531,11 +531,15 @@ class SolarRadiationPressure(_SunForce):
         ndarray (N, 3)
             The acceleration (0 in the shadow).
         """
+        return self._scaled(t_s, r_m, self._k)
+
+    def _scaled(self, t_s: float, r_m: np.ndarray, k: float) -> np.ndarray:
+        """k d / |d|^3 (N, 3) where sunlit, d from the Sun to r_m (N, 3) [m] at t_s."""
         r = np.atleast_2d(np.asarray(r_m, dtype=float))
         s = self.sun_m(t_s)
         d = r - s
         dn = np.linalg.norm(d, axis=1)[:, None]
-        return (self._k * self._lit(r, s))[:, None] * d / dn**3 if len(r) else d
+        return (k * self._lit(r, s))[:, None] * d / dn**3 if len(r) else d
 
     def gradient(self, t_s: float, r_m: np.ndarray) -> np.ndarray:
         """d a / d r = K (I - 3 u uᵀ) / d^3 (N, 3, 3) [1/s^2] (0 in the shadow).
@@ -579,10 +583,8 @@ class SolarRadiationPressure(_SunForce):
             For another name.
         """
         self._check(names)
-        unit = SolarRadiationPressure(
-            self.ephemeris, self.area_m2, self.mass_kg, 1.0, self.shadow_radius_m, self.omega_rad_s
-        )
-        return {n: unit.acceleration(t_s, r_m) for n in names}
+        unit = 1.0 * self.area_m2 / self.mass_kg * P1_N_M2 * AU_M**2  # _k at Cr = 1
+        return {n: self._scaled(t_s, r_m, unit) for n in names}
 
 
 __all__ = [
