@@ -41,7 +41,7 @@ class PropagationSettings:
         Relative tolerance of the integrator.
     atol_scale : float, default 1e-12
         Absolute tolerances are atol_scale * a [m] for positions and atol_scale * a omega
-        [m/s] for velocities (the Fortran DOP853 takes the smaller of the two).
+        [m/s] for velocities (DOP853 takes the smaller of the two).
     escape_radius_factor : float, default 200.0
         The escape sphere's radius in units of the body's largest semi-axis a.
     method : str, default "dop853"
@@ -306,7 +306,7 @@ def _atol(body: Ellipsoid, settings: PropagationSettings) -> np.ndarray:
 
 
 def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
-    """Hairer's DOP853 (Fortran, via scipy.integrate.ode) stepping; every accepted step
+    """Hairer's DOP853 (scipy.integrate.ode's, C since scipy 1.17) stepping; every accepted step
     recorded; quintic Hermite interpolation on the nodes with exact accelerations.
 
     The events are monitored at each step (``solout`` stops the run at the first step
@@ -348,7 +348,7 @@ def _integrate_fortran(p: _Problem, y0, t_end, settings) -> _Integration:
 
 
 def _compiled_steps(p: _Problem, y0, t_end, settings):
-    """The Fortran DOP853's steps by the compiled :func:`.degree2_kernel.trajectory`:
+    """scipy's DOP853 steps by the compiled :func:`.degree2_kernel.trajectory`:
     (t, y, nfev, event, failed, message), or None when it does not apply (not one
     time-independent degree-2 field in the rotating frame, a polyhedron's surface, no
     numba). The same algorithm with the same right-hand side: the same nodes to rounding
@@ -427,7 +427,7 @@ INTEGRATORS = {
     "dop853": _integrate_fortran,
     "dop853-dense": _integrate_solve_ivp,
 }
-"""Integrators keyed by ``propagation.method``: Hairer's Fortran DOP853 with quintic
+"""Integrators keyed by ``propagation.method``: Hairer's DOP853 (scipy's ode) with quintic
 Hermite interpolation (default, fast), or scipy's solve_ivp DOP853 with its own 7th-order
 dense output (the cross-check)."""
 

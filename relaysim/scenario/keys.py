@@ -390,7 +390,8 @@ PROPAGATION = {
     "method": Key(
         "str",
         "dop853",
-        "integrator: Fortran DOP853 + quintic Hermite, or solve_ivp DOP853 + its dense output",
+        "integrator: scipy ode's DOP853 (compiled for a lone point or c20c22 field) + quintic "
+        "Hermite, or solve_ivp DOP853 + its dense output",
         choices=tuple(INTEGRATORS),
     ),
     "rtol": Key(
