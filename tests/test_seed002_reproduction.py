@@ -8,7 +8,10 @@ coefficient errors; 35 km beats 50 km; the UKF converges at least as fast as the
 bound checks: an error with every force modelled sits at the Cramér-Rao bound, a filter's
 sigma is never below it, the linear bias predicts what an unmodelled Sun does, normal
 points carry the 1-Hz information, and the stacked finite differences equal the
-variational equations.
+variational equations. The sweeps of the choices the paper leaves open: the a priori of the
+coefficients (the data's bound is the prior's own, a prior can only tighten it, the
+determined degrees ignore a loose prior, a tight one returns its own 0) and the truth (two
+meshes' fields agree at low degree, and the filter recovers each to its bound).
 """
 
 import math
@@ -20,14 +23,20 @@ import pytest
 from relaysim.experiments.seed002.arc_information import arc_information, predict
 from relaysim.experiments.seed002.eros_case import (
     MU_M3_S2,
+    TRUTH_DEGREE,
     circular_state,
     field_forces,
+    mesh_truth_field,
     sun_numbers,
     truncated,
     truth_field,
 )
+from relaysim.experiments.seed002.filter_trade import eros_body
+from relaysim.experiments.seed002.plan import ALT_TRUTH_MESH, COEF_BASE
 from relaysim.experiments.seed002.reproduce002 import run_seed002
 from relaysim.physics.dynamics import Dynamics
+from relaysim.physics.fields import FieldSource, inspect_source, real_field
+from relaysim.physics.real_bodies import bundled_file
 
 
 @pytest.fixture(scope="module")
@@ -148,3 +157,88 @@ def test_stacked_differences_give_the_variational_information(quick):
     b = {m: predict(i, p0, np.zeros(10), names6) for m, i in got.items()}
     np.testing.assert_allclose(b["fd"].crlb_apriori, b["stm"].crlb_apriori, rtol=1e-3)
     assert b["stm"].crlb_apriori[6] < 0.01 * math.sqrt(p0[6, 6])  # the arc determines mu
+
+
+def test_the_sweeps_of_the_a_priori_and_the_truth_are_written(quick):
+    out, res = quick
+    for name in ("sweep_apriori", "sweep_truth"):
+        df = pd.read_csv(out / f"seed002_{name}.csv")
+        assert len(df) and len(df) == len(res["tables"][name]), name
+        assert f"seed002_{name}.csv" in res["readme"]
+    ap = res["tables"]["sweep_apriori"]
+    assert (ap.status == "ok").all() and ap.sigma_c0.nunique() >= 3
+    # the sweep's Figs 6-8 point is Fig. 6's own run, not a second run of it
+    assert list(ap[ap.sigma_c0 == COEF_BASE.sigma_c0].run.unique()) == ["fig6_sigma_10m"]
+    assert ap.run.nunique() == ap.sigma_c0.nunique()
+
+
+def test_the_data_bound_ignores_the_prior_and_the_prior_can_only_tighten_it(quick):
+    ap = quick[1]["tables"]["sweep_apriori"]
+    data = ap.pivot(index="n", columns="sigma_c0", values="rms_rel_crlb_data")
+    assert np.all(data.max(axis=1) / data.min(axis=1) - 1 < 0.01)  # the data's information
+    # (P0^-1 + J)^-1 <= P0 and <= J^-1 per coefficient, so also as RMS per degree
+    # (0.1 % for the rounding of inverting a J conditioned like degree 6's)
+    assert np.all(ap.rms_rel_crlb_apriori <= 1.001 * ap.rms_rel_prior)
+    assert np.all(ap.rms_rel_crlb_apriori <= 1.001 * ap.rms_rel_crlb_data)
+
+
+def test_where_the_data_determine_a_degree_a_loose_prior_does_not_move_its_error(quick):
+    ap = quick[1]["tables"]["sweep_apriori"]
+    ref = ap[ap.sigma_c0 == COEF_BASE.sigma_c0].set_index("n")
+    det = ref.index[ref.rms_rel_crlb_data < 0.01]  # the data alone: better than 1 %
+    assert len(det)
+    for n in det:
+        g = ap[ap.n == n]
+        # the priors that neither inform (share < 10 %) nor pull (< 0.3 of the bound) this
+        # degree: on the same noise the estimates differ only by those pulls
+        free = g[g.carried_by == "data"]
+        assert len(free) >= 3, n
+        change = np.abs(free.rms_rel_error - ref.rms_rel_error[n])
+        assert np.all(change < 0.5 * ref.rms_rel_crlb_data[n]), (n, change.max())
+
+
+def test_a_prior_tighter_than_the_coefficients_returns_its_own_zero_unnoticed(quick):
+    ap = quick[1]["tables"]["sweep_apriori"]
+    # where the a priori's linear pull is 10x the bound, the error is that pull (the noise
+    # adds at most ~1/10 of it); the filter's sigma (at the bound) does not see it
+    tight = ap[ap.rms_rel_bias_prior > 10 * ap.rms_rel_crlb_apriori]
+    assert len(tight) >= 3 and tight.sigma_c0.max() < COEF_BASE.sigma_c0
+    np.testing.assert_allclose(tight.rms_rel_error, tight.rms_rel_bias_prior, rtol=0.2)
+    assert np.all(tight.rms_rel_error > 10 * tight.rms_rel_sigma)
+
+
+def test_the_two_meshes_truths_agree_and_the_filter_recovers_each_to_its_bound(quick):
+    tt = quick[1]["tables"]["sweep_truth"]
+    assert (tt.status == "ok").all() and set(tt.facets) == {7790, 1708}
+    a = tt[tt.facets == 7790].set_index("n")
+    b = tt[tt.facets == 1708].set_index("n")
+    # the same body, constant density, at ~0.5 km and ~1 km resolution: its large-scale
+    # shape (degrees 2-4) agrees to a few per cent; but the two truths are not the same
+    low = a.index <= 4
+    assert np.all(a.rms_rel_truth_difference[low] < 0.05)
+    assert 0.001 < a.rms_rel_truth_difference[2] < 0.02
+    for d in (a, b):  # degree 2 is determined on either truth
+        assert d.rms_rel_error[2] < 4 * d.rms_rel_crlb_apriori[2]
+    # same noise, same geometry: where the data determine a degree the error is the noise's,
+    # whichever truth (the errors differ by < 0.1 of the bound), so the estimates carry
+    # the truths' difference
+    det = a.index[a.rms_rel_crlb_data < 0.3]
+    assert len(det) >= 2
+    assert np.all(a.rms_rel_error_difference[det] < 0.1 * a.rms_rel_crlb_apriori[det])
+    np.testing.assert_allclose(a.rms_rel_estimate_difference[2], a.rms_rel_truth_difference[2],
+                               rtol=0.1)  # fmt: skip
+
+
+def test_the_second_truth_is_derived_as_the_first_only_at_the_first_ones_radius():
+    src = FieldSource("harmonics", shape_file=bundled_file(ALT_TRUTH_MESH), degree=TRUTH_DEGREE)
+    own = real_field(inspect_source(src), eros_body())  # truth_field's route, own radius
+    same = mesh_truth_field(ALT_TRUTH_MESH, own.radius_m)
+    np.testing.assert_allclose(same.cbar, own.cbar, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(same.sbar, own.sbar, rtol=1e-12, atol=1e-18)
+    assert same.mu_m3_s2 == own.mu_m3_s2 == MU_M3_S2
+    # at another reference radius the exterior coefficients scale as (R_own / R)^n
+    at = mesh_truth_field(ALT_TRUTH_MESH, truth_field().radius_m)
+    assert at.radius_m != own.radius_m
+    scale = (own.radius_m / at.radius_m) ** np.arange(TRUTH_DEGREE + 1)[:, None]
+    np.testing.assert_allclose(at.cbar, own.cbar * scale, rtol=1e-10, atol=1e-18)
+    np.testing.assert_allclose(at.sbar, own.sbar * scale, rtol=1e-10, atol=1e-18)

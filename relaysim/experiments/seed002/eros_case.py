@@ -17,6 +17,10 @@ Choices seed 002 leaves open, made here (and stated in the README section):
 - position measurements at 1 Hz are replaced by normal points: one every ``dt_s``
   seconds with sigma / sqrt(dt_s / 1 s) per axis (the same information while dt_s is
   much shorter than the orbit; :mod:`.rate_check` measures the difference).
+
+The truth sweep's second truth (:func:`mesh_truth_field`): the same derivation from the
+1,708-facet Eros mesh, with the same mu and at the 7,790-facet mesh's reference radius,
+so that the two truths' coefficients compare one to one.
 """
 
 from __future__ import annotations
@@ -28,8 +32,9 @@ import numpy as np
 
 from ...physics.fields import FieldSource, inspect_source, real_field
 from ...physics.forces import BodyFixedForce, GravityForce
-from ...physics.harmonics import SphericalHarmonics
+from ...physics.harmonics import SphericalHarmonics, brillouin_radius_m
 from ...physics.parameters import coefficient_term
+from ...physics.polyhedron import Polyhedron, polyhedron_coefficients, read_mesh
 from ...physics.real_bodies import bundled_file
 from ...physics.sun import (
     AU_M,
@@ -44,6 +49,8 @@ from .filter_trade import MU_M3_S2, OMEGA_RAD_S, eros_body
 
 TRUTH_DEGREE = 16
 """Degree of the truth field (issue 15)."""
+TRUTH_MESH = "eros007790.tab"
+"""The bundled mesh the truth is derived from (7,790 facets)."""
 SUN_DISTANCE_M = 218.155e9
 """Seed 002's Sun-Eros distance [m]."""
 PAPER_SOI_M = 366.437e3
@@ -67,8 +74,52 @@ def truth_field() -> SphericalHarmonics:
     SphericalHarmonics
         Body frame; reference radius = the mesh's Brillouin radius (17.68 km).
     """
-    src = FieldSource("harmonics", shape_file=bundled_file("eros007790.tab"), degree=TRUTH_DEGREE)
+    src = FieldSource("harmonics", shape_file=bundled_file(TRUTH_MESH), degree=TRUTH_DEGREE)
     return real_field(inspect_source(src), eros_body())
+
+
+@functools.lru_cache(maxsize=2)
+def mesh_truth_field(mesh: str, radius_m: float) -> SphericalHarmonics:
+    """Eros' degree-16 field from a bundled mesh at a given reference radius (cached).
+
+    The derivation of :func:`truth_field` (constant density, coefficients about the
+    mesh's origin, seed 002's mu) for any bundled mesh; the reference radius is given so
+    that fields of different meshes share it.
+
+    Parameters
+    ----------
+    mesh : str
+        A mesh file in ``relaysim/data/gravity`` (e.g. "EROS856Vert1708Fac.txt").
+    radius_m : float
+        Reference radius [m] (e.g. ``truth_field().radius_m``).
+
+    Returns
+    -------
+    SphericalHarmonics
+        Body frame, degree TRUTH_DEGREE.
+    """
+    v, f = read_mesh(bundled_file(mesh))
+    c, s = polyhedron_coefficients(Polyhedron.from_gm(v, f, MU_M3_S2), TRUTH_DEGREE, radius_m)
+    return field_from_arrays(c, s, radius_m, TRUTH_DEGREE)
+
+
+def mesh_numbers(mesh: str) -> dict:
+    """A bundled mesh's size: vertices, facets, volume and Brillouin radius.
+
+    Parameters
+    ----------
+    mesh : str
+        A mesh file in ``relaysim/data/gravity``.
+
+    Returns
+    -------
+    dict
+        mesh, vertices, facets, volume_km3, brillouin_km.
+    """
+    v, f = read_mesh(bundled_file(mesh))
+    return {"mesh": mesh, "vertices": len(v), "facets": len(f),
+            "volume_km3": Polyhedron.from_gm(v, f, MU_M3_S2).volume_m3 / 1e9,
+            "brillouin_km": brillouin_radius_m(v) / 1e3}  # fmt: skip
 
 
 def field_from_arrays(cbar: np.ndarray, sbar: np.ndarray, radius_m: float, degree: int):
@@ -263,10 +314,13 @@ __all__ = [
     "SIGMA_1HZ_M",
     "SUN_DISTANCE_M",
     "TRUTH_DEGREE",
+    "TRUTH_MESH",
     "circular_state",
     "coefficient_values",
     "field_forces",
     "field_from_arrays",
+    "mesh_numbers",
+    "mesh_truth_field",
     "normal_point_sigma_m",
     "sun_ephemeris",
     "sun_forces",

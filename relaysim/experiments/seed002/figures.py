@@ -152,6 +152,9 @@ def plot_coefficients(coef, runs, titles) -> Figure:
         im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=-3, vmax=1, aspect="auto",
                        extent=(-top - 0.5, top + 0.5, -0.5, top + 0.5))  # fmt: skip
         ax.set_ylim(1.5, top + 0.5)
+        ax.set_xticks(range(-top, top + 1))  # one tick per order (integers)
+        ax.set_yticks(range(2, top + 1))
+        ax.tick_params(labelsize=7)
         ax.set_xlabel("order m (negative: S)")
         ax.set_ylabel("degree n")
         ax.set_title(title, fontsize=9)

@@ -16,6 +16,10 @@ constants below (the README section prints them from here):
   the coefficients, degrees 2-6.
 - The truncation bias of Fig. 7's filters: the same runs (same noise) on the truth cut at
   the filter's degree; the difference of the estimates is the bias.
+- The sweeps of what seed 002 leaves open, on Fig. 6's case (45 km, sigma_p 10 m, its
+  arc): the coefficients' a-priori sigma (APRIORI_SWEEP; Fig. 6's own run is the 0.1
+  point) and the truth (the field of the 1,708-facet mesh, ALT_TRUTH_MESH, at the same
+  mu and reference radius, instead of the 7,790-facet one's).
 """
 
 from __future__ import annotations
@@ -36,6 +40,12 @@ Q_SWEEP = (0.0, 1e-14, 1e-12, 1e-10)
 """Process-noise PSDs of the sweep [m^2/s^3]."""
 RATE_SWEEP_S = (300.0, 3600.0)
 """Normal-point intervals of the filter-level rate check [s]."""
+APRIORI_SWEEP = (1e-4, 1e-3, 1e-2, 0.1, 1.0)
+"""A-priori sigmas of the coefficients in the sweep [-] (a priori value 0)."""
+APRIORI_SWEEP_QUICK = (1e-4, 1e-2, 0.1, 1.0)
+"""The same in quick mode."""
+ALT_TRUTH_MESH = "EROS856Vert1708Fac.txt"
+"""The mesh of the truth sweep's second truth (bundled, 1,708 facets)."""
 
 MU_BASE = RunSpec("mu", filter="ekf", dt_s=3600.0, duration_s=3 * DAY_S, known_degree=6)
 """Figs 3-4's run."""
@@ -114,5 +124,30 @@ def coefficient_specs(quick: bool) -> dict[str, list[RunSpec]]:
     return {"c20": c20, "fig6": fig6, "fig7": fig7, "fig7_cut": cut}
 
 
-__all__ = ["C20_RADII_KM", "DAY_S", "MU_RADII_KM", "SIGMAS_FIG6_M", "coefficient_specs",
-           "mu_specs"]  # fmt: skip
+def sweep_specs(quick: bool) -> dict[str, list[RunSpec]]:
+    """The a-priori and truth sweeps on Fig. 6's sigma_p = 10 m run.
+
+    Fig. 6's own run (a-priori sigma COEF_BASE.sigma_c0, the 7,790-facet truth) is each
+    sweep's reference point and is not run again: it is not in these lists.
+
+    Parameters
+    ----------
+    quick : bool
+        Reduced set (Fig. 6's quick run, APRIORI_SWEEP_QUICK).
+
+    Returns
+    -------
+    dict of str to list of RunSpec
+        "apriori" (the other a-priori sigmas), "truth" (the run on ALT_TRUTH_MESH's truth).
+    """
+    base = next(s for s in coefficient_specs(quick)["fig6"] if s.sigma_1hz_m == 10.0)
+    sigmas = APRIORI_SWEEP_QUICK if quick else APRIORI_SWEEP
+    apriori = [replace(base, name=f"apriori_sigma_{s:g}", sigma_c0=s) for s in sigmas
+               if s != base.sigma_c0]  # fmt: skip
+    truth = [replace(base, name="truth_1708_facets", truth_mesh=ALT_TRUTH_MESH)]
+    return {"apriori": apriori, "truth": truth}
+
+
+__all__ = ["ALT_TRUTH_MESH", "APRIORI_SWEEP", "APRIORI_SWEEP_QUICK", "C20_RADII_KM", "DAY_S",
+           "MU_RADII_KM", "SIGMAS_FIG6_M", "coefficient_specs", "mu_specs",
+           "sweep_specs"]  # fmt: skip

@@ -232,6 +232,125 @@ def headline_table(tables: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _pcts(values) -> str:
+    return ", ".join(_pct(v) for v in values)
+
+
+def apriori_paragraph(ap: pd.DataFrame) -> list[str]:
+    """The README lines of the a-priori sweep, every number from its table.
+
+    Parameters
+    ----------
+    ap : pandas.DataFrame
+        ``sweep_apriori`` (:func:`.tables.apriori_rows`).
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    sigmas = sorted(ap.sigma_c0.unique())
+    ref = ap[ap.sigma_c0 == plan.COEF_BASE.sigma_c0].set_index("n")
+    det = ref.index[ref.rms_rel_crlb_data < 0.3]  # the degrees the data alone determine
+    top = int(ref.index.max())
+    # smallest sigma from which on the a priori neither informs nor pulls any of them
+    ok = {s: bool((ap[(ap.sigma_c0 == s) & ap.n.isin(det)].carried_by == "data").all())
+          for s in sigmas}  # fmt: skip
+    loose = [s for k, s in enumerate(sigmas) if all(ok[t] for t in sigmas[k:])]
+    s_min = loose[0] if loose else sigmas[-1]
+    tight = ap[ap.sigma_c0 == sigmas[0]].set_index("n")
+    by_n = {n: ap[ap.n == n].sort_values("sigma_c0") for n in ref.index}
+    n_low = int(ref.index.min())
+    spans = []
+    for n in det:
+        g = by_n[n][by_n[n].sigma_c0 >= s_min]
+        spans.append(f"{_pct(g.rms_rel_error.min())}-{_pct(g.rms_rel_error.max())} (n = {n}, "
+                     f"bound {_pct(ref.rms_rel_crlb_apriori[n])})")  # fmt: skip
+    d_top = by_n[top]
+    arc_days = ref.at_s.iloc[0] / plan.DAY_S
+    span_det = f"n = {int(det.min())}-{int(det.max())}" if len(det) else "no degree"
+    if loose:
+        where = f"from sigma_c0 = {s_min:g} up the a priori neither informs nor pulls "
+        where += "(`carried_by` = data) and"
+    else:
+        where = f"at sigma_c0 = {s_min:g} (the a priori matters at every sigma_c0 of the sweep)"
+    return [
+        "### How much an unstated choice matters: the coefficients' a priori "
+        "(`seed002_sweep_apriori.csv`)",
+        "",
+        f"Fig. 6's case (45 km polar, sigma_p 10 m, its {arc_days:g}-day arc) "
+        "with every coefficient's a-priori sigma sigma_c0 = "
+        + ", ".join(f"{v:g}" for v in sigmas)
+        + f" (Figs 6-8 use {plan.COEF_BASE.sigma_c0:g}; a-priori value 0 throughout). The data "
+        f"alone determine {span_det} (data-only bound {_pcts(ref.rms_rel_crlb_data[det])}, "
+        f"the same for every sigma_c0). There, {where} the RMS errors stay within "
+        + "; ".join(spans)
+        + ". A prior tighter than the "
+        f"coefficients themselves (sigma_c0 = {sigmas[0]:g}, "
+        f"{_pct(tight.rms_rel_prior[tight.index.min()])} of degree "
+        f"{int(tight.index.min())}'s RMS) pins them near 0: RMS errors "
+        f"{_pcts(tight.rms_rel_error[det])} ({span_det}), which its linear pull predicts "
+        f"({_pcts(tight.rms_rel_bias_prior[det])}), while the filter claims "
+        f"{_pcts(tight.rms_rel_sigma[det])}. The top degree, n = {top} (data-only bound "
+        f"{_pct(ref.rms_rel_crlb_data[top])}), is whatever the a priori allows: RMS error "
+        f"{_pcts(d_top.rms_rel_error)} for the sigma_c0 above: about the coefficients' own "
+        "size with a tight prior (the estimate stays at its 0), near the data-only bound "
+        "with a loose one.",
+        "",
+        "Conclusion: the degrees the data determine do not depend on the a priori once it "
+        f"no longer pulls them toward its 0 (here from sigma_c0 = {s_min:g}, "
+        f"{_pct(by_n[n_low].set_index('sigma_c0').rms_rel_prior[s_min])} of degree {n_low}'s "
+        f"RMS, up); a tighter one biases them by up to {_pct(tight.rms_rel_error[det].max())}"
+        " unseen by the filter's sigma, and the undetermined degrees are the a priori's "
+        "answer, not the data's.",
+        "",
+    ]
+
+
+def truth_paragraph(tt: pd.DataFrame) -> list[str]:
+    """The README lines of the truth sweep, every number from its table.
+
+    Parameters
+    ----------
+    tt : pandas.DataFrame
+        ``sweep_truth`` (:func:`.tables.truth_rows`).
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    meshes = list(dict.fromkeys(tt.mesh))
+    a, b = (tt[tt.mesh == m].set_index("n") for m in meshes)
+    n0, n1 = int(a.index.min()), int(a.index.max())
+    det = a.index[a.rms_rel_crlb_data < 0.3]
+    change = np.abs(b.rms_rel_error / a.rms_rel_error - 1.0)
+    v_a, v_b = a.volume_km3.iloc[0], b.volume_km3.iloc[0]
+    return [
+        "### How much an unstated choice matters: the truth (`seed002_sweep_truth.csv`)",
+        "",
+        f"The same Fig. 6 case (sigma_p 10 m) on the field derived from the "
+        f"{b.facets.iloc[0]:,}-facet Eros mesh (`{meshes[1]}`; volume {v_b:,.0f} km^3 against "
+        f"{v_a:,.0f}, so with the same mu a {_pct(v_a / v_b - 1)} denser body), at the same "
+        f"reference radius, {a.brillouin_km.iloc[0]:.2f} km (its own Brillouin radius is "
+        f"{b.brillouin_km.iloc[0]:.2f} km). The two truths differ by "
+        f"{_pcts(a.rms_rel_truth_difference)} (RMS relative, n = {n0}-{n1}). RMS errors on "
+        f"it: {_pcts(b.rms_rel_error)}; on the {a.facets.iloc[0]:,}-facet truth: "
+        f"{_pcts(a.rms_rel_error)}; bounds {_pcts(b.rms_rel_crlb_apriori)} against "
+        f"{_pcts(a.rms_rel_crlb_apriori)}. The estimates follow the truth they fly in: at "
+        f"n = {n0} they differ by {_pct(a.rms_rel_estimate_difference[n0])} (the truths by "
+        f"{_pct(a.rms_rel_truth_difference[n0])}), their errors by only "
+        f"{_pct(a.rms_rel_error_difference[n0])} (the same noise).",
+        "",
+        f"Conclusion: the choice of mesh moves the coefficients by "
+        f"{_pct(a.rms_rel_truth_difference.min())}-{_pct(a.rms_rel_truth_difference.max())} "
+        f"but the relative errors by at most {_pct(change[det].max())} of themselves where "
+        f"the data determine the degree (n = {int(det.min())}-{int(det.max())}) and "
+        f"{_pct(change.max())} anywhere: the results do not hinge on which truth.",
+        "",
+    ]
+
+
 def readme_section(tables: dict, figures: list, timings: dict, quick: bool) -> str:
     """The Markdown of the "Seed 002" section of reports/paper/README.md.
 
@@ -279,7 +398,8 @@ def readme_section(tables: dict, figures: list, timings: dict, quick: bool) -> s
         "100 m, 1 cm/s, 10 % of mu. Fig. 5: the paper's a priori, 45,000 s, field to degree 6.",
         "- C20 alone and Figs 6-8: UKF (rotating), mu known, the mesh's degree-1 terms known; "
         "C20 alone: 5 days, nothing else of the field modelled; Figs 6-7: all 77 C/S of "
-        "degrees 2-8 a priori 0 with sigma 0.1, 5 days at 45 and 50 km, 10 days at 35 km.",
+        "degrees 2-8 a priori 0 with sigma 0.1, 5 days at 45 and 50 km, 10 days at 35 km "
+        "(the a priori and the truth are swept below).",
         "- Process noise q = 1e-14 m^2/s^3 (white acceleration) in every filter; no gate.",
         "- Measurements: normal points (one per dt standing for dt of 1-Hz data, sigma/sqrt(dt)),"
         " dt = 3600 s (Figs 3-4), 60 s (Fig. 5), 600 s (coefficients). The Cramer-Rao bounds "
@@ -306,6 +426,8 @@ def readme_section(tables: dict, figures: list, timings: dict, quick: bool) -> s
         + ". The bias hardly moves; the filter's claimed accuracy follows q, so whether the "
         "filter 'sees' its error depends entirely on this unstated choice.",
         "",
+        *apriori_paragraph(tables["sweep_apriori"]),
+        *truth_paragraph(tables["sweep_truth"]),
         "### Bounds beside every estimate",
         "",
         "Every table carries `crlb_data` (the arc's Cramer-Rao bound from the data alone), "
@@ -324,4 +446,5 @@ def readme_section(tables: dict, figures: list, timings: dict, quick: bool) -> s
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["PAPER", "headline_table", "readme_section", "with_paper_values"]
+__all__ = ["PAPER", "apriori_paragraph", "headline_table", "readme_section", "truth_paragraph",
+           "with_paper_values"]  # fmt: skip

@@ -18,7 +18,7 @@ from ...output.tables import write_csv
 from . import tables as tb
 from .blas_threads import single_blas_thread
 from .eros_case import field_from_arrays, sun_numbers, truth_field
-from .plan import coefficient_specs, mu_specs
+from .plan import coefficient_specs, mu_specs, sweep_specs
 from .rate_check import rate_check
 from .runs import run_spec_arrays
 from .trade import run_trade
@@ -41,10 +41,12 @@ def _task(kind: str, payload, cbar, sbar, radius_m):
 
 def _tasks(quick: bool) -> list[tuple[str, str, object]]:
     """(group, kind, payload) of every task, each group's in plan order."""
-    mu, coef = mu_specs(quick), coefficient_specs(quick)
+    mu, coef, sweep = mu_specs(quick), coefficient_specs(quick), sweep_specs(quick)
     out = [("trade", "trade", quick)]
     for group in ("fig6", "fig7", "fig7_cut", "c20"):
         out += [(group, "run", s) for s in coef[group]]
+    for group in ("apriori", "truth"):
+        out += [(f"sweep_{group}", "run", s) for s in sweep[group]]
     for group in ("fig3", "fig4", "q_sweep", "rate_filter"):
         out += [(group, "run", s) for s in mu[group]]
     rate_coef = replace(coef["fig6"][-1], name="rate_fig6_sigma_10m")
@@ -60,7 +62,10 @@ def _cost(task) -> float:
     if kind == "trade":
         return 45_000.0 * 14
     spec, arc = (payload, payload.duration_s) if kind == "run" else payload
-    return arc * (7 + len(spec.estimate)) * (2 if kind == "rate" else 1)
+    cost = arc * (7 + len(spec.estimate)) * (2 if kind == "rate" else 1)
+    if kind == "run" and spec.truth_mesh is not None:  # its truth is derived in the task
+        cost *= 1.2
+    return cost
 
 
 def run_all(quick: bool = False, executor=None) -> tuple[dict, dict]:
@@ -140,6 +145,9 @@ def build_tables(results: dict) -> dict[str, pd.DataFrame]:
     out["truncation_degrees"] = tb.degree_rows(out["truncation_bias"])
     out["fig8_state_errors"] = tb.state_history(long)
     out["fig8_state_final"] = pd.DataFrame([tb.state_final(s) for s in results["fig7"]])
+    fig6_ref = next(s for s in results["fig6"] if s.spec.sigma_1hz_m == 10.0)
+    out["sweep_apriori"] = tb.apriori_rows(results["sweep_apriori"] + [fig6_ref])
+    out["sweep_truth"] = tb.truth_rows(fig6_ref, results["sweep_truth"][0])
     out["sun_numbers"] = pd.DataFrame([sun_numbers()])
     return out
 
@@ -152,7 +160,7 @@ def run_seed002(out_dir: Path, quick: bool = False, executor=None) -> dict:
     out_dir : pathlib.Path
         Output directory (created); CSVs and PNGs are written into it.
     quick : bool, default False
-        A reduced version (shorter arcs, fewer radii, degrees 2-4) for tests.
+        A reduced version (shorter arcs, fewer radii, degrees 2-6) for tests.
     executor : concurrent.futures.Executor, optional
         Runs the tasks (e.g. a ProcessPoolExecutor); None runs them inline.
 

@@ -87,6 +87,10 @@ class RunSpec:
     truth_degree : int, optional
         Cut the truth at this degree (default: the full degree 16), e.g. to measure a
         filter's truncation bias as the difference of two runs on the same noise.
+    truth_mesh : str, optional
+        Derive the truth from this bundled mesh instead (default: the 7,790-facet one's
+        field, as given); :func:`run_spec_arrays` derives it at the given truth's
+        reference radius (:func:`.eros_case.mesh_truth_field`).
     """
 
     name: str
@@ -111,6 +115,7 @@ class RunSpec:
     seed: int = 2
     information: str = "auto"
     truth_degree: int | None = None
+    truth_mesh: str | None = None
 
     @property
     def frame(self) -> str:
@@ -282,6 +287,9 @@ def run_spec(spec: RunSpec, truth: SphericalHarmonics) -> RunSummary:
 def run_spec_arrays(spec: RunSpec, cbar: np.ndarray, sbar: np.ndarray, radius_m: float):
     """:func:`run_spec` on a truth given as arrays (a worker's entry point).
 
+    A spec with ``truth_mesh`` runs instead on that mesh's field, derived here (once per
+    process) at ``radius_m``.
+
     Parameters
     ----------
     spec : RunSpec
@@ -296,8 +304,10 @@ def run_spec_arrays(spec: RunSpec, cbar: np.ndarray, sbar: np.ndarray, radius_m:
     RunSummary
         As :func:`run_spec`.
     """
-    from .eros_case import field_from_arrays
+    from .eros_case import field_from_arrays, mesh_truth_field
 
+    if spec.truth_mesh is not None:
+        return run_spec(spec, mesh_truth_field(spec.truth_mesh, radius_m))
     return run_spec(spec, field_from_arrays(cbar, sbar, radius_m, cbar.shape[0] - 1))
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from ...physics.parameters import coefficient_term
-from .eros_case import MU_M3_S2, sun_numbers
+from .eros_case import MU_M3_S2, TRUTH_MESH, mesh_numbers, sun_numbers
 
 
 def _index_at(s, at_s):
@@ -189,6 +189,91 @@ def degree_rows(coef: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _rms(v) -> float:
+    return float(np.sqrt(np.mean(np.square(v))))
+
+
+def apriori_rows(summaries) -> pd.DataFrame:
+    """The a-priori sweep: per a-priori sigma and degree, errors, sigmas and both bounds.
+
+    Parameters
+    ----------
+    summaries : iterable of RunSummary
+        The same run with different ``sigma_c0`` (a priori value 0).
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`degree_rows` per run (sorted by sigma_c0) with sigma_c0, status,
+        rms_true_value, rms_rel_prior (sigma_c0 over the degree's truth RMS),
+        rms_rel_bias_prior (the a priori's linear pull), prior_share (the a priori's
+        share of the information, (rms_rel_crlb_apriori / rms_rel_prior)^2: 0 where the
+        data carry the degree, 1 where the a priori does) and carried_by: "data" (the a
+        priori's share below 10 % and its pull below 0.3 of the bound: it does not
+        matter, whether or not the data determine the degree), "a priori" (its share
+        above half) or "both".
+    """
+    parts = []
+    for s in sorted(summaries, key=lambda s: s.spec.sigma_c0):
+        coef = coefficient_rows(s)
+        d = degree_rows(coef)
+        g = coef.groupby("n", sort=False)
+        t = g.true_value.apply(_rms)
+        extra = pd.DataFrame({"n": t.index, "rms_true_value": t.to_numpy(),
+                              "rms_rel_prior": s.spec.sigma_c0 / t.to_numpy(),
+                              "rms_rel_bias_prior": g.bias_prior.apply(_rms).to_numpy()
+                              / t.to_numpy()})  # fmt: skip
+        d = d.merge(extra, on="n", how="left", validate="one_to_one")
+        d.insert(1, "sigma_c0", s.spec.sigma_c0)
+        d.insert(2, "status", s.status)
+        d["prior_share"] = share = (d.rms_rel_crlb_apriori / d.rms_rel_prior) ** 2
+        data = (share < 0.1) & (d.rms_rel_bias_prior < 0.3 * d.rms_rel_crlb_apriori)
+        d["carried_by"] = np.where(data, "data", np.where(share > 0.5, "a priori", "both"))
+        parts.append(d)
+    return pd.concat(parts, ignore_index=True)
+
+
+def truth_rows(base, alt) -> pd.DataFrame:
+    """The truth sweep: the same run on two truths, per truth and degree.
+
+    Parameters
+    ----------
+    base, alt : RunSummary
+        The run on the 7,790-facet truth and the same run (same noise) on another.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`degree_rows` of each run with its truth mesh (mesh, facets, volume_km3,
+        brillouin_km: the mesh's own Brillouin radius; both truths are at the first's) and,
+        the same on both rows of a degree, relative to the base truth's RMS:
+        rms_rel_truth_difference (the two truths' coefficients), rms_rel_estimate_difference
+        (the two estimates) and rms_rel_error_difference (the two errors).
+    """
+    ra, rb = coefficient_rows(base), coefficient_rows(alt)
+    if list(ra.name) != list(rb.name):
+        raise ValueError("the two runs estimate different coefficients")
+    n = ra.n.to_numpy()
+    diffs = {"truth": rb.true_value - ra.true_value, "estimate": rb.estimate - ra.estimate,
+             "error": rb.error - ra.error}  # fmt: skip
+    per = {"n": np.unique(n)}
+    t = np.array([_rms(ra.true_value[n == k]) for k in per["n"]])
+    for key, v in diffs.items():
+        per[f"rms_rel_{key}_difference"] = np.array([_rms(v[n == k]) for k in per["n"]]) / t
+    per = pd.DataFrame(per)
+    parts = []
+    for s, rows in ((base, ra), (alt, rb)):
+        mesh = mesh_numbers(s.spec.truth_mesh or TRUTH_MESH)
+        d = degree_rows(rows)
+        d.insert(1, "mesh", mesh["mesh"])
+        d.insert(2, "facets", mesh["facets"])
+        d.insert(3, "volume_km3", mesh["volume_km3"])
+        d.insert(4, "brillouin_km", mesh["brillouin_km"])
+        d.insert(5, "status", s.status)
+        parts.append(d.merge(per, on="n", how="left", validate="one_to_one"))
+    return pd.concat(parts, ignore_index=True)
+
+
 def truncation_rows(full, cut) -> pd.DataFrame:
     """The truncation bias per coefficient: estimate on the degree-16 truth minus the
     estimate on the truth cut at the filter's degree (same noise), beside the linear one.
@@ -265,5 +350,6 @@ def state_final(s) -> dict:
     }
 
 
-__all__ = ["coefficient_rows", "convergence_time_s", "degree_rows", "mu_final", "mu_history",
-           "state_final", "state_history", "truncation_rows"]  # fmt: skip
+__all__ = ["apriori_rows", "coefficient_rows", "convergence_time_s", "degree_rows", "mu_final",
+           "mu_history", "state_final", "state_history", "truncation_rows",
+           "truth_rows"]  # fmt: skip
