@@ -12,14 +12,27 @@ a-priori covariance and the addition of process noise", the draw put on the filt
 side so that the truth stays on the designed orbit.
 
 The iterated EKF (:class:`relaysim.estimation.ekf.ExtendedKalmanFilter`, q_filter, no
-gate, :data:`ITERATIONS`)
-takes every datum in time order: DSN data simulated exactly from the truth (light time,
-:func:`~.tracking.dsn_values`) and predicted by :class:`~.tracking.LinearisedMeasurement`,
-OpNav angles by :class:`~.tracking.CameraAngles` both ways; a
-burn is :meth:`~relaysim.estimation.kalman.SequentialFilter.maneuver` (nominal delta-v,
-execution covariance added). The member reports its error and covariance at the arc's
-report epochs (the hourly grid, the images and the burns) as a
-:class:`~relaysim.estimation.ensemble.CaseRun`, and the NIS of every datum by kind.
+gate, :data:`ITERATIONS`) takes every datum in time order: DSN data simulated exactly
+from the truth (light time, :func:`~.tracking.dsn_values`) and predicted by
+:class:`~.tracking.LinearisedMeasurement`; an image is two angles in a camera pointed at
+Nereus from the filter's own prediction (:func:`camera_image`,
+:class:`relaysim.estimation.observables.CameraAngles` with its boresight along the
+predicted line of sight, angles wrapped), simulated from the truth in that frame. A burn
+is :meth:`~relaysim.estimation.kalman.SequentialFilter.maneuver` (nominal delta-v,
+execution covariance added).
+
+The camera is not pointed along the reference's line of sight (as the LinCov's partials
+are, on the reference): every member's truth drifts along the 500 m orbit away from the
+reference, by up to 180 deg of phase within the week (a 1 mm/s execution error at OIM
+changes the 0.06 m/s orbit's period by ~5 %, ~11 revolutions), and with Nereus more than
+90 deg off such a boresight one angle crosses atan2's cut at +-pi (a 2 pi residual taken
+for information threw seed 1 26 km off) and the other measures the line of sight on a
+lever shorter than the range (36 m instead of 573 m for seed 1 at day 46.67, 92 deg off:
+16 times the information of a camera).
+
+The member reports its error and covariance at the arc's report epochs (the hourly grid,
+the images and the burns) as a :class:`~relaysim.estimation.ensemble.CaseRun`, and the
+NIS of every datum by kind.
 """
 
 from __future__ import annotations
@@ -32,10 +45,11 @@ from ...estimation.ekf import ExtendedKalmanFilter
 from ...estimation.ensemble import CaseRun
 from ...estimation.lincov import maneuver_covariance
 from ...estimation.models import Observation
+from ...estimation.observables import CameraAngles
 from ...estimation.process_noise import WhiteNoiseAcceleration
 from .reference import Reference, propagator
 from .setup import STATE_NAMES, Seed001Setup
-from .tracking import CameraAngles, LinearisedMeasurement, Tracking, dsn_values, geometry
+from .tracking import LinearisedMeasurement, Tracking, dsn_values, geometry
 
 ITERATIONS = 5
 """Linearisations per update (the iterated EKF): at 500 m a prior 20-50 m off bends the
@@ -96,8 +110,45 @@ def _truth(inp: MemberInput, rng) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class _Image:
+    """An image to be taken at t_s: its noise drawn in advance (the camera's pointing
+    depends on the filter, so its angles are formed when the filter reaches t_s)."""
+
+    t_s: float
+    noise: np.ndarray
+
+
+def camera_image(t_s, r_pointing_m, x_true, sigma_rad, noise) -> Observation:
+    """An OpNav image of Nereus' centre by a camera pointed at the predicted position.
+
+    Parameters
+    ----------
+    t_s : float
+        Epoch [s].
+    r_pointing_m : ndarray (3,)
+        The position the camera is pointed from (the filter's prediction) [m]: the
+        boresight is the predicted line of sight -r / |r|.
+    x_true : ndarray (>= 6,)
+        The true state.
+    sigma_rad : float
+        Noise per angle [rad].
+    noise : ndarray (2,)
+        Standard normal draws, scaled by ``sigma_rad``.
+
+    Returns
+    -------
+    Observation
+        The two angles of the true line of sight in that camera, with the model
+        (name "optical") the filter predicts them by.
+    """
+    model = CameraAngles(-np.asarray(r_pointing_m, dtype=float)[:3], sigma_rad, name="optical")
+    z = model.predict(t_s, x_true) + model.sigma * np.asarray(noise, dtype=float)
+    return Observation(t_s, z, model)
+
+
 def _observations(inp: MemberInput, truth: np.ndarray, rng):
-    """Per epoch index, the observations simulated from the truth."""
+    """Per epoch index, the DSN observations simulated from the truth and the images."""
     tr, setup = inp.tracking, inp.setup
     g = geometry(setup)
     k_of = np.searchsorted(tr.epochs, tr.t_s)
@@ -115,9 +166,7 @@ def _observations(inp: MemberInput, truth: np.ndarray, rng):
     while j < len(tr.t_s):
         k, kind = int(k_of[j]), tr.kind[j]
         if kind == "optical":
-            optical = CameraAngles(tr.states[k, :3], setup.opnav_sigma_rad)
-            zz = optical.simulate(tr.t_s[j], truth[k], rng)
-            per_epoch.setdefault(k, []).append(Observation(tr.t_s[j], zz, optical))
+            per_epoch.setdefault(k, []).append(_Image(tr.t_s[j], rng.standard_normal(2)))
             j += 2
             continue
         model = LinearisedMeasurement(kind, tr.states[k], tr.z_ref[j], tr.h[j], tr.sigma[j])
@@ -164,6 +213,9 @@ def run_member(inp: MemberInput, seed: int) -> tuple[CaseRun, dict]:
         if t_k in burns:
             filt.maneuver(t_k, burns[t_k], m)
         for o in obs.get(k, []):
+            if isinstance(o, _Image):
+                filt.predict(o.t_s)
+                o = camera_image(o.t_s, filt.x, truth[k], setup.opnav_sigma_rad, o.noise)
             rec = filt.update(o)
             s = nis.setdefault(o.model.name, [0.0, 0])
             s[0] += rec.nis
@@ -194,4 +246,4 @@ def run_member(inp: MemberInput, seed: int) -> tuple[CaseRun, dict]:
     return run, nis_out
 
 
-__all__ = ["MemberInput", "run_member"]
+__all__ = ["MemberInput", "camera_image", "run_member"]

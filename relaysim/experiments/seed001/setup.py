@@ -235,7 +235,9 @@ CHOICES = (
         "Monte Carlo",
         "phase by phase: the survey and stable-orbit members start from the "
         "LinCov covariance at FBM 1 (the truth is the reference, the filter's a priori "
-        "drawn about it), with process noise and execution errors in the truth",
+        "drawn about it), with process noise and execution errors in the truth; each "
+        "image from a camera pointed at Nereus from the filter's prediction (the truths "
+        "drift up to 180 deg along the stable orbit from the reference)",
     ),
 )
 """(choice, what we took and why) for everything the paper leaves open."""
