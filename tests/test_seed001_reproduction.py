@@ -17,11 +17,13 @@ import pytest
 
 from relaysim.estimation.dsn import DsnDoppler, DsnRange
 from relaysim.estimation.dynamics_propagator import DynamicsPropagator
+from relaysim.estimation.observables import CameraAngles
 from relaysim.estimation.state import Parameter, StateLayout
+from relaysim.experiments.seed001.montecarlo001 import camera_image
 from relaysim.experiments.seed001.reference import design_reference, reference_grid
 from relaysim.experiments.seed001.reproduce001 import run_seed001
 from relaysim.experiments.seed001.setup import Seed001Setup
-from relaysim.experiments.seed001.tracking import CameraAngles, dsn_values, geometry
+from relaysim.experiments.seed001.tracking import dsn_values, geometry
 from relaysim.physics.body import Ellipsoid
 from relaysim.physics.dynamics import Dynamics
 from relaysim.physics.forces import GravityForce
@@ -106,12 +108,56 @@ def test_linearisation_error_is_far_below_the_noise(reference):
 
 
 def test_camera_angles_jacobian_is_the_finite_difference():
-    cam = CameraAngles(np.array([300.0, -200.0, -350.0]))
+    cam = CameraAngles(-np.array([300.0, -200.0, -350.0]))  # pointed from the reference
     x = np.array([310.0, -190.0, -340.0, 0.01, 0.02, 0.0, 1.78, 1.5])
     jac = cam.jacobian(0.0, x)
     fd = np.column_stack([(cam.predict(0.0, x + e) - cam.predict(0.0, x - e)) / 2e-3
                           for e in 1e-3 * np.eye(8)])  # fmt: skip
+    assert jac.shape == (2, 8)
     assert np.max(np.abs(jac - fd)) < 1e-9  # rad/m
+
+
+def test_camera_angles_are_the_rotations_off_the_boresight():
+    """The images' angles, as seed 001 forms them: a line of sight turned by a about e2
+    (towards e1) reads (a, 0); turned by b about e1 (towards e2), (0, b)."""
+    r_ref = np.array([300.0, -200.0, -350.0])
+    cam = CameraAngles(-r_ref, 25e-6, name="optical")
+    e1, e2, e3 = cam.axes
+    assert np.allclose(e3, -r_ref / np.linalg.norm(r_ref), atol=1e-15)
+    assert np.allclose(cam.axes @ cam.axes.T, np.eye(3), atol=1e-15)
+    assert np.allclose(np.cross(e1, e2), e3, atol=1e-15)  # right-handed
+    rho = 500.0
+    for a in (1e-4, 0.3, -1.2):
+        for u, want in ((np.cos(a) * e3 + np.sin(a) * e1, (a, 0.0)),
+                        (np.cos(a) * e3 + np.sin(a) * e2, (0.0, a))):  # fmt: skip
+            x = np.concatenate([-rho * u, np.zeros(3), [1.78, 1.5]])
+            assert np.allclose(cam.predict(0.0, x), want, atol=1e-14)
+    assert np.allclose(cam.noise_covariance(), np.diag([25e-6**2] * 2), rtol=1e-15)
+
+
+def test_member_camera_reads_the_estimate_error_wherever_the_truth_drifted():
+    """An image in the Monte Carlo with the truth on the far side of the reference orbit
+    (seed 1 at day 47.25: the true line of sight 115 deg from the reference's): the
+    camera is pointed from the filter's prediction, so the innovation is the angle
+    between the predicted and the true lines of sight, and the datum measures the
+    position across the line of sight with a lever of the range, as a camera does.
+    (Pointed along the reference's line of sight the first angle read +pi against the
+    prediction's -pi: a 2 pi residual that threw the member 26 km off.)"""
+    r_ref = np.array([0.0, 0.0, 570.0])
+    turn = np.radians(115.0)
+    r_true = np.array([570.0 * np.sin(turn), 0.2, 570.0 * np.cos(turn)])
+    x_true = np.concatenate([r_true, [0.0, 0.06, 0.0], [1.78, 1.5]])
+    x_filter = x_true + np.array([0.3, -0.8, 0.5, 0, 0, 0, 0, 0])  # ~1 m off, y across 0
+    cos_ref = r_ref @ r_true / np.linalg.norm(r_ref) / np.linalg.norm(r_true)
+    assert np.degrees(np.arccos(cos_ref)) > 90.0
+    obs = camera_image(0.0, x_filter[:3], x_true, 25e-6, np.zeros(2))
+    y = obs.model.residual(obs.z, obs.model.predict(0.0, x_filter))
+    u_t, u_f = -x_true[:3], -x_filter[:3]
+    between = np.arccos(u_t @ u_f / np.linalg.norm(u_t) / np.linalg.norm(u_f))
+    assert abs(np.linalg.norm(y) - between) < 1e-3 * between  # rad, ~1.5 mrad
+    sv = np.linalg.svd(obs.model.jacobian(0.0, x_filter)[:, :3], compute_uv=False)
+    rng = np.linalg.norm(x_filter[:3])
+    assert np.allclose(sv, 1.0 / rng, rtol=1e-5)  # rad/m: both angles on the range's lever
 
 
 def _headline(res, text):
@@ -152,6 +198,7 @@ def test_monte_carlo_nees_follows_lincov(quick):
     ratio = orbit.mc_mean_nees.mean() / orbit.lincov_expected_nees.mean()
     assert 0.6 < ratio < 1.6
     assert orbit.lincov_expected_nees.mean() < 8.0  # the filter is conservative
+    assert "left out (diverged): 0 of" in res["readme"]  # no member beyond 20 sigma
     nis = res["tables"]["seed001_nis"].set_index("measurement")
     assert abs(nis.mean_nis["dsn_doppler"] - 1.0) < 0.15
     assert abs(nis.mean_nis["dsn_range"] - 1.0) < 0.15

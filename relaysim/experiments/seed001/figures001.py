@@ -24,6 +24,23 @@ def _plt():
     return plt
 
 
+def _axes_in_days(ax, ylabel, xlabel=True, which="both"):
+    """The axes' labels (time in days since acquisition) and grid."""
+    if xlabel:
+        ax.set_xlabel("days since optical acquisition")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which=which, alpha=0.3)
+
+
+def _save(plt, fig, path, legend_ax):
+    """The legend on ``legend_ax``; lay out, write the PNG, close; the path."""
+    legend_ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def partitions_figure(path: Path, t_s, variances: dict, total, windows, titles) -> Path:
     """Figs. 5, 7, 10: the true position variance by source, one panel per phase.
 
@@ -55,15 +72,9 @@ def partitions_figure(path: Path, t_s, variances: dict, total, windows, titles) 
             ax.semilogy(t_s[keep] / DAY, np.maximum(v[keep], 1e-12), label=name,
                         color=COLOURS.get(name))  # fmt: skip
         ax.semilogy(t_s[keep] / DAY, total[keep], "k--", lw=1, label="total (true)")
-        ax.set_xlabel("days since optical acquisition")
-        ax.set_ylabel("position variance [m$^2$]")
+        _axes_in_days(ax, "position variance [m$^2$]")
         ax.set_title(title)
-        ax.grid(True, which="both", alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, np.atleast_1d(axes)[0])
 
 
 def monte_carlo_figure(path: Path, t_s, errors, sigma_lincov, labels, title) -> Path:
@@ -96,15 +107,9 @@ def monte_carlo_figure(path: Path, t_s, errors, sigma_lincov, labels, title) -> 
             ax.plot(t_s / DAY, e[:, c], lw=0.7, alpha=0.7)
         ax.plot(t_s / DAY, 3 * sigma_lincov[:, c], "k--", lw=1, label="LinCov 3$\\sigma$ (true)")
         ax.plot(t_s / DAY, -3 * sigma_lincov[:, c], "k--", lw=1)
-        ax.set_ylabel(f"{labels[c]} error [m]")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+        _axes_in_days(ax, f"{labels[c]} error [m]", xlabel=ax is axes[-1], which="major")
     axes[0].set_title(title)
-    axes[-1].set_xlabel("days since optical acquisition")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, axes[0])
 
 
 def gm_figure(path: Path, t_s, sigma_formal, sigma_true, mc_t_s, mc_errors, paper_pct) -> Path:
@@ -138,14 +143,8 @@ def gm_figure(path: Path, t_s, sigma_formal, sigma_true, mc_t_s, mc_errors, pape
         rms = np.sqrt(np.mean(np.square(mc_errors), axis=0))
         ax.semilogy(mc_t_s / DAY, rms, ".", ms=3, label="Monte Carlo RMS error")
     ax.axhline(paper_pct, color="r", lw=1, label=f"paper: within {paper_pct:g} %")
-    ax.set_xlabel("days since optical acquisition")
-    ax.set_ylabel("GM uncertainty [% of GM]")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    _axes_in_days(ax, "GM uncertainty [% of GM]")
+    return _save(plt, fig, path, ax)
 
 
 def formal_true_figure(path: Path, t_s, formal_process, true_process, formal, true) -> Path:
@@ -173,14 +172,8 @@ def formal_true_figure(path: Path, t_s, formal_process, true_process, formal, tr
     ax.semilogy(t_s / DAY, true, "k-", label="true total")
     ax.semilogy(t_s / DAY, formal_process, "b--", label="formal: process noise")
     ax.semilogy(t_s / DAY, true_process, "g--", label="true: process noise")
-    ax.set_xlabel("days since optical acquisition")
-    ax.set_ylabel("variance along V [m$^2$]")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    _axes_in_days(ax, "variance along V [m$^2$]")
+    return _save(plt, fig, path, ax)
 
 
 __all__ = ["formal_true_figure", "gm_figure", "monte_carlo_figure", "partitions_figure"]

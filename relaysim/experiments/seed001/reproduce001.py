@@ -278,23 +278,28 @@ def _bounds_table(c) -> pd.DataFrame:
 
 def _sweep_table(c) -> pd.DataFrame:
     setup, arc = c["setup"], c["arc"]
-    rows = []
-    k = len(arc.epochs) - 1
-    for q, res in c["sweeps"]:
-        v = vnb_sigma(arc.states[k : k + 1], res.true[k : k + 1])[0]
-        rows.append(
-            {
-                "sweep": "process noise",
-                "q_truth_m2_s3": q,
-                "q_filter_m2_s3": 10 * q,
-                "schedule": "paper",
-                "final_position_rss_true_m": _pos_rss(res.true[k]),
-                "final_sigma_v_m": v[0],
-                "final_sigma_n_m": v[1],
-                "final_sigma_b_m": v[2],
-                "final_gm_sigma_pct": 100 * np.sqrt(res.true[k, 6, 6]) / setup.gm_m3_s2,
-            }
-        )
+
+    def final(a, res):  # the true sigmas at the arc's last epoch
+        k = len(a.epochs) - 1
+        v = vnb_sigma(a.states[k : k + 1], res.true[k : k + 1])[0]
+        return {
+            "final_position_rss_true_m": _pos_rss(res.true[k]),
+            "final_sigma_v_m": v[0],
+            "final_sigma_n_m": v[1],
+            "final_sigma_b_m": v[2],
+            "final_gm_sigma_pct": 100 * np.sqrt(res.true[k, 6, 6]) / setup.gm_m3_s2,
+        }
+
+    rows = [
+        {
+            "sweep": "process noise",
+            "q_truth_m2_s3": q,
+            "q_filter_m2_s3": 10 * q,
+            "schedule": "paper",
+            **final(arc, res),
+        }
+        for q, res in c["sweeps"]
+    ]
     oim3 = setup.event_s("oim") + 3 * DAY
     for label, a, res in (
         ("paper (reduced after OIM + 3 d)", arc, c["arc_true"]),
@@ -302,24 +307,18 @@ def _sweep_table(c) -> pd.DataFrame:
     ):
         after = (a.epochs > oim3 + DAY) & (a.epochs % 3600.0 == 0.0)
         before = (a.epochs > oim3 - DAY) & (a.epochs <= oim3) & (a.epochs % 3600.0 == 0.0)
-        kk = len(a.epochs) - 1
-        v = vnb_sigma(a.states[kk : kk + 1], res.true[kk : kk + 1])[0]
         rows.append(
             {
                 "sweep": "DSN schedule",
                 "q_truth_m2_s3": setup.q_truth_m2_s3,
                 "q_filter_m2_s3": setup.q_filter_m2_s3,
                 "schedule": label,
-                "final_position_rss_true_m": _pos_rss(res.true[kk]),
-                "final_sigma_v_m": v[0],
-                "final_sigma_n_m": v[1],
-                "final_sigma_b_m": v[2],
-                "final_gm_sigma_pct": 100 * np.sqrt(res.true[kk, 6, 6]) / setup.gm_m3_s2,
+                **final(a, res),
                 "mean_position_rss_day3_m": float(np.mean(_pos_rss(res.true[before]))),
                 "mean_position_rss_days4to7_m": float(np.mean(_pos_rss(res.true[after]))),
             }
         )
-    return pd.DataFrame(rows)  # fmt: skip
+    return pd.DataFrame(rows)
 
 
 def _maneuver_table(c) -> pd.DataFrame:

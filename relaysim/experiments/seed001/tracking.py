@@ -4,8 +4,11 @@ The schedule is :func:`relaysim.estimation.schedules.seed001_schedule`'s. Each r
 Doppler epoch is taken by the station of the three DSN complexes with the highest
 elevation above the mask (none above it: no datum); each weekly DDOR by the first
 baseline whose two stations are both above the mask, searched every 600 s for a day
-from its scheduled epoch. OpNav images are two line-of-sight angles in a camera frame
-(:class:`CameraAngles`).
+from its scheduled epoch. OpNav images are two line-of-sight angles to Nereus' centre
+in a camera pointed at it (:class:`relaysim.estimation.observables.CameraAngles`, its
+boresight the reference's line of sight), 25 urad each; ecliptic longitude and latitude
+(:class:`~relaysim.estimation.observables.OpticalAngles`) would be singular where the
+stable orbit crosses the ecliptic poles (its insertion point is one).
 
 The DSN values and partials are those of :mod:`relaysim.estimation.dsn` (two-way range
 c (tau_up + tau_down) / 2, Doppler as the mean two-way range rate over the count, DDOR
@@ -25,6 +28,7 @@ import numpy as np
 
 from ...estimation.dsn_geometry import DsnGeometry
 from ...estimation.models import MeasurementBase
+from ...estimation.observables import CameraAngles
 from ...estimation.schedules import DAY_S, TrackingSchedule, continuous, seed001_schedule
 from ...physics.constants import C_M_S
 from .reference import Reference, reference_grid
@@ -185,87 +189,6 @@ class LinearisedMeasurement(MeasurementBase):
         -------
         ndarray (1, 1)
             The noise variance.
-        """
-        return self.r
-
-
-class CameraAngles(MeasurementBase):
-    """OpNav line of sight to Nereus' centre as two angles in a camera frame, [rad].
-
-    The camera frame's boresight e3 is the reference line of sight -r_ref / |r_ref| at the
-    epoch, e1 and e2 complete it; z = (atan2(u.e1, u.e3), atan2(u.e2, u.e3)) with u = -r.
-    The same datum as :class:`~relaysim.estimation.observables.OpticalAngles` (25 urad per
-    angle) without its ecliptic longitude, which is singular where the stable orbit
-    crosses the ecliptic poles (its insertion point is one).
-
-    Parameters
-    ----------
-    r_ref_m : ndarray (3,)
-        The reference position at the epoch [m].
-    sigma_rad : float, default 25e-6
-        Noise per angle [rad].
-    """
-
-    name = "optical"
-    dim = 2
-
-    def __init__(self, r_ref_m, sigma_rad=25e-6):
-        e3 = -np.asarray(r_ref_m, dtype=float) / np.linalg.norm(r_ref_m)
-        helper = np.array([0.0, 0.0, 1.0]) if abs(e3[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-        e1 = np.cross(helper, e3)
-        e1 /= np.linalg.norm(e1)
-        self.frame = np.vstack([e1, np.cross(e3, e1), e3])
-        self.r = np.diag([float(sigma_rad) ** 2] * 2)
-
-    def predict(self, t_s, x):
-        """The two angles (2,) or (k, 2) [rad].
-
-        Parameters
-        ----------
-        t_s : float
-            Epoch [s].
-        x : ndarray (n,) or (k, n)
-            State(s) [r, v, ...].
-
-        Returns
-        -------
-        ndarray (2,) or (k, 2)
-            atan2(u.e1, u.e3), atan2(u.e2, u.e3).
-        """
-        x = np.asarray(x, dtype=float)
-        c = -x[..., :3] @ self.frame.T
-        return np.stack([np.arctan2(c[..., 0], c[..., 2]), np.arctan2(c[..., 1], c[..., 2])], -1)
-
-    def jacobian(self, t_s, x):
-        """d angles / d x (2, n).
-
-        Parameters
-        ----------
-        t_s : float
-            Epoch [s].
-        x : ndarray (n,)
-            State.
-
-        Returns
-        -------
-        ndarray (2, n)
-            The partials (zero beyond the position).
-        """
-        x = np.asarray(x, dtype=float)
-        c = -self.frame @ x[:3]
-        jac = np.zeros((2, len(x)))
-        for i in range(2):
-            d = (c[2] * self.frame[i] - c[i] * self.frame[2]) / (c[i] ** 2 + c[2] ** 2)
-            jac[i, :3] = -d
-        return jac
-
-    def noise_covariance(self):
-        """R = sigma^2 I, (2, 2).
-
-        Returns
-        -------
-        ndarray (2, 2)
-            The noise covariance [rad^2].
         """
         return self.r
 
@@ -479,7 +402,7 @@ def build_tracking(
                      np.concatenate([hr[0], np.zeros(5)])))  # fmt: skip
     for t in opt_t:
         x = states[at[float(t)]]
-        optical = CameraAngles(x[:3], setup.opnav_sigma_rad)
+        optical = CameraAngles(-x[:3], setup.opnav_sigma_rad, name="optical")
         z, h = optical.predict(t, x), optical.jacobian(t, x)
         for c in range(2):
             rows.append((t, "optical", "", setup.opnav_sigma_rad, z[c], h[c]))
@@ -501,7 +424,6 @@ def build_tracking(
 
 __all__ = [
     "BASELINES",
-    "CameraAngles",
     "KINDS",
     "STATIONS",
     "LinearisedMeasurement",
