@@ -8,22 +8,41 @@ physical units: GM below 0.2 % after the week in orbit; the reduced DSN schedule
 the position uncertainty; a filter with 10x the truth's process noise carries more
 process noise in its formal than in its true variance; the Monte Carlo NEES follows the
 LinCov expectation tr(P_f^-1 P_t); no sigma below the Cramér-Rao bound.
+
+The LinCov expectation of the NIS, tr(S_f^-1 S_t), and the variance of its sum are checked
+on small linear systems (the dimension when the filter's model is the truth's; a Monte
+Carlo of a mistuned one), then against the EKF members: the quick run's DSN data, and
+every kind on a truth without execution errors (which stays on the reference's phase of
+the orbit, as LinCov's partials are). The bounds' RMS / sigma band is checked by
+sampling, and the quick run's like-for-like rows (position RSS, VNB) lie in it.
 """
 
 import math
+from concurrent.futures import ProcessPoolExecutor
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from relaysim.estimation.dsn import DsnDoppler, DsnRange
 from relaysim.estimation.dynamics_propagator import DynamicsPropagator
+from relaysim.estimation.lincov import LinCovStep
 from relaysim.estimation.observables import CameraAngles
 from relaysim.estimation.state import Parameter, StateLayout
-from relaysim.experiments.seed001.montecarlo001 import camera_image
+from relaysim.experiments.seed001.covariance001 import (
+    data_blocks,
+    expected_nis,
+    mean_nis_band,
+    mission_expected_nis,
+    mission_lincov,
+    rms_ratio_band,
+)
+from relaysim.experiments.seed001.montecarlo001 import MemberInput, camera_image, run_member
 from relaysim.experiments.seed001.reference import design_reference, reference_grid
 from relaysim.experiments.seed001.reproduce001 import run_seed001
 from relaysim.experiments.seed001.setup import Seed001Setup
-from relaysim.experiments.seed001.tracking import dsn_values, geometry
+from relaysim.experiments.seed001.tracking import build_tracking, dsn_values, geometry
 from relaysim.physics.body import Ellipsoid
 from relaysim.physics.dynamics import Dynamics
 from relaysim.physics.forces import GravityForce
@@ -221,3 +240,185 @@ def test_outputs_written(quick):
     assert "verdict" in res["tables"]["seed001_maneuvers"]
     assert "Choices the paper leaves open" in res["readme"]
     assert res["timings_s"]["total"] < 60.0  # s, the quick budget
+
+
+def _small_system(q_filter_factor, p0_filter_factor):
+    """Position, velocity and a bias; every third epoch a 2-d datum, else a 1-d one
+    (epoch 30 both, the 2-d one first). Returns p0_truth, steps, blocks, p0_filter."""
+    dt = 10.0
+    phi = np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    q = 1e-3 * np.array([[dt**3 / 3, dt**2 / 2, 0], [dt**2 / 2, dt, 0], [0, 0, 0]])
+    h2 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    h1, r1 = np.array([[1.0, 0.0, 1.0]]), np.array([[0.3]])
+    t_s, kind, epochs = [], [], []
+    steps = []
+    for k in range(40):
+        t = k * dt
+        epochs.append(t)
+        if k == 30:  # an image's two rows and a DSN datum at one epoch
+            h, r = np.vstack([h2, h1]), np.diag([1.0, 0.5, 0.3])
+            t_s += [t, t, t]
+            kind += ["optical", "optical", "dsn_range"]
+        elif k % 3 == 0:
+            h, r = h2, np.diag([1.0, 0.5])
+            t_s += [t, t]
+            kind += ["optical", "optical"]
+        else:
+            h, r = h1, r1
+            t_s.append(t)
+            kind.append("dsn_range")
+        m = np.diag([0.0, 1e-2, 0.0]) if k == 20 else None  # a burn
+        steps.append(LinCovStep(t, phi if k else np.eye(3), q, q_filter_factor * q, h, r, None,
+                                m, None))  # fmt: skip
+    tr = SimpleNamespace(t_s=np.array(t_s), kind=np.array(kind), epochs=np.array(epochs))
+    p0 = np.diag([4.0, 0.1, 1.0])
+    return p0, steps, data_blocks(tr), p0_filter_factor * p0
+
+
+def test_lincov_nis_expectation_is_the_dimension_when_formal_is_true():
+    """The filter's model the truth's: E[NIS] = m per datum, Var = 2 m (white innovations,
+    the cross-covariance G_i = -(I - K H) P H^T + K R = 0 exactly)."""
+    p0, steps, blocks, _ = _small_system(1.0, 1.0)
+    assert blocks[30] == [("optical", slice(0, 2)), ("dsn_range", slice(2, 3))]
+    assert blocks[0] == [("optical", slice(0, 2))]
+    assert blocks[1] == [("dsn_range", slice(0, 1))]
+    e = expected_nis(p0, steps, blocks)
+    assert e["optical"]["n"] == 14 and e["optical"]["dim"] == 2
+    assert e["dsn_range"]["n"] == 27 and e["dsn_range"]["dim"] == 1
+    for kind in ("optical", "dsn_range"):
+        n, m = e[kind]["n"], e[kind]["dim"]
+        assert e[kind]["sum"] == pytest.approx(n * m, rel=1e-12)
+        assert e[kind]["var"] == pytest.approx(2 * n * m, rel=1e-10)
+        assert e[kind]["var_white"] == pytest.approx(2 * n * m, rel=1e-12)
+    # a filter with 10x the process noise and twice the a priori expects more than it sees
+    p0, steps, blocks, p0f = _small_system(10.0, 2.0)
+    e = expected_nis(p0, steps, blocks, p0f)
+    assert e["optical"]["sum"] < 2 * e["optical"]["n"]
+    assert e["dsn_range"]["sum"] < e["dsn_range"]["n"]
+
+
+def test_lincov_nis_mean_and_variance_are_the_monte_carlo_ones():
+    """A mistuned filter (10x q, 2x the a priori): 40,000 runs of the linear system give
+    the NIS sums' mean and variance LinCov predicts, the innovations' correlation in time
+    included (the white part alone misses the 1-d data's variance by ~15 %)."""
+    p0, steps, blocks, p0f = _small_system(10.0, 2.0)
+    e = expected_nis(p0, steps, blocks, p0f)
+    rng = np.random.default_rng(7)
+    n_runs = 40_000
+    err = rng.multivariate_normal(np.zeros(3), p0, n_runs)  # x_hat - x
+    pf = p0f.copy()
+    tot = {"optical": np.zeros(n_runs), "dsn_range": np.zeros(n_runs)}
+    for st, blk in zip(steps, blocks, strict=True):
+        err = err @ st.phi.T - rng.multivariate_normal(np.zeros(3), st.q_truth, n_runs,
+                                                       method="eigh")  # fmt: skip
+        pf = st.phi @ pf @ st.phi.T + st.q_filter
+        if st.maneuver_truth is not None:
+            err = err - rng.multivariate_normal(np.zeros(3), st.maneuver_truth, n_runs,
+                                                method="eigh")  # fmt: skip
+            pf = pf + st.maneuver_truth
+        for kind, rows in blk:
+            h, r = st.h[rows], st.r_truth[rows, rows]
+            y = -err @ h.T + rng.multivariate_normal(np.zeros(len(r)), r, n_runs)
+            a = np.linalg.inv(h @ pf @ h.T + r)
+            tot[kind] += np.einsum("ni,ij,nj->n", y, a, y)
+            k = pf @ h.T @ a
+            err = err + y @ k.T
+            i_kh = np.eye(3) - k @ h
+            pf = i_kh @ pf @ i_kh.T + k @ r @ k.T
+    for kind in tot:
+        mean, var = tot[kind].mean(), tot[kind].var()
+        assert abs(mean - e[kind]["sum"]) < 4 * math.sqrt(var / n_runs)
+        assert var == pytest.approx(e[kind]["var"], rel=0.04)  # ~1 % sampling error
+    white = e["dsn_range"]["var_white"]
+    assert white < 0.9 * tot["dsn_range"].var()  # the correlation matters here
+
+
+def _nis_band(row, probability):
+    """A row of seed001_nis.csv: its LinCov band at another probability (same dof)."""
+    dof = row.band_dof
+    return (chi2.ppf(0.5 * (1 - probability), dof) / dof * row.lincov_expected_nis,
+            chi2.ppf(0.5 * (1 + probability), dof) / dof * row.lincov_expected_nis)  # fmt: skip
+
+
+def test_quick_run_dsn_nis_follows_lincov(quick):
+    """The members' mean NIS of each DSN kind within the 99 % band of LinCov's expectation
+    for that many data (a scaled chi-square of n_data m degrees of freedom for white
+    innovations; ~2700 range and Doppler data: +-7 %, 4 DDOR: 0.05-3.7). The DSN partials
+    are the reference's in the filter too, so LinCov's expectation is like for like. The
+    images' is not: each member images Nereus from where its truth is, at another phase of
+    the orbit than the reference's (the next test removes the drift)."""
+    _, res = quick
+    nis = res["tables"]["seed001_nis"].set_index("measurement")
+    for kind in ("dsn_range", "dsn_doppler", "ddor"):
+        row = nis.loc[kind]
+        lo, hi = _nis_band(row, 0.99)
+        assert lo <= row.mean_nis <= hi, kind
+        assert row.band_lo <= row.mean_nis <= row.band_hi, kind  # and the table's 95 % one
+    assert nis.loc["optical"].lincov_expected_nis < 1.0  # the mistuned filter: below m = 2
+    assert nis.loc["optical"].mean_nis < 2.0
+
+
+def test_members_nis_follows_lincov_on_the_reference_phase():
+    """Four quick-mode members whose truth stays on the reference's phase (execution errors
+    1e-6 m/s instead of 1e-3): every kind's mean NIS lies in the 99 % band of LinCov's
+    expectation for the number of data (104 images: dof ~130, 0.71-1.34 of it). The
+    members' optical NIS with the 1 mm/s errors is ~1.2x LinCov's (0.96 against 0.80 over
+    24 members): the difference is the truth's drift along the orbit, not the filter."""
+    setup = Seed001Setup(doppler_interval_s=600.0, maneuver_sigma_m_s=1e-6)
+    ref = design_reference(setup)
+    tr = build_tracking(setup, ref)
+    lc = mission_lincov(setup, ref, tr, setup.p0())
+    k0 = int(np.searchsorted(tr.epochs, setup.event_s("fbm1"), side="left")) - 1
+    arc = tr.after(tr.epochs[k0])
+    inp = MemberInput(setup, ref, arc, lc.true[k0], lc.formal[k0], arc.epochs, tr.states[k0])
+    with ProcessPoolExecutor(2) as ex:
+        members = list(ex.map(run_member, [inp] * 4, [1, 2, 3, 4]))
+    expect = mission_expected_nis(setup, ref, arc, lc.true[k0], lc.formal[k0])
+    assert all(run.status == "ok" for run, _ in members)
+    for kind, e in expect.items():
+        s = sum(nis[kind][0] for _, nis in members)
+        n = sum(nis[kind][1] for _, nis in members)
+        assert n == 4 * e["n"]
+        _, lo, hi, _ = mean_nis_band(e, 4, 0.99)
+        assert lo <= s / n <= hi, kind
+
+
+def test_rms_ratio_band_covers_ten_members():
+    """The band of RMS / sigma for 10 members from N(0, C) covers 95 % of draws, for one
+    component (chi2(10)) and for the RSS of an anisotropic C (the stable orbit's VNB
+    sigmas 1.05, 0.17, 0.74 m: Satterthwaite's dof ~17)."""
+    rng = np.random.default_rng(11)
+    c = np.diag([1.05, 0.17, 0.74]) ** 2
+    e = rng.multivariate_normal(np.zeros(3), c, (20_000, 10))
+    lo, hi, dof = rms_ratio_band(c, 10)
+    assert 15 < dof < 20
+    ratio = np.sqrt(np.mean(np.sum(e**2, axis=2), axis=1) / np.trace(c))
+    assert abs(np.mean((lo <= ratio) & (ratio <= hi)) - 0.95) < 0.01
+    lo1, hi1, dof1 = rms_ratio_band(c[0, 0], 10)
+    assert dof1 == pytest.approx(10.0)
+    ratio1 = np.sqrt(np.mean(e[:, :, 0] ** 2, axis=1) / c[0, 0])
+    assert abs(np.mean((lo1 <= ratio1) & (ratio1 <= hi1)) - 0.95) < 0.01
+
+
+def test_bounds_compare_members_like_for_like(quick):
+    """End of the stable orbit: no member RMS in the inertial axes (the members at other
+    phases of the orbit); the position RSS and the VNB rows within the members' 95 %
+    band of LinCov's true sigma."""
+    _, res = quick
+    b = res["tables"]["seed001_bounds"]
+    end = b[b.epoch == "end of stable orbit"].set_index("state")
+    assert end.loc[["x", "y", "z", "vx", "vy", "vz"], "mc_rms_error"].isna().all()
+    for state in ("position_rss", "position_v", "position_n", "position_b"):
+        row = end.loc[state]
+        assert row.mc_band_lo <= row.mc_over_lincov_true <= row.mc_band_hi, state
+    n_runs = 4
+    lo, hi, _ = rms_ratio_band(end.loc["position_v", "lincov_true_sigma"] ** 2, n_runs)
+    assert end.loc["position_v", ["mc_band_lo", "mc_band_hi"]].tolist() == pytest.approx([lo, hi])
+    rss = end.loc["position_rss"]
+    assert rss.lincov_true_sigma**2 == pytest.approx(
+        end.loc[["x", "y", "z"], "lincov_true_sigma"].pow(2).sum(), rel=1e-12
+    )
+    assert rss.lincov_true_sigma**2 == pytest.approx(
+        end.loc[["position_v", "position_n", "position_b"], "lincov_true_sigma"].pow(2).sum(),
+        rel=1e-9,
+    )

@@ -22,7 +22,15 @@ from ...estimation.ensemble import ensemble_stats
 from ...output.tables import markdown, write_csv
 from ...physics.constants import G_M3_KG_S2
 from . import figures001 as fig
-from .covariance001 import information_bound, mission_lincov, vnb_matrix, vnb_sigma
+from .covariance001 import (
+    information_bound,
+    mean_nis_band,
+    mission_expected_nis,
+    mission_lincov,
+    rms_ratio_band,
+    vnb_matrix,
+    vnb_sigma,
+)
 from .montecarlo001 import MemberInput, run_member
 from .reference import design_reference
 from .setup import CHOICES, STATE_NAMES, Seed001Setup
@@ -131,6 +139,8 @@ def run_seed001(out_dir: Path, quick: bool = False, executor=None) -> dict:
         cut_idx = [k0, _index_before(tr.epochs, t_oim), len(tr.epochs) - 1]
         bounds = information_bound(tr, setup.p0(), [tr.epochs[k] for k in cut_idx])
         lap("cramer_rao")
+        nis_lincov = mission_expected_nis(setup, ref, arc, lc.true[k0], lc.formal[k0])
+        lap("lincov_expected_nis")
         members = wait()
     finally:
         if own is not None:
@@ -145,6 +155,7 @@ def run_seed001(out_dir: Path, quick: bool = False, executor=None) -> dict:
     ctx = dict(setup=setup, ref=ref, tr=tr, lc=lc, k0=k0, arc=arc, arc_true=arc_true,
                arc_formal=arc_formal, matched=matched, cont=cont, arc_cont=arc_cont,
                sweeps=sweeps, bounds=bounds, cut_idx=cut_idx, ens=ens, runs=runs, nis=nis,
+               nis_lincov=nis_lincov,
                truths=truths, t_end=t_end, diverged=diverged, n_members=n_members)  # fmt: skip
     tables = _tables(ctx)
     for name, df in tables.items():
@@ -200,19 +211,13 @@ def _tables(c) -> dict:
         "expected_band_lo": lo, "expected_band_hi": hi,
         "chi2_band_lo_consistent": ens.nees.lower, "chi2_band_hi_consistent": ens.nees.upper,
     })  # fmt: skip
-    nis_rows = []
-    for kind in ("dsn_range", "dsn_doppler", "ddor", "optical"):
-        tot = [m[kind] for m in c["nis"] if kind in m]
-        s, n = sum(x[0] for x in tot), sum(x[1] for x in tot)
-        dim = 2 if kind == "optical" else 1
-        nis_rows.append({"measurement": kind, "n_data": n, "mean_nis": s / n if n else np.nan,
-                         "expected": dim})  # fmt: skip
     bounds = _bounds_table(c)
     sweep = _sweep_table(c)
     man = _maneuver_table(c)
-    head = _headlines(c, hist, mc, bounds, sweep, man)
+    nis = _nis_table(c)
+    head = _headlines(c, hist, mc, bounds, sweep, man, nis)
     return {"seed001_headlines": head, "seed001_lincov": hist, "seed001_montecarlo": mc,
-            "seed001_nis": pd.DataFrame(nis_rows), "seed001_bounds": bounds,
+            "seed001_nis": nis, "seed001_bounds": bounds,
             "seed001_sweep": sweep, "seed001_maneuvers": man}  # fmt: skip
 
 
@@ -226,6 +231,30 @@ def _member_vnb(c) -> np.ndarray:
     return out
 
 
+def _nis_table(c, probability=0.95) -> pd.DataFrame:
+    """Mean NIS per kind: members, LinCov's tr(S_f^-1 S_t) with its band, tuned filter."""
+    rows = []
+    for kind in ("dsn_range", "dsn_doppler", "ddor", "optical"):
+        tot = [m[kind] for m in c["nis"] if kind in m]
+        s, n = sum(x[0] for x in tot), sum(x[1] for x in tot)
+        row = {"measurement": kind, "n_data": n, "mean_nis": s / n if n else np.nan,
+               "lincov_expected_nis": np.nan, "band_lo": np.nan, "band_hi": np.nan,
+               "band_dof": np.nan, "tuned_filter_nis": 2 if kind == "optical" else 1,
+               "verdict": "no data"}  # fmt: skip
+        e = c["nis_lincov"].get(kind)
+        if e is not None and e["n"] and n:
+            mean_e, lo, hi, dof = mean_nis_band(e, len(c["runs"]), probability)
+            ratio = row["mean_nis"] / mean_e
+            inside = lo <= row["mean_nis"] <= hi
+            row.update(lincov_expected_nis=mean_e, band_lo=lo, band_hi=hi, band_dof=dof,
+                       verdict=(f"consistent with LinCov (x{ratio:.3f}, in its "
+                                f"{probability:.0%} band)" if inside else
+                                f"differs: x{ratio:.3f} of LinCov, outside its "
+                                f"{probability:.0%} band"))  # fmt: skip
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def _band(expected, n_runs, probability=0.95):
     """A chi-square-like band of the N-member mean NEES about its LinCov expectation."""
     from scipy.stats import chi2
@@ -236,27 +265,85 @@ def _band(expected, n_runs, probability=0.95):
     return lo, hi
 
 
+BOUND_ROWS = ("position_v", "position_n", "position_b", "position_rss", "velocity_rss")
+"""Rows of ``seed001_bounds.csv`` beyond the state's components: position along V, N, B
+and the RSS of position and velocity."""
+
+
+def _row_variances(cov, t):
+    """Variances (13,) of the state's components and of ``BOUND_ROWS`` (VNB rows ``t``)."""
+    rr = t @ cov[:3, :3] @ t.T
+    return np.concatenate([np.diag(cov), np.diag(rr),
+                           [np.trace(cov[:3, :3]), np.trace(cov[3:6, 3:6])]])  # fmt: skip
+
+
 def _bounds_table(c) -> pd.DataFrame:
+    """Sigmas at the three cuts: LinCov formal/true, members, matched KF, Cramér-Rao.
+
+    The members' RMS error is given only where it is like for like with LinCov's sigma:
+    GM and Cr; the position along each member's own V, N, B (LinCov's along the
+    reference's); the position and velocity RSS, sqrt(mean |e|^2) against sqrt(tr P)
+    (frame-free). Not x .. vz in the stable orbit, where each member's truth is at its
+    own phase of the orbit and LinCov's covariance at the reference's.
+    """
     setup, tr, lc, ens = c["setup"], c["tr"], c["lc"], c["ens"]
     rows = []
     names = ("end of approach", "end of survey", "end of stable orbit")
     matched, arc = c["matched"], c["arc"]
+    errs = np.stack([r.error for r in c["runs"]])  # (N, T, 8)
+    vnb_err = _member_vnb(c)
+    n_runs = len(c["runs"])
+    labels = tuple(STATE_NAMES) + BOUND_ROWS
+    units = ("m",) * 3 + ("m/s",) * 3 + ("m^3/s^2", "-") + ("m",) * 4 + ("m/s",)
     for name, k, b in zip(names, c["cut_idx"], c["bounds"], strict=True):
         t = tr.epochs[k]
         j = int(np.searchsorted(ens.t_s, t))
         mc_ok = j < len(ens.t_s) and ens.t_s[j] == t
         ka = int(np.searchsorted(arc.epochs, t))
         m_ok = ka < len(arc.epochs) and arc.epochs[ka] == t
-        for i, state in enumerate(STATE_NAMES):
-            unit = {"gm": "m^3/s^2", "cr": "-"}.get(state, "m" if i < 3 else "m/s")
+        tv = vnb_matrix(tr.states[k])
+        var = {
+            "lincov_formal_sigma": _row_variances(lc.formal[k], tv),
+            "lincov_true_sigma": _row_variances(lc.true[k], tv),
+            "kf_matched_q_sigma": _row_variances(matched.true[ka], tv)
+            if m_ok
+            else np.full(len(labels), np.nan),
+            "crlb_with_apriori": _row_variances(b["with_apriori"], tv),
+            "crlb_data_only": np.maximum(_row_variances(b["data_only"], tv), 0.0),
+        }
+        sig = {key: np.sqrt(v) for key, v in var.items()}
+        basis = ["inertial axes"] * 6 + ["scalar"] * 2
+        basis += ["each member's own VNB (LinCov: the reference's)"] * 3 + ["frame-free"] * 2
+        mc = np.full(len(labels), np.nan)
+        if mc_ok:
+            mc = np.sqrt(np.concatenate([
+                ens.sample_sigma[j] ** 2, np.mean(vnb_err[:, j] ** 2, axis=0),
+                [np.mean(np.sum(errs[:, j, :3] ** 2, axis=1)),
+                 np.mean(np.sum(errs[:, j, 3:6] ** 2, axis=1))],
+            ]))  # fmt: skip
+            if t >= setup.event_s("oim"):
+                mc[:6] = np.nan
+                basis[:6] = ["left out: the members at other phases of the orbit"] * 6
+        else:
+            basis = ["no member reports here"] * len(labels)
+        # the band of RMS / sigma for N members: per component chi2(N); an RSS a scaled
+        # chi-square (rms_ratio_band)
+        c_rows = list(var["lincov_true_sigma"][:11]) + [lc.true[k, :3, :3], lc.true[k, 3:6, 3:6]]
+        lo, hi = np.array([rms_ratio_band(cc, n_runs)[:2] for cc in c_rows]).T
+        for i, state in enumerate(labels):
+            finite = bool(np.isfinite(mc[i]))
             rows.append({
-                "epoch": name, "t_days": t / DAY, "state": state, "unit": unit,
-                "lincov_formal_sigma": np.sqrt(lc.formal[k, i, i]),
-                "lincov_true_sigma": np.sqrt(lc.true[k, i, i]),
-                "mc_rms_error": ens.sample_sigma[j, i] if mc_ok else np.nan,
-                "kf_matched_q_sigma": np.sqrt(matched.true[ka, i, i]) if m_ok else np.nan,
-                "crlb_with_apriori": np.sqrt(b["with_apriori"][i, i]),
-                "crlb_data_only": np.sqrt(max(b["data_only"][i, i], 0.0)),
+                "epoch": name, "t_days": t / DAY, "state": state, "unit": units[i],
+                "lincov_formal_sigma": sig["lincov_formal_sigma"][i],
+                "lincov_true_sigma": sig["lincov_true_sigma"][i],
+                "mc_rms_error": mc[i],
+                "mc_over_lincov_true": mc[i] / sig["lincov_true_sigma"][i],
+                "mc_band_lo": lo[i] if finite else np.nan,
+                "mc_band_hi": hi[i] if finite else np.nan,
+                "mc_comparison": basis[i],
+                "kf_matched_q_sigma": sig["kf_matched_q_sigma"][i],
+                "crlb_with_apriori": sig["crlb_with_apriori"][i],
+                "crlb_data_only": sig["crlb_data_only"][i],
                 "data_only_status": b["result"].status,
                 "unobservable_without_apriori": " ".join(b["result"].unobservable),
             })  # fmt: skip
@@ -274,6 +361,14 @@ def _bounds_table(c) -> pd.DataFrame:
     for i in df.index[df.paper_value.notna()]:
         df.loc[i, "verdict"] = _verdict(df.lincov_true_sigma[i], df.paper_value[i], "below")
     return df
+
+
+def _bounds_mc_rows(bounds: pd.DataFrame) -> pd.DataFrame:
+    """The bounds table's position and velocity rows with a member RMS, the columns that
+    compare it (GM and Cr are in the table above)."""
+    cols = ["epoch", "state", "unit", "lincov_true_sigma", "mc_rms_error", "mc_over_lincov_true",
+            "mc_band_lo", "mc_band_hi", "mc_comparison", "crlb_with_apriori"]  # fmt: skip
+    return bounds.loc[bounds.mc_rms_error.notna() & bounds.state.isin(BOUND_ROWS), cols]
 
 
 def _sweep_table(c) -> pd.DataFrame:
@@ -343,7 +438,7 @@ def _maneuver_table(c) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _headlines(c, hist, mc, bounds, sweep, man) -> pd.DataFrame:
+def _headlines(c, hist, mc, bounds, sweep, man, nis) -> pd.DataFrame:
     setup, lc, ref = c["setup"], c["lc"], c["ref"]
     k0, k_s, k_e = c["cut_idx"]
     gm = setup.gm_m3_s2
@@ -532,6 +627,33 @@ def _headlines(c, hist, mc, bounds, sweep, man) -> pd.DataFrame:
         np.nan,
         "matches" if 0.5 < rms / lin < 2.0 else "differs",
     )
+    end = bounds[(bounds.epoch == "end of stable orbit") & (bounds.state == "position_rss")]
+    e = end.iloc[0]
+    add(
+        "monte carlo",
+        "position RSS at the end of the stable orbit, members / LinCov true",
+        e.mc_over_lincov_true,
+        "-",
+        np.nan,
+        "matches (in the members' 95 % band)"
+        if e.mc_band_lo <= e.mc_over_lincov_true <= e.mc_band_hi
+        else "differs: outside the members' 95 % band",
+        f"sqrt(mean |e|^2) {e.mc_rms_error:.3g} m vs sqrt(tr P) {e.lincov_true_sigma:.3g} m "
+        f"(frame-free); band {e.mc_band_lo:.2f}-{e.mc_band_hi:.2f} for {len(c['runs'])} members",
+    )
+    opt = nis.set_index("measurement").loc["optical"]
+    add(
+        "monte carlo",
+        "optical mean NIS, members / LinCov tr(S_f^-1 S_t)",
+        opt.mean_nis / opt.lincov_expected_nis,
+        "-",
+        np.nan,
+        "matches (in LinCov's 95 % band)"
+        if opt.band_lo <= opt.mean_nis <= opt.band_hi
+        else "differs: outside LinCov's 95 % band",
+        f"{opt.n_data} images; mean NIS {opt.mean_nis:.2f} vs LinCov {opt.lincov_expected_nis:.2f} "
+        f"(band {opt.band_lo:.2f}-{opt.band_hi:.2f}; 2 for a filter tuned to the truth)",
+    )
     fb = man.set_index("maneuver")
     for name in ("FBM2", "OIM"):
         add(
@@ -636,13 +758,45 @@ def _readme(c, tables, figures, timings, quick) -> str:
         "",
         markdown(tables["seed001_bounds"][tables["seed001_bounds"].state.isin(["gm", "cr"])]),
         "",
+        "The members beside LinCov at the end of the stable orbit, like for like only: each "
+        "member's truth drifts along the 500 m orbit away from the reference (1 mm/s "
+        "execution errors change the period by ~5 %), so its error in the inertial x .. vz "
+        "is at another phase of the orbit than LinCov's covariance, which is the reference's; "
+        "those rows carry no member RMS. Compared instead: the position and velocity RSS, "
+        "sqrt(mean |e|^2) over the members against sqrt(tr P) (frame-free), and the position "
+        "along each member's own V, N, B against LinCov's along the reference's (like for "
+        "like as far as the orbit's geometry is the same at every phase). "
+        "`mc_band_lo`-`mc_band_hi` is the 95 % band of the ratio for "
+        f"{len(c['runs'])} members (N (RMS / sigma)^2 ~ chi2(N) for one component; for an "
+        "RSS a scaled chi-square of N (tr P)^2 / tr P^2 degrees of freedom):",
+        "",
+        markdown(_bounds_mc_rows(tables["seed001_bounds"])),
+        "",
+        "### Innovations (`seed001_nis.csv`)",
+        "",
+        "Mean NIS per measurement kind over the members' data. A filter tuned to the truth "
+        "has mean NIS m, the datum's dimension (`tuned_filter_nis`: 1, an image 2). This "
+        "filter's process noise is 10x the truth's (Fig. 10): it expects larger errors than it "
+        "has, and LinCov predicts E[NIS] = tr(S_f^-1 S_t) per datum, S_f = H P_f H^T + R and "
+        "S_t = H P_t H^T + R from its formal and true covariances before the datum "
+        "(`lincov_expected_nis`, the data taken one at a time as the members take them). The "
+        "band is the 95 % band of the members' mean: their NIS sum matched to a scaled "
+        "chi-square with LinCov's variance of it (the mistuned filter's innovations are "
+        "correlated in time; `band_dof` degrees of freedom, n_data m for the tuned filter). "
+        "The verdict is against LinCov's expectation, not m. LinCov's is the reference's "
+        "geometry: the DSN data's (the members' filter uses the reference's partials) is "
+        "like for like; an image is taken where each member's truth is, at its own phase "
+        "of the orbit.",
+        "",
+        markdown(tables["seed001_nis"]),
+        "",
         "### Sensitivity (`seed001_sweep.csv`)",
         "",
         markdown(tables["seed001_sweep"]),
         "",
         "Also written: `seed001_lincov.csv` (hourly LinCov history with the partitions), "
         "`seed001_montecarlo.csv` (members beside LinCov, NEES against its LinCov "
-        "expectation and band), `seed001_nis.csv`.",
+        "expectation and band).",
         "",
         f"Monte Carlo members left out (diverged): {len(c['diverged'])} of {c['n_members']}"
         + "".join(f"; seed {s}: {m}" for s, m in c["diverged"])
