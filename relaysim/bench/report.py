@@ -7,6 +7,7 @@ to watch.
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import time
@@ -64,6 +65,8 @@ SECTIONS = ("propagation", "windows", "network", "scale", "forces", "filters",
 """The bench's sections in order; ``relaysim bench --only`` picks some ("reproduce": seeds
 003 and 000, "seeds": the full seed 002 and 001 reproductions against their targets)."""
 
+SEED_003_000_TARGET_S = 10.0
+"""Issue 15's "about 10 s" for ``relaysim reproduce --only 003,000`` [s] (within: 1.5x)."""
 SEED_TARGETS_S = {"002": 300.0, "001": 120.0}
 """Issue 15's wall-time targets of the full seed 002 and seed 001 reproductions [s]."""
 
@@ -387,14 +390,21 @@ def _reproduce(sdir: Path, progress) -> list[str]:
 
     with tempfile.TemporaryDirectory() as tmp:
         rep = reproduce(Path(tmp), sdir, seeds=("003", "000"))
+    t = rep.timings_s
+    wall = t["seed003_and_000_wall"]
+    runs_s = sum(v for k, v in t.items() if k in SEED_003_SCENARIOS)
     out.append(
         "## `relaysim reproduce --only 003,000`\n\n"
-        f"{rep.timings_s['seed003_and_000_wall']:.1f} s wall for the six seed 003 "
-        "scenarios x 100 orbits (buffers, relay matrices), their site fits to Table 2, "
-        "the fixed-site regression and the 20-member Tempel 2 ensemble on a process pool, "
-        "and the seed 000 experiments (100 Monte Carlo runs each); per scenario: "
-        + ", ".join(f"{k} {v:.1f} s" for k, v in rep.timings_s.items() if k in SEED_003_SCENARIOS)
-        + ".\n"
+        f"{wall:.1f} s wall (issue 15's target about {SEED_003_000_TARGET_S:g} s: "
+        f"{'within' if wall <= 1.5 * SEED_003_000_TARGET_S else 'not within'} it) for the six "
+        "seed 003 scenarios x 100 orbits (buffers, relay matrices), their site fits to "
+        "Table 2, the fixed-site regression and the 20-member Tempel 2 ensemble on a process "
+        "pool, and the seed 000 experiments (100 Monte Carlo runs each). Worker time: the "
+        f"six scenario runs {runs_s:.1f} s (per scenario: "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in t.items() if k in SEED_003_SCENARIOS)
+        + f"), the site fits {t['site_fit_workers']:.1f} s (differential evolution, 8 seeds "
+        "per scenario); the seed 000 experiments "
+        f"{t.get('seed000_ranging', math.nan):.1f} s in the main process meanwhile.\n"
     )
     return out
 

@@ -335,9 +335,11 @@ def _seeds_003_000(rep, scenarios_dir, workers, n_runs, progress, ensemble_membe
         n_bar = len(paths) + int(do000)
         with tqdm(total=n_bar, desc="reproduce", unit="exp", disable=not progress) as bar:
             if do000:
+                t_ranging = time.perf_counter()
                 ranging = run_ranging_experiments(
                     n_runs=n_runs, delay=False, scenarios_dir=sdir
                 )  # meanwhile
+                rep.timings_s["seed000_ranging"] = time.perf_counter() - t_ranging
                 bar.update()
             for f in futures:
                 name, tables, timings = f.result()
