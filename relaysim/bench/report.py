@@ -387,6 +387,7 @@ def _reproduce(sdir: Path, progress) -> list[str]:
     import tempfile
 
     from ..experiments.reproduce import reproduce
+    from ..experiments.seed003.site_fit_report import DEFAULTS as FIT_DEFAULTS
 
     with tempfile.TemporaryDirectory() as tmp:
         rep = reproduce(Path(tmp), sdir, seeds=("003", "000"))
@@ -402,8 +403,9 @@ def _reproduce(sdir: Path, progress) -> list[str]:
         "pool, and the seed 000 experiments (100 Monte Carlo runs each). Worker time: the "
         f"six scenario runs {runs_s:.1f} s (per scenario: "
         + ", ".join(f"{k} {v:.1f} s" for k, v in t.items() if k in SEED_003_SCENARIOS)
-        + f"), the site fits {t['site_fit_workers']:.1f} s (differential evolution, 8 seeds "
-        "per scenario); the seed 000 experiments "
+        + f"), the site fits {t['site_fit_workers']:.1f} s (differential evolution, "
+        f"{FIT_DEFAULTS['n_seeds']} seeds of a population {FIT_DEFAULTS['popsize']} x 6 per "
+        "scenario); the seed 000 experiments "
         f"{t.get('seed000_ranging', math.nan):.1f} s in the main process meanwhile.\n"
     )
     return out

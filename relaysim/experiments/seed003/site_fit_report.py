@@ -26,8 +26,15 @@ from . import site_fit as sf
 from . import site_fit_map as sm
 from . import site_fit_uniqueness as su
 
-DEFAULTS = {"step_deg": 2.0, "n_samples": 16384, "n_seeds": 8, "maxiter": 300, "tol": 1e-3}
-"""Map grid [deg], time samples, optimiser seeds and generations, RMS margin of "as good"."""
+DEFAULTS = {"step_deg": 2.0, "n_samples": 16384, "n_seeds": 12, "maxiter": 300, "popsize": 6,
+            "tol": 1e-3}  # fmt: skip
+"""Map grid [deg], time samples, optimiser seeds and generations, RMS margin of "as good".
+
+Twelve seeds of :func:`~.site_fit.fit_layout`'s population 6 x 6 (not 8 of 20 x 6): more
+restarts of a smaller population find the near-exact fits of this multimodal problem
+more often, in ~70 % of the time. Over three seed sets and the six scenarios, 8 x 20
+missed Ida's (RMS 6e-4 to 9e-4 against 2e-10 to 2e-8) and once Eros' (2e-3 against
+3e-10), and 12 x 6 was within 1e-5 of it on the others (measured on the map)."""
 
 
 def _target(scenario: str) -> np.ndarray:
@@ -69,7 +76,7 @@ def fit_scenario(path: str, **options) -> dict:
     path : str
         A seed 003 scenario file (one orbiter, probes p1 .. p6, a Table 2 row).
     **options
-        Override :data:`DEFAULTS` (step_deg, n_samples, n_seeds, maxiter, tol).
+        Override :data:`DEFAULTS` (step_deg, n_samples, n_seeds, maxiter, popsize, tol).
 
     Returns
     -------
@@ -90,7 +97,7 @@ def fit_scenario(path: str, **options) -> dict:
     vmap = sm.visibility_map(
         traj, sc.body, sc.elevation_mask_rad, opt["step_deg"], opt["n_samples"]
     )
-    fits = sf.fit_layout(vmap, target, range(opt["n_seeds"]), opt["maxiter"])
+    fits = sf.fit_layout(vmap, target, range(opt["n_seeds"]), opt["maxiter"], opt["popsize"])
     uniq = su.uniqueness(vmap, target, fits, opt["tol"])
     x, _, map_err = sf.refine_exact(traj, sc.body, vmap, fits[0].params_deg, target,
                                     sc.elevation_mask_rad)  # fmt: skip
