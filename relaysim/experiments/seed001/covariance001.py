@@ -94,9 +94,14 @@ def mission_lincov(setup, ref, tr, p0_truth, p0_filter=None, q_truth=None, q_fil
     LinCovResult
         Per epoch of the arc.
     """
+    return linear_covariance(p0_truth, _arc_steps(setup, ref, tr, q_truth, q_filter), p0_filter)
+
+
+def _arc_steps(setup, ref, tr, q_truth, q_filter) -> list[LinCovStep]:
+    """:func:`lincov_steps` with the set-up's PSDs where q_truth or q_filter is None."""
     q_truth = setup.q_truth_m2_s3 if q_truth is None else q_truth
     q_filter = setup.q_filter_m2_s3 if q_filter is None else q_filter
-    return linear_covariance(p0_truth, lincov_steps(setup, ref, tr, q_truth, q_filter), p0_filter)
+    return lincov_steps(setup, ref, tr, q_truth, q_filter)
 
 
 def data_blocks(tr: Tracking) -> list[list[tuple[str, slice]]]:
@@ -296,9 +301,7 @@ def mission_expected_nis(setup, ref, tr, p0_truth, p0_filter=None, q_truth=None,
     dict of str to dict
         Per kind, as :func:`expected_nis`.
     """
-    q_truth = setup.q_truth_m2_s3 if q_truth is None else q_truth
-    q_filter = setup.q_filter_m2_s3 if q_filter is None else q_filter
-    steps = lincov_steps(setup, ref, tr, q_truth, q_filter)
+    steps = _arc_steps(setup, ref, tr, q_truth, q_filter)
     return expected_nis(p0_truth, steps, data_blocks(tr), p0_filter)
 
 
