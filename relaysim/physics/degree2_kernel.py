@@ -22,6 +22,7 @@ numpy paths; the results agree to rounding, tests/test_degree2_kernel.py).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -497,20 +498,24 @@ def compiled_trajectory():
     return _TRAJECTORY[0]
 
 
+@functools.cache
 def tableau():
     """DOP853's coefficients as scipy holds them: (a 12 x 12, b 12, c 12, e3 13, e5 13).
 
     Returns
     -------
     tuple of ndarray
-        The arrays, contiguous float64.
+        The arrays, contiguous float64, read-only (built once, shared by every caller).
     """
     from scipy.integrate._ivp import dop853_coefficients as co
 
     n = co.N_STAGES
-    return tuple(
-        np.ascontiguousarray(x, dtype=float) for x in (co.A[:n, :n], co.B, co.C[:n], co.E3, co.E5)
+    out = tuple(
+        np.array(x, dtype=float, order="C") for x in (co.A[:n, :n], co.B, co.C[:n], co.E3, co.E5)
     )
+    for x in out:
+        x.flags.writeable = False
+    return out
 
 
 __all__ = [

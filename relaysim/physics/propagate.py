@@ -359,20 +359,15 @@ def _compiled_steps(p: _Problem, y0, t_end, settings):
     kernel = degree2_kernel.compiled_trajectory()
     if kernel is None:
         return None
-    if not _TABLEAU:
-        a, b, _, _, e5 = degree2_kernel.tableau()
-        _TABLEAU.extend((a, b, e5))
+    a, b, _, _, e5 = degree2_kernel.tableau()
     atol = float(np.min(_atol(p.body, settings)))
     t, y, nfev, code, kind = kernel(
         np.ascontiguousarray(y0, dtype=float), float(t_end), float(settings.rtol), atol, *c,
-        np.ascontiguousarray(p.inv_axes2, dtype=float), float(p.r_esc2), *_TABLEAU,
+        np.ascontiguousarray(p.inv_axes2, dtype=float), float(p.r_esc2), a, b, e5,
     )  # fmt: skip
     event = {0: None, 1: "impact", 2: "escape"}[int(kind)]
     failed = code < 0
     return t, y, int(nfev), event, failed, f"compiled dop853 return code {code}" if failed else ""
-
-
-_TABLEAU: list = []
 
 
 def _finish(p: _Problem, t, y, nfev, event, failed, msg) -> _Integration:

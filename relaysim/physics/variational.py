@@ -158,9 +158,6 @@ def propagate_stm(
     return StmSolution(t_out, z[:, :6], m[:, :, :6], m[:, :, 6:], names, sol.nfev)
 
 
-_TABLEAU: list = []
-
-
 def _compiled_leg(dynamics, kind, z0, t0_s, t1_s, rtol, atol, first_step_s):
     """DOP853 on a compiled degree-2 kernel (:func:`.degree2_kernel.integrate`), or None
     when it does not apply (other forces, no numba, backwards, no first step given).
@@ -171,12 +168,11 @@ def _compiled_leg(dynamics, kind, z0, t0_s, t1_s, rtol, atol, first_step_s):
     kernels = degree2_kernel.compiled()
     if kernels is None:
         return None
-    if not _TABLEAU:
-        _TABLEAU.extend(degree2_kernel.tableau())
     h0 = min(float(first_step_s), t1_s - t0_s)
     atol = np.ascontiguousarray(np.broadcast_to(atol, z0.shape), dtype=float)
     z0 = np.ascontiguousarray(z0, dtype=float)
-    z1, nfev, status = kernels[2](kind, z0, t0_s, t1_s, float(rtol), atol, h0, *c, *_TABLEAU)
+    tab = degree2_kernel.tableau()
+    z1, nfev, status = kernels[2](kind, z0, t0_s, t1_s, float(rtol), atol, h0, *c, *tab)
     if status < 0:
         raise RuntimeError(f"integration failed: the step fell below its floor before {t1_s} s")
     return z1, int(nfev)
