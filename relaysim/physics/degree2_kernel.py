@@ -498,7 +498,6 @@ def compiled_trajectory():
     return _TRAJECTORY[0]
 
 
-@functools.cache
 def tableau():
     """DOP853's coefficients as scipy holds them: (a 12 x 12, b 12, c 12, e3 13, e5 13).
 
@@ -507,6 +506,11 @@ def tableau():
     tuple of ndarray
         The arrays, contiguous float64, read-only (built once, shared by every caller).
     """
+    return _tableau()
+
+
+@functools.cache
+def _tableau():
     from scipy.integrate._ivp import dop853_coefficients as co
 
     n = co.N_STAGES
